@@ -1,0 +1,1 @@
+"""Deep latent policy gradient (Choi and Kim) for Snapbot."""

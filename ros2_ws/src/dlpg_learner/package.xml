@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>dlpg_learner</name>
+  <version>0.1.0</version>
+  <description>Deep latent policy gradient: Gaussian random paths, latent policy, reward profiles, the reward (episode) node and the learner node.</description>
+  <maintainer email="snapbot-dlpg@example.com">Snapbot DLPG team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>snapbot_interfaces</exec_depend>
+  <exec_depend>snapbot_description</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'dlpg_learner'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Snapbot DLPG team',
+    maintainer_email='snapbot-dlpg@example.com',
+    description='Deep latent policy gradient: Gaussian random paths, latent policy, reward profiles, the reward (episode) node and the learner node.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            # 'reward_node = dlpg_learner.reward_node:main',
+            # 'learner_node = dlpg_learner.learner_node:main',
+        ],
+    },
+)

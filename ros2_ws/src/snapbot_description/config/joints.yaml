@@ -1,0 +1,22 @@
+# Snapbot's eight joints: the one place for their names, order and limits.
+# Every package (driver, sim, learner) reads this file through
+# snapbot_description.load_joint_table(); trajectories and /joint_states use
+# this order. SI units: rad, rad/s, N m.
+#
+# Two joints a leg: `hip` turns about the leg frame's y axis (about +-43 deg),
+# `knee` about its x axis (about +-40 deg). Legs: fl front-left, fr
+# front-right, rl rear-left, rr rear-right (x forward, y left, REP 103).
+# Velocity and effort: XL-320 at 7.4 V, 114 rpm no load, 0.39 N m stall.
+joints:
+  - {name: fl_hip,  lower: -0.7505, upper: 0.7505, velocity: 11.94, effort: 0.39}
+  - {name: fl_knee, lower: -0.6981, upper: 0.6981, velocity: 11.94, effort: 0.39}
+  - {name: fr_hip,  lower: -0.7505, upper: 0.7505, velocity: 11.94, effort: 0.39}
+  - {name: fr_knee, lower: -0.6981, upper: 0.6981, velocity: 11.94, effort: 0.39}
+  - {name: rl_hip,  lower: -0.7505, upper: 0.7505, velocity: 11.94, effort: 0.39}
+  - {name: rl_knee, lower: -0.6981, upper: 0.6981, velocity: 11.94, effort: 0.39}
+  - {name: rr_hip,  lower: -0.7505, upper: 0.7505, velocity: 11.94, effort: 0.39}
+  - {name: rr_knee, lower: -0.6981, upper: 0.6981, velocity: 11.94, effort: 0.39}
+
+# All joints at zero: legs straight out, the pose the robot stands in and the
+# start of every episode.
+home: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

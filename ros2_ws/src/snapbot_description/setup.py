@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'snapbot_description'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/mjcf', glob('mjcf/*')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Snapbot DLPG team',
+    maintainer_email='snapbot-dlpg@example.com',
+    description="Snapbot's robot facts: joint names and order, limits, the MJCF model, default servo calibration, and the trajectory contract shared by driver and sim.",
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+
+        ],
+    },
+)

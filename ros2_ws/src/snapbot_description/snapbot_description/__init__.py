@@ -1,0 +1,18 @@
+"""Snapbot's robot facts, shared by every package: joints, limits, model files,
+and the trajectory contract that the driver and the sim both enforce.
+
+ROS-free: imports without rclpy.
+"""
+from snapbot_description.joints import JointTable, load_joint_table, share_dir
+from snapbot_description.trajectory import (
+    MAX_REPEATS,
+    Plan,
+    TrajectoryError,
+    make_plan,
+    validate_trajectory,
+)
+
+__all__ = [
+    'JointTable', 'load_joint_table', 'share_dir',
+    'MAX_REPEATS', 'Plan', 'TrajectoryError', 'make_plan', 'validate_trajectory',
+]

@@ -1,0 +1,1 @@
+"""Open-loop joint trajectory executor over a Dynamixel servo bus."""

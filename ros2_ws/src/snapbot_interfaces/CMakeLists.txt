@@ -1,0 +1,17 @@
+cmake_minimum_required(VERSION 3.8)
+project(snapbot_interfaces)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(geometry_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "action/ExecuteTrajectory.action"
+  "msg/EpisodeResult.msg"
+  "srv/RunEpisode.srv"
+  DEPENDENCIES geometry_msgs trajectory_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

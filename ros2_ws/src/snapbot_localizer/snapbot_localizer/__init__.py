@@ -1,0 +1,1 @@
+"""Snapbot pose from a ceiling camera (yellow and blue circles, Hough transform)."""

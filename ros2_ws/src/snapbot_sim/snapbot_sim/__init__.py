@@ -1,0 +1,1 @@
+"""MuJoCo simulation of Snapbot: stands in for the driver and the ceiling camera."""

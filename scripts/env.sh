@@ -1,0 +1,39 @@
+# Source me (bash): a shell where the nodes, the interfaces and the tests work.
+#   source scripts/env.sh
+# Uses /opt/ros/jazzy when it exists, else the ROS 2 wheels in .venv.
+# `--no-workspace` skips ros2_ws/install (used by setup.sh before the build).
+
+_snapbot_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+_snapbot_venv="$_snapbot_root/.venv"
+if [[ ! -x "$_snapbot_venv/bin/python" ]]; then
+  echo "env.sh: no $_snapbot_venv yet; run scripts/setup.sh first" >&2
+  return 1 2>/dev/null || exit 1
+fi
+
+# ROS setup files read unset variables: relax nounset while sourcing them.
+_snapbot_u=$([[ $- == *u* ]] && echo 1)
+set +u
+if [[ -f /opt/ros/jazzy/setup.bash ]]; then
+  source /opt/ros/jazzy/setup.bash
+fi
+export VIRTUAL_ENV="$_snapbot_venv"
+case ":$PATH:" in *":$_snapbot_venv/bin:"*) ;; *) export PATH="$_snapbot_venv/bin:$PATH" ;; esac
+if [[ "${1:-}" != "--no-workspace" && -f "$_snapbot_root/ros2_ws/install/setup.bash" ]]; then
+  source "$_snapbot_root/ros2_ws/install/setup.bash"
+fi
+if [[ ! -f /opt/ros/jazzy/setup.bash ]]; then
+  # The wheels' share/ (message packages, CMake configs) lives in the venv
+  # prefix, which is not a colcon prefix: sourcing the workspace drops it.
+  case ":${AMENT_PREFIX_PATH:-}:" in *":$_snapbot_venv:"*) ;; *)
+    export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$_snapbot_venv" ;; esac
+  case ":${CMAKE_PREFIX_PATH:-}:" in *":$_snapbot_venv:"*) ;; *)
+    export CMAKE_PREFIX_PATH="${CMAKE_PREFIX_PATH:+$CMAKE_PREFIX_PATH:}$_snapbot_venv" ;; esac
+fi
+[[ -n "$_snapbot_u" ]] && set -u
+
+export SNAPBOT_ROOT="$_snapbot_root"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Offscreen MuJoCo rendering; osmesa is the slower fallback.
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-$MUJOCO_GL}"
+unset _snapbot_root _snapbot_venv _snapbot_u
