@@ -6,7 +6,10 @@ ROS-free: imports without rclpy.
 from snapbot_description.joints import JointTable, load_joint_table, share_dir
 from snapbot_description.trajectory import (
     MAX_REPEATS,
+    ExecutionResult,
     Plan,
+    Progress,
+    TrajectoryExecutor,
     TrajectoryError,
     make_plan,
     validate_trajectory,
@@ -14,5 +17,5 @@ from snapbot_description.trajectory import (
 
 __all__ = [
     'JointTable', 'load_joint_table', 'share_dir',
-    'MAX_REPEATS', 'Plan', 'TrajectoryError', 'make_plan', 'validate_trajectory',
+    'MAX_REPEATS', 'ExecutionResult', 'Plan', 'Progress', 'TrajectoryError', 'TrajectoryExecutor', 'make_plan', 'validate_trajectory',
 ]

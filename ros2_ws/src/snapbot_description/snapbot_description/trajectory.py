@@ -8,8 +8,9 @@ offending joint, point and numbers, and goes back to the client.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -128,3 +129,42 @@ def validate_trajectory(joint_names, times, positions, repeats, table) -> tuple[
     except TrajectoryError as e:
         return False, str(e)
     return True, ''
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Feedback during a run (mirrors ExecuteTrajectory's feedback)."""
+
+    progress: float            # fraction of the plan's commands sent, 0..1
+    repeat_index: int          # the cycle playing, from 0
+    elapsed: float             # s since the first command
+    max_tracking_error: float  # rad, largest so far
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """What an executor (driver or sim) reports after a run."""
+
+    success: bool
+    message: str                        # why it failed; '' on success
+    max_tracking_error: float           # rad
+    joint_tracking_errors: np.ndarray   # (J,) rad, joint-table order
+    duration: float                     # s
+    points_executed: int
+    canceled: bool = False
+
+
+class TrajectoryExecutor(Protocol):
+    """What the shared action server needs from the driver or the sim.
+
+    execute() blocks until the plan is done, failed or canceled; it calls
+    feedback() now and then and polls should_cancel() at every command.
+    On cancel or fault it leaves the joints holding a safe position.
+    """
+
+    def execute(self, plan: Plan, feedback: Callable[[Progress], None],
+                should_cancel: Callable[[], bool]) -> ExecutionResult: ...
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (positions rad, velocities rad/s) in joint-table order."""
+        ...
