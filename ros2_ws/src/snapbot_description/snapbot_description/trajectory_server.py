@@ -1,0 +1,117 @@
+"""The /snapbot/execute_trajectory action server, one for the driver and the sim.
+
+The node that owns an executor (servo bus or MuJoCo) only constructs this. It
+accepts every goal and then refuses a bad one by aborting it with the reason in
+the result message, because a rejected goal tells the client nothing but
+"rejected". One goal runs at a time; a second one is refused, not queued, and
+never preempts a motion in progress.
+"""
+from __future__ import annotations
+
+import threading
+
+from builtin_interfaces.msg import Duration
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from snapbot_interfaces.action import ExecuteTrajectory
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from snapbot_description.joints import JointTable
+from snapbot_description.trajectory import (
+    ExecutionResult,
+    Plan,
+    Progress,
+    TrajectoryError,
+    TrajectoryExecutor,
+    make_plan,
+)
+
+
+def trajectory_msg(joint_names, times, positions) -> JointTrajectory:
+    """A JointTrajectory from names, times (s) and positions (points x joints, rad)."""
+    msg = JointTrajectory(joint_names=list(joint_names))
+    for t, q in zip(times, positions):
+        sec, nanosec = divmod(int(round(float(t) * 1e9)), 1_000_000_000)
+        msg.points.append(JointTrajectoryPoint(
+            positions=[float(v) for v in q], time_from_start=Duration(sec=sec, nanosec=nanosec)))
+    return msg
+
+
+def plan_from_msg(trajectory: JointTrajectory, repeats: int, table: JointTable) -> Plan:
+    """Validate a JointTrajectory message into a Plan (raises TrajectoryError)."""
+    times = [p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in trajectory.points]
+    positions = [list(p.positions) for p in trajectory.points]
+    return make_plan(list(trajectory.joint_names), times, positions, repeats, table)
+
+
+def result_msg(result: ExecutionResult, table: JointTable) -> ExecuteTrajectory.Result:
+    return ExecuteTrajectory.Result(
+        success=bool(result.success),
+        message=result.message,
+        max_tracking_error=float(result.max_tracking_error),
+        joint_names=list(table.names),
+        joint_tracking_errors=[float(e) for e in result.joint_tracking_errors],
+        duration=float(result.duration),
+        points_executed=int(result.points_executed),
+    )
+
+
+class TrajectoryActionServer:
+    """ExecuteTrajectory on top of any TrajectoryExecutor."""
+
+    def __init__(self, node: Node, executor: TrajectoryExecutor, table: JointTable,
+                 action_name: str = '/snapbot/execute_trajectory', callback_group=None):
+        self._node = node
+        self._executor = executor
+        self._table = table
+        self._busy = threading.Lock()
+        self._server = ActionServer(
+            node, ExecuteTrajectory, action_name,
+            execute_callback=self._execute,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+            callback_group=callback_group or ReentrantCallbackGroup())
+
+    def destroy(self) -> None:
+        self._server.destroy()
+
+    def _refuse(self, goal_handle, reason: str) -> ExecuteTrajectory.Result:
+        self._node.get_logger().warning(f'goal refused: {reason}')
+        goal_handle.abort()
+        return ExecuteTrajectory.Result(success=False, message=f'refused: {reason}',
+                                        joint_names=list(self._table.names))
+
+    def _execute(self, goal_handle) -> ExecuteTrajectory.Result:
+        goal = goal_handle.request
+        try:
+            plan = plan_from_msg(goal.trajectory, goal.repeats, self._table)
+        except TrajectoryError as e:
+            return self._refuse(goal_handle, str(e))
+        if not self._busy.acquire(blocking=False):
+            return self._refuse(goal_handle, 'another trajectory is executing')
+        try:
+            self._node.get_logger().info(
+                f'executing {len(plan)} commands over {plan.duration:.2f} s ({plan.repeats} repeats)')
+
+            def feedback(p: Progress) -> None:
+                goal_handle.publish_feedback(ExecuteTrajectory.Feedback(
+                    progress=float(p.progress), repeat_index=int(p.repeat_index),
+                    elapsed=float(p.elapsed), max_tracking_error=float(p.max_tracking_error)))
+
+            result = self._executor.execute(plan, feedback, lambda: goal_handle.is_cancel_requested)
+        except Exception as e:  # an executor fault must end the goal, not hang it
+            self._node.get_logger().error(f'executor fault: {e!r}')
+            goal_handle.abort()
+            return ExecuteTrajectory.Result(success=False, message=f'executor fault: {e}',
+                                            joint_names=list(self._table.names))
+        finally:
+            self._busy.release()
+        if result.canceled and goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
+            self._node.get_logger().error(f'trajectory failed: {result.message}')
+            goal_handle.abort()
+        return result_msg(result, self._table)

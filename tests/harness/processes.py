@@ -1,0 +1,113 @@
+"""Nodes as processes: start, watch, stop by PID (whole process group)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+INSTALL = ROOT / 'ros2_ws' / 'install'
+
+
+def ros_args(params: dict | None = None, remap: dict | None = None,
+             node_name: str | None = None) -> list[str]:
+    """`--ros-args -p k:=v -r from:=to` for a parameter and remapping dict."""
+    args = []
+    for k, v in (params or {}).items():
+        if isinstance(v, bool):
+            v = 'true' if v else 'false'
+        elif isinstance(v, (list, tuple)):
+            v = '[' + ','.join(repr(x) if isinstance(x, str) else str(x) for x in v) + ']'
+        args += ['-p', f'{k}:={v}']
+    for a, b in (remap or {}).items():
+        args += ['-r', f'{a}:={b}']
+    if node_name:
+        args += ['-r', f'__node:={node_name}']
+    return ['--ros-args', *args] if args else []
+
+
+class NodeProcess:
+    """One started process; output goes to a log file for failure reports."""
+
+    def __init__(self, name: str, cmd: list[str], log_dir: Path, env: dict | None = None):
+        self.name = name
+        self.cmd = cmd
+        self.log_path = log_dir / f'{name}.log'
+        self._log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(
+            cmd, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            env={**os.environ, **(env or {})}, start_new_session=True)
+        self.returncode: int | None = None
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def output(self, tail: int = 4000) -> str:
+        self._log.flush()
+        text = self.log_path.read_text(errors='replace')
+        return text[-tail:]
+
+    def signal(self, sig: int) -> None:
+        """Signal the whole process group (the node and anything it spawned)."""
+        try:
+            os.killpg(self.proc.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """SIGINT (a clean ROS shutdown), then SIGTERM, then SIGKILL."""
+        if self.alive():
+            for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+                self.signal(sig)
+                try:
+                    self.proc.wait(wait)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+        # Children that outlived their parent are stopped too.
+        self.signal(signal.SIGKILL)
+        self.returncode = self.proc.poll()
+        self._log.close()
+        return self.returncode
+
+
+class ProcessGroup:
+    """The processes of one test; `launch` starts a workspace executable."""
+
+    def __init__(self, log_dir: Path):
+        self.log_dir = log_dir
+        self.procs: list[NodeProcess] = []
+
+    def launch(self, package: str, executable: str, params: dict | None = None,
+               remap: dict | None = None, args: list[str] | None = None,
+               name: str | None = None, env: dict | None = None) -> NodeProcess:
+        exe = INSTALL / package / 'lib' / package / executable
+        if not exe.exists():
+            raise FileNotFoundError(f'{exe} not built: add the entry point and run scripts/setup.sh')
+        return self.run([str(exe), *(args or []), *ros_args(params, remap)],
+                        name or executable, env)
+
+    def run(self, cmd: list[str], name: str, env: dict | None = None) -> NodeProcess:
+        unique = name if all(p.name != name for p in self.procs) else f'{name}-{len(self.procs)}'
+        p = NodeProcess(unique, cmd, self.log_dir, env)
+        self.procs.append(p)
+        return p
+
+    def check_alive(self) -> None:
+        """Raise with the log of any process that has died."""
+        for p in self.procs:
+            if not p.alive() and p.returncode is None:
+                p.returncode = p.proc.poll()
+                raise RuntimeError(
+                    f'{p.name} (pid {p.pid}) exited with {p.returncode}:\n{p.output()}')
+
+    def stop_all(self) -> dict[str, int]:
+        codes = {p.name: p.stop() for p in reversed(self.procs)}
+        time.sleep(0.05)
+        return codes

@@ -1,0 +1,118 @@
+"""A test-side rclpy node that waits on conditions, spun only by the test thread.
+
+No background spin thread: each wait spins the executor until its condition
+holds or its timeout passes, and checks on the way that the node processes
+under test are still alive (a dead node fails the wait with its log).
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+
+class WaitTimeout(AssertionError):
+    """A condition did not hold in time."""
+
+
+class RosClient:
+    _count = 0
+
+    def __init__(self, context, procs=None, name: str = 'test_client'):
+        RosClient._count += 1  # one rosout publisher per node name
+        self.node = Node(f'{name}_{RosClient._count}', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._procs = procs
+
+    def destroy(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
+    # -- waiting ---------------------------------------------------------------
+    def spin_until(self, condition: Callable[[], bool], timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while True:
+            value = condition()
+            if value:
+                return value
+            if self._procs is not None:
+                self._procs.check_alive()
+            if time.monotonic() > deadline:
+                raise WaitTimeout(f'timed out after {timeout:.1f} s waiting for {what}')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def spin_for(self, seconds: float) -> None:
+        """Process callbacks for a while (to observe that something does NOT happen)."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def wait_future(self, future, timeout: float, what: str):
+        self.spin_until(future.done, timeout, what)
+        return future.result()
+
+    # -- services and actions --------------------------------------------------
+    def wait_for_service(self, srv_type, name: str, timeout: float = 30.0):
+        client = self.node.create_client(srv_type, name)
+        self.spin_until(client.service_is_ready, timeout, f'service {name}')
+        return client
+
+    def call(self, client, request, timeout: float = 60.0):
+        return self.wait_future(client.call_async(request), timeout, f'response of {client.srv_name}')
+
+    def wait_for_action(self, action_type, name: str, timeout: float = 30.0) -> ActionClient:
+        client = ActionClient(self.node, action_type, name)
+        self.spin_until(client.server_is_ready, timeout, f'action server {name}')
+        return client
+
+    def send_goal(self, client: ActionClient, goal, feedback: list | None = None,
+                  timeout: float = 30.0):
+        """Send a goal; return its handle (accepted or not)."""
+        cb = (lambda fb: feedback.append(fb.feedback)) if feedback is not None else None
+        return self.wait_future(client.send_goal_async(goal, feedback_callback=cb), timeout,
+                                'goal response')
+
+    def get_result(self, goal_handle, timeout: float = 60.0):
+        """(status, result) of an accepted goal."""
+        res = self.wait_future(goal_handle.get_result_async(), timeout, 'action result')
+        return res.status, res.result
+
+    def execute(self, client: ActionClient, goal, timeout: float = 60.0, feedback=None):
+        """Send a goal and wait for its result: (status, result)."""
+        handle = self.send_goal(client, goal, feedback)
+        assert handle.accepted, 'goal was not accepted'
+        return self.get_result(handle, timeout)
+
+    # -- topics ------------------------------------------------------------------
+    def collect(self, msg_type, topic: str, qos: QoSProfile | int = 10) -> list:
+        """Subscribe and return the list that received messages are appended to."""
+        box: list = []
+        self.node.create_subscription(msg_type, topic, box.append, qos)
+        return box
+
+    def wait_for_message(self, msg_type, topic: str, timeout: float = 30.0,
+                         predicate: Callable | None = None, qos: QoSProfile | int = 10):
+        box = self.collect(msg_type, topic, qos)
+
+        def ready():
+            return next((m for m in box if predicate is None or predicate(m)), None)
+        return self.spin_until(ready, timeout, f'a message on {topic}')
+
+    def publisher(self, msg_type, topic: str, qos: QoSProfile | int = 10):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def wait_for_subscribers(self, pub, count: int = 1, timeout: float = 30.0):
+        self.spin_until(lambda: pub.get_subscription_count() >= count, timeout,
+                        f'{count} subscriber(s) on {pub.topic_name}')
+
+
+def init_context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    return context
