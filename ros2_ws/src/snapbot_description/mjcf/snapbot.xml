@@ -55,7 +55,7 @@
         <geom type="sphere" size="0.008" mass="0" friction="0.9 0.02 0.001" material="rubber"/>
       </default>
       <default class="marker">
-        <geom type="cylinder" size="0.02 0.001" contype="0" conaffinity="0" group="2" density="0"/>
+        <geom type="cylinder" size="0.025 0.001" contype="0" conaffinity="0" group="2" density="0"/>
       </default>
     </default>
   </default>
@@ -75,8 +75,8 @@
       <geom name="torso" type="cylinder" size="0.075 0.018" mass="0.24"/>
       <!-- Battery and controller board inside the plate: the rest of the total mass. -->
       <geom name="battery" type="box" size="0.03 0.045 0.012" mass="0.16" contype="0" material="servo"/>
-      <geom name="marker_yellow" class="marker" pos="0.03 0 0.0195" material="marker_yellow"/>
-      <geom name="marker_blue" class="marker" pos="-0.03 0 0.0195" material="marker_blue"/>
+      <geom name="marker_yellow" class="marker" pos="0.035 0 0.0195" material="marker_yellow"/>
+      <geom name="marker_blue" class="marker" pos="-0.035 0 0.0195" material="marker_blue"/>
       <site name="imu" pos="0 0 0"/>
 
       <body name="fl_base" pos="0.039 0.067 0" euler="0 0 1.0472">

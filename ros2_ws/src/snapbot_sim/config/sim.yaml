@@ -1,0 +1,27 @@
+# Defaults of the Snapbot simulation: SnapbotSim(SimConfig) fields and the
+# sim_node's parameters (same names; `--ros-args -p name:=value` overrides).
+# SI units, angles of the camera in degrees (MuJoCo's fovy).
+
+# Ceiling camera: straight down from camera_height; with 55 deg vertical field
+# of view a 640x480 image covers about 1.67 m x 1.25 m of floor.
+camera_height: 1.2      # m
+camera_fovy: 55.0       # deg, vertical
+camera_x: 0.0           # m, world position above the floor
+camera_y: 0.0
+image_width: 640
+image_height: 480
+
+# Physics and servos
+timestep: 0.002         # s
+quantize: true          # goals in ticks of a 0..1024 servo over 300 deg
+rate_limit: true        # goals move at most at the joint table's velocity
+realtime: false         # pace trajectories to the wall clock (else as fast as possible)
+settle_time: 0.5        # s of physics after a reset
+reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
+seed: 0
+
+# sim_node only
+camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
+joint_state_rate: 50.0  # Hz of /joint_states (wall clock)
+pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose (wall clock)
+frame_id: floor         # frame of the ground-truth pose

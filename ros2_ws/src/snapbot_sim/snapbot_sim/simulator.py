@@ -1,0 +1,444 @@
+"""Snapbot in MuJoCo, ROS-free: the stand-in for the servos and the ceiling camera.
+
+The simulator plays a validated `Plan` open loop, like the driver does on the
+real robot, so it implements `snapbot_description.TrajectoryExecutor`.
+
+Joints (index = joint-table order, `load_joint_table()`):
+
+    index  name                          range (rad)      unit
+    0..7   fl_hip fl_knee fr_hip fr_knee  table limits     rad
+           rl_hip rl_knee rr_hip rr_knee
+
+Servo model (why: the real servos, not ideal joints, limit a gait):
+    * the goal is quantised like a 0..1024 servo over 300 degrees
+      (`SERVO_RESOLUTION` rad a tick) and clipped to the joint limits;
+    * the goal the position loop sees moves towards it at most at the
+      table's joint velocity (rate limit every physics step);
+    * MJCF position actuators with torque clipped at the table's effort
+      (stall torque), joint damping for the motor's torque-speed line.
+
+Pose (REP 103, world frame 'floor'): x forward, y left, yaw counter-clockwise
+from +x, metres and radians; the body pose is the torso centre projected on
+the floor.
+
+Camera: a pinhole looking straight down from `camera_height`, image right =
+world +x, image down = world -y. `camera_model()` gives intrinsics and pose
+in OpenCV conventions so tests can project world points to pixels.
+
+Threads: every public method takes `self.lock`; MuJoCo data is not
+thread-safe. The renderer (an EGL/OSMesa context) is bound to the thread
+that first renders: render from one thread only.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from snapbot_description import (
+    ExecutionResult,
+    JointTable,
+    Plan,
+    Progress,
+    load_joint_table,
+    share_dir,
+)
+
+#: One servo tick: 300 degrees over 1024 ticks, in rad.
+SERVO_RESOLUTION = math.radians(300.0) / 1024.0
+
+MARKERS = ('yellow', 'blue')
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Constructor parameters of SnapbotSim (mirrored by config/sim.yaml)."""
+
+    camera_height: float = 1.2
+    """m above the floor; with the default field of view the image covers
+    about 1.67 m x 1.25 m of floor."""
+    camera_fovy: float = 55.0
+    """Vertical field of view, degrees."""
+    camera_x: float = 0.0
+    camera_y: float = 0.0
+    """World position of the camera above the floor, m."""
+    image_width: int = 640
+    image_height: int = 480
+    timestep: float = 0.002
+    """Physics step, s."""
+    quantize: bool = True
+    """Quantise goals to servo ticks (SERVO_RESOLUTION)."""
+    rate_limit: bool = True
+    """Move each servo's goal at most at the joint velocity limit."""
+    realtime: bool = False
+    """Pace execute() to the wall clock instead of running as fast as possible."""
+    settle_time: float = 0.5
+    """s of physics after reset() so the robot rests on its feet."""
+    reset_noise: float = 0.0
+    """Std of uniform noise (rad) on the joints and yaw at reset, drawn from seed."""
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Pinhole model of the ceiling camera in OpenCV conventions.
+
+    Pixel (u, v) = (column, row), (0, 0) the centre of the top-left pixel.
+    `rotation` maps camera axes (x right, y down, z along the view) to world
+    axes; `position` is the optical centre in world coordinates (m).
+    """
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    position: np.ndarray
+    rotation: np.ndarray
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 3) to pixels (..., 2)."""
+        p = (np.asarray(points, dtype=float) - self.position) @ self.rotation  # world -> camera
+        return np.stack([self.fx * p[..., 0] / p[..., 2] + self.cx,
+                         self.fy * p[..., 1] / p[..., 2] + self.cy], axis=-1)
+
+    def floor_point(self, pixels: np.ndarray, z: float = 0.0) -> np.ndarray:
+        """Pixels (..., 2) to the world points (..., 3) on the plane at height z."""
+        uv = np.asarray(pixels, dtype=float)
+        ray = np.stack([(uv[..., 0] - self.cx) / self.fx, (uv[..., 1] - self.cy) / self.fy,
+                        np.ones(uv.shape[:-1])], axis=-1) @ self.rotation.T
+        s = (z - self.position[2]) / ray[..., 2]
+        return self.position + s[..., None] * ray
+
+
+@dataclass(frozen=True)
+class RunTrack:
+    """What the last execute() did, sampled once per command interval.
+
+    Row i is taken just before command i + 1 is sent (the last row one
+    interval after the last command): `commanded` is command i as the goal
+    asked for it, `measured` the joint positions then.
+    """
+
+    times: np.ndarray      # (N,) s from the start of the run
+    commanded: np.ndarray  # (N, J) rad
+    measured: np.ndarray   # (N, J) rad
+    pose: np.ndarray       # (N, 3) x m, y m, yaw rad (unwrapped)
+    start_pose: np.ndarray  # (3,) pose when the run began
+
+
+@dataclass
+class _Observer:
+    period: float
+    callback: Callable[['SnapbotSim'], None]
+    next_time: float = 0.0
+
+
+def load_sim_yaml(path: str | Path | None = None) -> dict:
+    """config/sim.yaml (or another file) as a dict: SimConfig fields and node parameters."""
+    import yaml
+    if path is None:
+        path = Path(__file__).resolve().parent.parent / 'config' / 'sim.yaml'
+        if not path.exists():
+            path = share_dir('snapbot_sim') / 'config' / 'sim.yaml'
+    with open(path) as f:
+        return yaml.safe_load(f) or {}
+
+
+def config_from_dict(values: dict) -> SimConfig:
+    """A SimConfig from the dict's SimConfig fields (other keys are ignored)."""
+    names = {f.name: f.type for f in fields(SimConfig)}
+    defaults = SimConfig()
+    kw = {k: type(getattr(defaults, k))(v) for k, v in values.items() if k in names}
+    return SimConfig(**kw)
+
+
+def scene_xml() -> str:
+    """The scene MJCF with the robot's include resolved to the description's file."""
+    robot = share_dir('snapbot_description') / 'mjcf' / 'snapbot.xml'
+    scene = Path(__file__).resolve().parent.parent / 'mjcf' / 'scene.xml'
+    if not scene.exists():  # installed: data lives in the share directory
+        scene = share_dir('snapbot_sim') / 'mjcf' / 'scene.xml'
+    return scene.read_text().replace('file="snapbot.xml"', f'file="{robot}"')
+
+
+def build_model(config: SimConfig) -> mujoco.MjModel:
+    """Compile the scene with the camera and image size from config."""
+    spec = mujoco.MjSpec.from_string(scene_xml())
+    cam = spec.camera('ceiling')
+    cam.pos = [config.camera_x, config.camera_y, config.camera_height]
+    cam.fovy = config.camera_fovy
+    spec.visual.global_.offwidth = max(int(config.image_width), 1)
+    spec.visual.global_.offheight = max(int(config.image_height), 1)
+    spec.option.timestep = config.timestep
+    return spec.compile()
+
+
+class SnapbotSim:
+    """MuJoCo Snapbot with servo-like joints and a ceiling camera.
+
+    >>> sim = SnapbotSim()            # or SnapbotSim(SimConfig(...)) / SnapbotSim(camera_height=2.0)
+    >>> sim.reset(x=0.1, y=0.0, yaw=0.5)
+    >>> img = sim.render_camera()      # (H, W, 3) uint8 RGB
+    >>> x, y, yaw = sim.body_pose()
+    >>> sim.marker_positions()['yellow']  # world (x, y) of the disc centre
+    """
+
+    def __init__(self, config: SimConfig | None = None, table: JointTable | None = None, **overrides):
+        self.config = replace(config or SimConfig(), **overrides)
+        self.table = table or load_joint_table()
+        self.model = build_model(self.config)
+        self.data = mujoco.MjData(self.model)
+        self.lock = threading.RLock()
+        self.last_run: RunTrack | None = None
+        self._rng = np.random.default_rng(self.config.seed)
+        self._check_joints()
+        m = self.model
+        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.table.names])
+        self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.table.names])
+        self._act = np.array([m.actuator(n).id for n in self.table.names])
+        self._root_q = m.jnt_qposadr[m.joint('root').id]
+        self._root_v = m.jnt_dofadr[m.joint('root').id]
+        self._torso = m.body('torso').id
+        self._markers = {c: m.geom(f'marker_{c}').id for c in MARKERS}
+        self._feet = [m.geom(f'{leg}_foot').id for leg in ('fl', 'fr', 'rl', 'rr')]
+        self._cam = m.camera('ceiling').id
+        self._max_step = self.table.velocity * m.opt.timestep
+        self._goal = self.table.home.copy()
+        self._target = self.table.home.copy()
+        self._observers: list[_Observer] = []
+        self._renderer: mujoco.Renderer | None = None
+        self._render_data = mujoco.MjData(m)
+        self._render_thread: int | None = None
+        self.reset()
+
+    # -- set-up ---------------------------------------------------------
+    def _check_joints(self) -> None:
+        """The MJCF must agree with the joint table: one place for each fact."""
+        m = self.model
+        for j, name in enumerate(self.table.names):
+            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise ValueError(f'MJCF has no joint {name!r} of the joint table')
+            lo, hi = m.jnt_range[jid]
+            if not (np.isclose(lo, self.table.lower[j], atol=1e-4) and np.isclose(hi, self.table.upper[j], atol=1e-4)):
+                raise ValueError(f'MJCF range of {name} [{lo}, {hi}] differs from the joint table')
+            aid = m.actuator(name).id
+            if not np.isclose(m.actuator_forcerange[aid, 1], self.table.effort[j], rtol=1e-3):
+                raise ValueError(f'MJCF forcerange of {name} differs from the joint table effort')
+
+    def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, q: np.ndarray | None = None) -> None:
+        """Put the robot on the floor at (x, y, yaw) in joint pose q (default home), at rest.
+
+        After `settle_time` of physics the sim time restarts at 0; the pose
+        may differ from the request by the millimetres the feet settle.
+        """
+        with self.lock:
+            m, d = self.model, self.data
+            mujoco.mj_resetData(m, d)
+            q = self.table.home.copy() if q is None else self.table.clip(q)
+            noise = self.config.reset_noise
+            if noise > 0:
+                q = self.table.clip(q + self._rng.uniform(-noise, noise, len(q)))
+                yaw = yaw + self._rng.uniform(-noise, noise)
+            d.qpos[self._qadr] = q
+            d.qpos[self._root_q:self._root_q + 7] = [x, y, 1.0, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+            mujoco.mj_kinematics(m, d)
+            lowest = min(d.geom_xpos[g, 2] - m.geom_size[g, 0] for g in self._feet)
+            d.qpos[self._root_q + 2] = 1.0 - lowest + 1e-4
+            mujoco.mj_forward(m, d)
+            self._goal = self.quantize(q)
+            self._target = self._goal.copy()
+            d.ctrl[self._act] = self._target
+            for _ in range(int(round(self.config.settle_time / m.opt.timestep))):
+                mujoco.mj_step(m, d)
+            d.time = 0.0
+            for o in self._observers:
+                o.next_time = 0.0
+
+    # -- servos and physics ----------------------------------------------
+    def quantize(self, q: np.ndarray) -> np.ndarray:
+        """Clip to the limits and round to servo ticks (if configured)."""
+        q = self.table.clip(q)
+        if self.config.quantize:
+            q = self.table.clip(np.round(q / SERVO_RESOLUTION) * SERVO_RESOLUTION)
+        return q
+
+    def set_command(self, q: np.ndarray) -> None:
+        """Write a goal position to all eight servos (joint-table order, rad)."""
+        with self.lock:
+            self._goal = self.quantize(np.asarray(q, dtype=float))
+
+    def step(self, n: int = 1) -> None:
+        """Advance n physics steps, the servos moving towards their goals."""
+        m, d = self.model, self.data
+        with self.lock:
+            for _ in range(n):
+                if self.config.rate_limit:
+                    self._target += np.clip(self._goal - self._target, -self._max_step, self._max_step)
+                else:
+                    self._target[:] = self._goal
+                d.ctrl[self._act] = self._target
+                mujoco.mj_step(m, d)
+                for o in self._observers:
+                    if d.time >= o.next_time - 1e-9:
+                        o.next_time += o.period
+                        o.callback(self)
+
+    def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> None:
+        """Call callback(sim) every `period` s of sim time while stepping (e.g. camera frames)."""
+        if period <= 0:
+            raise ValueError('observer period must be positive')
+        with self.lock:
+            self._observers.append(_Observer(period, callback, self.data.time))
+
+    @property
+    def time(self) -> float:
+        """Sim time since the last reset, s."""
+        return float(self.data.time)
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised since the last reset, by name (empty if none)."""
+        with self.lock:
+            return {mujoco.mjtWarning(i).name: int(w.number)
+                    for i, w in enumerate(self.data.warning) if w.number > 0}
+
+    # -- state ----------------------------------------------------------
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (positions rad, velocities rad/s) in joint-table order."""
+        with self.lock:
+            return self.data.qpos[self._qadr].copy(), self.data.qvel[self._vadr].copy()
+
+    def body_pose(self) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad in (-pi, pi]) of the torso on the floor."""
+        with self.lock:
+            x, y = self.data.xpos[self._torso, :2]
+            r = self.data.xmat[self._torso].reshape(3, 3)
+            return float(x), float(y), float(math.atan2(r[1, 0], r[0, 0]))
+
+    def marker_positions(self) -> dict[str, np.ndarray]:
+        """World (x, y) of the yellow (front) and blue (back) disc centres, m."""
+        return {c: p[:2] for c, p in self.marker_positions_3d().items()}
+
+    def marker_positions_3d(self) -> dict[str, np.ndarray]:
+        """World (x, y, z) of the top face centre of each disc, m (for projection)."""
+        with self.lock:
+            out = {}
+            for c, g in self._markers.items():
+                axis = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
+                out[c] = self.data.geom_xpos[g] + axis * self.model.geom_size[g, 1]
+            return out
+
+    @property
+    def marker_radius(self) -> float:
+        return float(self.model.geom_size[self._markers['yellow'], 0])
+
+    # -- camera ---------------------------------------------------------
+    def camera_model(self) -> CameraModel:
+        """Intrinsics and world pose of the ceiling camera (OpenCV conventions)."""
+        with self.lock:
+            mujoco.mj_kinematics(self.model, self._render_data)
+            mujoco.mj_camlight(self.model, self._render_data)
+            w, h = self.config.image_width, self.config.image_height
+            f = 0.5 * h / math.tan(math.radians(self.model.cam_fovy[self._cam]) / 2)
+            # MuJoCo camera axes: x right, y up, looking along -z; OpenCV: y down, z forward.
+            r_mj = self._render_data.cam_xmat[self._cam].reshape(3, 3)
+            rot = r_mj @ np.diag([1.0, -1.0, -1.0])
+            pos = self._render_data.cam_xpos[self._cam].copy()
+            return CameraModel(w, h, f, f, (w - 1) / 2, (h - 1) / 2, pos, rot)
+
+    def snapshot(self) -> tuple[float, np.ndarray]:
+        """(sim time, qpos copy): enough to render the scene later, elsewhere."""
+        with self.lock:
+            return float(self.data.time), self.data.qpos.copy()
+
+    def render_camera(self, qpos: np.ndarray | None = None) -> np.ndarray:
+        """The ceiling camera's image (H, W, 3) uint8 RGB, now or of a snapshot's qpos."""
+        ident = threading.get_ident()
+        if self._render_thread not in (None, ident):
+            raise RuntimeError('SnapbotSim.render_camera: render from the thread that rendered first')
+        if qpos is None:
+            qpos = self.snapshot()[1]
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
+            self._render_thread = ident
+        rd = self._render_data
+        rd.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, rd)
+        mujoco.mj_camlight(self.model, rd)
+        self._renderer.update_scene(rd, camera=self._cam)
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+            self._render_thread = None
+
+    # -- trajectories ---------------------------------------------------
+    def execute(self, plan: Plan, feedback: Callable[[Progress], None] | None = None,
+                should_cancel: Callable[[], bool] | None = None) -> ExecutionResult:
+        """Play the plan open loop at its timestamps; see RunTrack for what is sampled.
+
+        Command i goes to the servos at plan.times[i] (from now); the tracking
+        error of command i is |command - measured| just before command i + 1,
+        the last one an interval after it. Cancel is polled at every command
+        and leaves the servos holding where they are.
+        """
+        if plan.joint_names != self.table.names:
+            raise ValueError('plan joint order differs from the joint table')
+        dt = self.model.opt.timestep
+        n = len(plan)
+        hold = float(plan.times[-1] - plan.times[-2]) if n > 1 else 0.05
+        sample_t = np.append(plan.times[1:], plan.times[-1] + hold)
+        measured = np.zeros((n, len(self.table)))
+        pose = np.zeros((n, 3))
+        err = np.zeros(len(self.table))
+        t0_wall = time.monotonic()
+        with self.lock:
+            t0 = self.data.time
+            start = np.array(self.body_pose())
+            warn0 = sum(int(w.number) for w in self.data.warning)
+        done, canceled, message = 0, False, ''
+        for i in range(n):
+            if should_cancel is not None and should_cancel():
+                canceled, message = True, f'canceled after {i} of {n} commands'
+                with self.lock:
+                    self._goal = self.quantize(self.joint_state()[0])
+                break
+            if self.config.realtime:
+                time.sleep(max(0.0, t0_wall + plan.times[i] - time.monotonic()))
+            with self.lock:
+                self.set_command(plan.positions[i])
+                steps = int(round((t0 + sample_t[i] - self.data.time) / dt))
+                self.step(max(steps, 0))
+                measured[i] = self.data.qpos[self._qadr]
+                pose[i] = self.body_pose()
+                bad = sum(int(w.number) for w in self.data.warning) > warn0
+            err = np.maximum(err, np.abs(plan.positions[i] - measured[i]))
+            done = i + 1
+            if bad:
+                message = f'physics became unstable at t = {sample_t[i]:.3f} s: {self.warnings()}'
+                break
+            if feedback is not None:
+                feedback(Progress(done / n, int(plan.repeat_index[i]), float(sample_t[i]), float(err.max())))
+        track_pose = pose[:done].copy()
+        if done:
+            track_pose[:, 2] = np.unwrap(np.concatenate([[start[2]], track_pose[:, 2]]))[1:]
+        self.last_run = RunTrack(sample_t[:done].copy(), np.array(plan.positions[:done]),
+                                 measured[:done], track_pose, start)
+        return ExecutionResult(success=not canceled and not message, message=message,
+                               max_tracking_error=float(err.max()), joint_tracking_errors=err,
+                               duration=float(self.data.time - t0), points_executed=done,
+                               canceled=canceled)

@@ -1,0 +1,122 @@
+"""The MJCF agrees with the joint table, and the camera shows the markers
+where the ground truth and the camera model say they are (what the
+localizer's tests build on)."""
+import math
+
+import cv2
+import mujoco
+import numpy as np
+import pytest
+
+from snapbot_description import load_joint_table
+from snapbot_sim.simulator import SERVO_RESOLUTION, SnapbotSim
+
+TABLE = load_joint_table()
+
+
+@pytest.fixture(scope='module')
+def sim():
+    s = SnapbotSim()
+    yield s
+    s.close()
+
+
+def marker_centroid(img, colour):
+    """Centre of the saturated yellow or blue pixels (image moments), or None."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+    lo, hi = {'yellow': ((20, 150, 150), (35, 255, 255)), 'blue': ((100, 150, 150), (130, 255, 255))}[colour]
+    mask = cv2.inRange(hsv, np.array(lo), np.array(hi))
+    m = cv2.moments(mask, binaryImage=True)
+    return None if m['m00'] == 0 else np.array([m['m10'] / m['m00'], m['m01'] / m['m00']])
+
+
+def test_model_has_the_joint_tables_joints_in_order_with_its_limits(sim):
+    m = sim.model
+    hinges = [m.joint(i) for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
+    assert tuple(j.name for j in hinges) == TABLE.names
+    np.testing.assert_allclose([j.range for j in hinges], np.c_[TABLE.lower, TABLE.upper], atol=1e-4)
+    acts = [m.actuator(i) for i in range(m.nu)]
+    assert tuple(a.name for a in acts) == TABLE.names
+    np.testing.assert_allclose([a.ctrlrange for a in acts], np.c_[TABLE.lower, TABLE.upper], atol=1e-4)
+    np.testing.assert_allclose([a.forcerange[1] for a in acts], TABLE.effort)
+
+
+def test_total_mass_is_that_of_the_real_robot(sim):
+    assert sim.model.body('torso').subtreemass[0] == pytest.approx(1.10, abs=0.02)
+
+
+@pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (0.4, -0.3, 1.2), (-0.5, 0.35, -2.8)])
+def test_reset_puts_the_robot_at_the_pose_standing(sim, pose):
+    sim.reset(*pose)
+    x, y, yaw = sim.body_pose()
+    assert (x, y) == pytest.approx(pose[:2], abs=2e-3)
+    assert math.remainder(yaw - pose[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-2)
+    # Standing: the torso is well above the floor and the joints near home.
+    assert sim.data.xpos[sim.model.body('torso').id, 2] > 0.09
+    np.testing.assert_allclose(sim.joint_state()[0], TABLE.home, atol=0.05)
+    assert sim.warnings() == {}
+
+
+def test_yellow_marker_is_in_front_of_the_blue_one(sim):
+    sim.reset(0.2, 0.1, 0.7)
+    p = sim.marker_positions()
+    heading = math.atan2(*(p['yellow'] - p['blue'])[::-1])
+    assert heading == pytest.approx(0.7, abs=0.02)
+    np.testing.assert_allclose((p['yellow'] + p['blue']) / 2, [0.2, 0.1], atol=3e-3)
+
+
+def test_camera_covers_the_workspace_and_looks_straight_down(sim):
+    cam = sim.camera_model()
+    corners = cam.floor_point(np.array([[0, 0], [cam.width - 1, cam.height - 1]]))
+    assert corners[1, 0] - corners[0, 0] >= 1.5       # image right = world +x
+    assert corners[0, 1] - corners[1, 1] >= 1.1       # image down = world -y
+    np.testing.assert_allclose(cam.project(corners), [[0, 0], [cam.width - 1, cam.height - 1]], atol=1e-9)
+    np.testing.assert_allclose(cam.rotation @ [0, 0, 1], [0, 0, -1])
+
+
+@pytest.mark.parametrize('pose', [(0.0, 0.0, 0.0), (0.5, 0.35, 2.0), (-0.6, -0.4, -1.0)])
+def test_image_shows_both_discs_where_the_camera_model_projects_them(sim, pose):
+    sim.reset(*pose)
+    img = sim.render_camera()
+    assert img.shape == (480, 640, 3) and img.dtype == np.uint8
+    cam = sim.camera_model()
+    for colour, p in sim.marker_positions_3d().items():
+        found = marker_centroid(img, colour)
+        assert found is not None, f'no {colour} pixels: washed out?'
+        np.testing.assert_allclose(found, cam.project(p), atol=0.6)
+
+
+def test_camera_parameters_change_the_image():
+    s = SnapbotSim(camera_height=2.0, camera_fovy=40.0, image_width=320, image_height=240)
+    try:
+        img = s.render_camera()
+        cam = s.camera_model()
+        assert img.shape == (240, 320, 3)
+        assert cam.position[2] == pytest.approx(2.0)
+        assert cam.fy == pytest.approx(120 / math.tan(math.radians(20)))
+        for colour, p in s.marker_positions_3d().items():
+            np.testing.assert_allclose(marker_centroid(img, colour), cam.project(p), atol=0.6)
+    finally:
+        s.close()
+
+
+def test_markers_stay_saturated_under_the_scene_lights(sim):
+    sim.reset()
+    img = sim.render_camera()
+    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+    cam = sim.camera_model()
+    for p in sim.marker_positions_3d().values():
+        u, v = np.round(cam.project(p)).astype(int)
+        assert hsv[v, u, 1] > 230 and hsv[v, u, 2] > 200
+
+
+def test_goals_are_quantised_to_servo_ticks(sim):
+    q = sim.quantize(np.full(8, 0.1234))
+    np.testing.assert_allclose(q / SERVO_RESOLUTION, np.round(q / SERVO_RESOLUTION), atol=1e-9)
+    assert np.all(np.abs(q - 0.1234) <= SERVO_RESOLUTION / 2)
+    np.testing.assert_allclose(sim.quantize(np.full(8, 5.0)), TABLE.upper)
+
+
+def test_sim_yaml_defaults_are_the_simconfig_defaults():
+    from snapbot_sim.simulator import SimConfig, config_from_dict, load_sim_yaml
+    assert config_from_dict(load_sim_yaml()) == SimConfig()
