@@ -42,9 +42,10 @@ class DetectorConfig:
     #: Marker radius in the image (px); blobs far outside are not markers.
     min_radius_px: float = 3.0
     max_radius_px: float = 40.0
-    #: HOUGH_GRADIENT accumulator threshold: edge votes a circle needs. 12
-    #: finds discs of 4..15 px radius under noise and rejects squares and lines.
-    hough_votes: int = 12
+    #: HOUGH_GRADIENT accumulator threshold as a share of the blob's
+    #: circumference (its edge pixels): 0.2 found discs of radius 3.5..20 px
+    #: under noise and rejected lines, triangles and most squares.
+    hough_vote_share: float = 0.2
     #: Share of the found circle the mask must fill (a ring or a crescent is no marker).
     min_fill: float = 0.6
     #: Opening kernel (px, odd; 1 disables): removes speckles from noise.
@@ -104,13 +105,13 @@ class MarkerDetector:
             # A disc of radius r covers pi r^2; allow a partly eroded or merged blob.
             if area < 0.5 * np.pi * r_min ** 2 or max(w, h) > 2.6 * r_max:
                 continue
-            m = self._refine(mask, x, y, w, h, colour)
+            m = self._refine(mask, x, y, w, h, area, colour)
             if m is not None:
                 found.append(m)
         found.sort(key=lambda m: -m.radius)
         return found
 
-    def _refine(self, mask, x, y, w, h, colour) -> Marker | None:
+    def _refine(self, mask, x, y, w, h, area, colour) -> Marker | None:
         cfg = self.config
         pad = int(np.ceil(cfg.max_radius_px * 0.25)) + 4
         x0, y0 = max(0, x - pad), max(0, y - pad)
@@ -121,7 +122,8 @@ class MarkerDetector:
         # discs by 2 px or missed them in a third of noisy test images.
         circles = cv2.HoughCircles(
             cv2.GaussianBlur(crop, (3, 3), 0), cv2.HOUGH_GRADIENT, dp=1.0,
-            minDist=float(max(crop.shape)), param1=100, param2=cfg.hough_votes,
+            minDist=float(max(crop.shape)), param1=100,
+            param2=max(4.0, cfg.hough_vote_share * 2 * np.pi * np.sqrt(area / np.pi)),
             minRadius=int(np.floor(cfg.min_radius_px)), maxRadius=int(np.ceil(cfg.max_radius_px)))
         if circles is None:
             return None
