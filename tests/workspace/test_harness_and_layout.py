@@ -1,0 +1,86 @@
+"""The test harness itself (stops whole process groups, private domains) and
+the layout rule that every package's core imports without rclpy."""
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from harness.domain import claim_domain_id
+from harness.processes import ProcessGroup
+
+SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
+# Modules that are the thin ROS layer by design.
+ROS_MODULES = {'trajectory_server'}
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie still answers kill(0); read its state.
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
+def test_stop_all_kills_a_node_and_the_children_it_spawned(tmp_path):
+    group = ProcessGroup(tmp_path)
+    child_file = tmp_path / 'child.pid'
+    # A parent that ignores SIGINT and leaves a grandchild behind.
+    script = (f'import signal, subprocess, time\n'
+              f'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
+              f'c = subprocess.Popen(["sleep", "300"])\n'
+              f'open({str(child_file)!r}, "w").write(str(c.pid))\n'
+              f'time.sleep(300)\n')
+    p = group.run([sys.executable, '-c', script], 'stubborn')
+    deadline = time.monotonic() + 20
+    while not child_file.exists() or not child_file.read_text():
+        assert time.monotonic() < deadline, p.output()
+        time.sleep(0.05)
+    child = int(child_file.read_text())
+    assert pid_alive(p.pid) and pid_alive(child)
+    group.stop_all()
+    assert not pid_alive(p.pid)
+    assert not pid_alive(child)
+
+
+def test_a_dead_node_is_reported_with_its_output(tmp_path):
+    group = ProcessGroup(tmp_path)
+    p = group.run([sys.executable, '-c', 'print("boom from the node"); raise SystemExit(3)'], 'dies')
+    p.proc.wait(20)
+    with pytest.raises(RuntimeError, match='exited with 3(.|\n)*boom from the node'):
+        group.check_alive()
+    group.stop_all()
+
+
+def test_domain_ids_are_not_shared_between_claims():
+    here = int(os.environ['ROS_DOMAIN_ID'])
+    other = claim_domain_id()
+    assert other != here
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+
+
+def core_modules_by_package():
+    for pkg_dir in sorted(SRC.iterdir()):
+        py_pkg = pkg_dir / pkg_dir.name
+        if not py_pkg.is_dir():
+            continue
+        modules = [pkg_dir.name] + [
+            f'{pkg_dir.name}.{f.stem}' for f in sorted(py_pkg.glob('*.py'))
+            if f.stem != '__init__' and not f.stem.endswith('_node') and f.stem not in ROS_MODULES]
+        yield pytest.param(modules, id=pkg_dir.name)
+
+
+@pytest.mark.parametrize('modules', list(core_modules_by_package()))
+def test_core_modules_import_without_rclpy(modules):
+    """Every module but *_node.py (and the shared action server) is ROS-free."""
+    code = ('import importlib, sys\n'
+            'for m in ("rclpy", "rclpy.node", "rclpy.action"): sys.modules[m] = None\n'
+            f'for m in {modules!r}: importlib.import_module(m)\n')
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
