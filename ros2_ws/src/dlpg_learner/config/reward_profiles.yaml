@@ -1,0 +1,32 @@
+# Snapbot's reward profiles: Table I of the paper (section IV-B).
+#   reward = r_fwd + r_rot + r_mov + r_track
+#   r_fwd   = alpha[context] * (d_fwd - d_offset)           d_fwd in mm, along the start heading
+#   r_rot   = beta[context] * dtheta   (|dtheta| for go_straight)   dtheta in degrees, CCW positive
+#   r_mov   = mov_gain * d_total                             d_total in mm, path length
+#   r_track = track_gain * max(0, dq - track_threshold)      dq in ticks of the paper's servo
+# The paper's units are used here only; every ROS interface is in SI units.
+contexts: [turn_left, go_straight, turn_right]
+
+# The paper's servo: positions 0..1024 over 300 degrees, whatever servo is
+# fitted; tracking errors arrive in rad and are converted with this.
+servo_ticks: 1024
+servo_range_deg: 300.0
+mov_gain: 0.01
+track_gain: -10.0
+track_threshold: 100.0
+
+profiles:
+  scratch:
+    alpha: {turn_left: 0.05, go_straight: 1.0, turn_right: 0.05}
+    d_offset: 0.0
+    beta: {turn_left: 10.0, go_straight: -1.0, turn_right: -10.0}
+  curriculum_1:
+    alpha: {turn_left: 1.0, go_straight: 10.0, turn_right: 1.0}
+    d_offset: 0.0
+    beta: {turn_left: 2.0, go_straight: -1.0, turn_right: -2.0}
+  curriculum_2:
+    alpha: {turn_left: 0.1, go_straight: 2.0, turn_right: 0.1}
+    d_offset: 0.0
+    # Table I prints beta_R = +10 here, which would pay the turn-right context
+    # for turning left (CCW); every other row has beta_R = -beta_L. Shipped: -10.
+    beta: {turn_left: 10.0, go_straight: -1.0, turn_right: -10.0}
