@@ -51,7 +51,7 @@ def draw_disc(img, uv, r_px, rgb):
                rgb, -1, cv2.LINE_AA, 4)
 
 
-def render_robot(cam, x, y, yaw, dist=0.10, height=0.07, radius=0.02, show=('yellow', 'blue'),
+def render_robot(cam, x, y, yaw, dist=0.07, height=0.1364, radius=0.025, show=('yellow', 'blue'),
                  floor=FLOOR_RGB):
     """RGB image of the two markers of a robot at (x, y, yaw); returns it and
     the floor xy of the yellow (front) and blue (back) centres."""
@@ -69,6 +69,12 @@ def render_robot(cam, x, y, yaw, dist=0.10, height=0.07, radius=0.02, show=('yel
 @pytest.fixture
 def cam():
     return PinholeCamera()
+
+
+@pytest.fixture
+def cam_calibration(cam):
+    from snapbot_localizer.calibration import Calibration
+    return Calibration.from_camera(cam.K, cam.C, cam.R_wc, cam.size)
 
 
 @pytest.fixture

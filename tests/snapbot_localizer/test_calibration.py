@@ -91,12 +91,12 @@ def test_calibrate_command_from_detected_markers(cam, synth, tmp_path):
         img, front, back = synth.render_robot(cam, x, y, yaw)
         cv2.imwrite(str(tmp_path / f'v{k}.png'), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
         views.append({'image': f'v{k}.png', 'yellow': front.tolist(), 'blue': back.tolist()})
-    (tmp_path / 'views.yaml').write_text(yaml.safe_dump({'marker_height': 0.07, 'views': views}))
+    (tmp_path / 'views.yaml').write_text(yaml.safe_dump({'marker_height': 0.1364, 'views': views}))
     out = subprocess.run([sys.executable, '-m', 'snapbot_localizer.calibration', '--markers',
                           str(tmp_path / 'views.yaml'), '--out', str(tmp_path / 'cal.yaml')],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     cal = Calibration.load(tmp_path / 'cal.yaml')
-    assert cal.plane_height == 0.07
-    uv = cam.project([[0.1, 0.1, 0.07]])
+    assert cal.plane_height == 0.1364
+    uv = cam.project([[0.1, 0.1, 0.1364]])
     assert np.linalg.norm(cal.pixel_to_floor(uv)[0] - [0.1, 0.1]) < 0.003

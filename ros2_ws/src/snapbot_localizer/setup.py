@@ -21,7 +21,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            # 'localizer_node = snapbot_localizer.localizer_node:main',
+            'localizer_node = snapbot_localizer.localizer_node:main',
+            'calibrate = snapbot_localizer.calibration:main',
         ],
     },
 )

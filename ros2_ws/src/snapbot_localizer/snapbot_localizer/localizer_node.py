@@ -1,0 +1,145 @@
+"""localizer_node: camera images in, /snapbot/pose out (geometry_msgs/PoseStamped).
+
+Only wiring: parameters -> snapbot_localizer.localizer.Localizer, images from
+/camera/image_raw (or a camera device the node opens itself when
+``camera_device`` is set), the pose stamped with the image's time in frame
+``frame_id``; a frame without a trustworthy pose publishes nothing but a
+diagnostic on /diagnostics.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+from snapbot_localizer.calibration import Calibration
+from snapbot_localizer.detector import draw_markers
+from snapbot_localizer.localizer import Localizer, LocalizerSettings
+
+_ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}
+
+
+def image_to_array(msg: Image) -> tuple[np.ndarray, str]:
+    order, ch = _ORDER[msg.encoding]
+    rows = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)
+    return rows[:, :msg.width * ch].reshape(msg.height, msg.width, ch)[:, :, :3], order
+
+
+def default_calibration() -> str:
+    from ament_index_python.packages import get_package_share_directory
+    return str(Path(get_package_share_directory('snapbot_localizer')) / 'config' / 'calibration_sim.yaml')
+
+
+class LocalizerNode(Node):
+    def __init__(self):
+        super().__init__('localizer')
+        defaults = LocalizerSettings().as_dict()
+        for name, value in defaults.items():
+            self.declare_parameter(name, [float(v) for v in value] if name == 'center_offset' else value)
+        self.declare_parameter('calibration_file', '')
+        self.declare_parameter('frame_id', 'floor')
+        self.declare_parameter('camera_device', '')
+        self.declare_parameter('camera_rate', 30.0)
+        self.declare_parameter('publish_debug_image', False)
+        p = {n: self.get_parameter(n).value for n in defaults}
+        cal_file = self.get_parameter('calibration_file').value or default_calibration()
+        self.localizer = Localizer(Calibration.load(cal_file), LocalizerSettings.from_dict(p))
+        self.frame_id = self.get_parameter('frame_id').value
+        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot/pose', 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.debug_pub = (self.create_publisher(Image, '/snapbot_localizer/debug_image', 1)
+                          if self.get_parameter('publish_debug_image').value else None)
+        self.counts = {'frames': 0, 'poses': 0}
+        self.last_reason = ''
+        self.create_timer(1.0, self.publish_diagnostics)
+        device = self.get_parameter('camera_device').value
+        if device:
+            self.cap = cv2.VideoCapture(int(device) if device.isdigit() else device)
+            if not self.cap.isOpened():
+                raise RuntimeError(f'cannot open camera device {device!r}')
+            self.create_timer(1.0 / self.get_parameter('camera_rate').value, self.on_device)
+        else:
+            self.cap = None
+            self.create_subscription(Image, '/camera/image_raw', self.on_image, qos_profile_sensor_data)
+        self.get_logger().info(f'calibration {cal_file}; images from {device or "/camera/image_raw"}')
+
+    def on_image(self, msg: Image) -> None:
+        try:
+            img, order = image_to_array(msg)
+        except (KeyError, ValueError) as e:
+            self.report(f'unusable image ({msg.encoding}, {msg.width}x{msg.height}): {e}')
+            return
+        self.handle(img, order, msg.header.stamp, msg.header)
+
+    def on_device(self) -> None:
+        ok, frame = self.cap.read()
+        if not ok:
+            self.report(f'camera device {self.get_parameter("camera_device").value!r} gave no frame')
+            return
+        self.handle(frame, 'bgr', self.get_clock().now().to_msg(), None)
+
+    def handle(self, img, order, stamp, header) -> None:
+        est = self.localizer.process(img, stamp.sec + 1e-9 * stamp.nanosec, order)
+        self.counts['frames'] += 1
+        if est.ok:
+            self.counts['poses'] += 1
+            msg = PoseStamped()
+            msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
+            msg.pose.position.x, msg.pose.position.y = est.x, est.y
+            msg.pose.orientation.z, msg.pose.orientation.w = math.sin(est.yaw / 2), math.cos(est.yaw / 2)
+            self.pose_pub.publish(msg)
+        if est.reason != self.last_reason:
+            self.report(est.reason, ok=est.ok)
+        if self.debug_pub is not None:
+            text = f'x {est.x:.3f} y {est.y:.3f} yaw {math.degrees(est.yaw):.1f}' if est.ok else est.reason
+            dbg = draw_markers(np.ascontiguousarray(img), est.markers, text)
+            out = Image(height=dbg.shape[0], width=dbg.shape[1], encoding=f'{order}8',
+                        step=dbg.shape[1] * 3, data=dbg.tobytes())
+            out.header.stamp, out.header.frame_id = stamp, header.frame_id if header else 'camera'
+            self.debug_pub.publish(out)
+
+    def report(self, reason: str, ok: bool = False) -> None:
+        if not ok:
+            self.get_logger().warn(f'no pose: {reason}', throttle_duration_sec=2.0)
+        self.last_reason = reason
+        self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        ok = self.last_reason.startswith(('ok', 'reacquired'))
+        st = DiagnosticStatus(level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
+                              name='snapbot_localizer: marker pose', hardware_id='ceiling camera',
+                              message=self.last_reason or 'no image yet')
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
+        msg = DiagnosticArray(status=[st])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = LocalizerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            if node.cap is not None:
+                node.cap.release()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
