@@ -1,0 +1,323 @@
+"""A Protocol 2.0 servo bus on a pseudo-terminal, for tests and benchmarks.
+
+The driver opens the pty's slave path with the unmodified dynamixel_sdk as if
+it were a U2D2; this side answers PING, READ, WRITE, SYNC_READ and
+SYNC_WRITE from the servo model's control table. Servos move toward their
+goal at a limited speed while torque is on, so tracking error is real.
+Faults are switchable at run time: a silent servo, a hardware error (alert
+bit, Hardware Error Status, torque off, as X-series firmware does) and
+garbled replies (bad CRC). Every goal write and every position read answered
+is logged with a CLOCK_MONOTONIC timestamp, comparable across processes.
+
+Standalone:  python -m snapbot_driver.emulator --model xl320 --ids 1-8
+(prints the port; commands on stdin: silent ID, error ID BITS, garble ID, clear).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import select
+import sys
+import threading
+import time
+import tty
+from dataclasses import dataclass, field
+
+from snapbot_driver import protocol as p
+from snapbot_driver.servo_models import ServoModel, get_model
+
+_READ_ONLY = ('model_number', 'present_position', 'present_speed', 'present_velocity',
+              'moving', 'moving_status', 'hardware_error_status')
+
+
+@dataclass
+class EmulatedServo:
+    dxl_id: int
+    model: ServoModel
+    present: float           # ticks
+    speed: float             # ticks/s while torque is on
+    goal: int = 0
+    torque: bool = False
+    hw_error: int = 0
+    silent: bool = False
+    garbled: bool = False
+    table: bytearray = field(default_factory=lambda: bytearray(1024))
+    t_last: float = field(default_factory=time.monotonic)
+
+    def __post_init__(self):
+        self.goal = int(round(self.present))
+        self._put('model_number', self.model.model_number)
+        self._put('id', self.dxl_id)
+        self._sync_table()
+
+    def _put(self, name: str, value: int) -> None:
+        if self.model.has(name):
+            r = self.model.reg(name)
+            self.table[r.address:r.address + r.size] = int(value).to_bytes(r.size, 'little', signed=value < 0)
+
+    def step(self, now: float) -> None:
+        dt, self.t_last = max(0.0, now - self.t_last), now
+        if self.torque and not self.hw_error:
+            err = self.goal - self.present
+            move = min(abs(err), self.speed * dt)
+            self.present += move if err > 0 else -move
+        self._sync_table()
+
+    def _sync_table(self) -> None:
+        self._put('present_position', int(round(self.present)))
+        self._put('goal_position', self.goal)
+        self._put('torque_enable', int(self.torque))
+        self._put('hardware_error_status', self.hw_error)
+        moving = int(self.torque and abs(self.goal - self.present) > 0.5 and not self.hw_error)
+        self._put('moving', moving)
+
+    @property
+    def error_byte(self) -> int:
+        return p.ALERT if self.hw_error else 0
+
+    def read(self, addr: int, n: int) -> tuple[int, bytes]:
+        if addr + n > len(self.table):
+            return p.ERR_ACCESS | self.error_byte, b''
+        return self.error_byte, bytes(self.table[addr:addr + n])
+
+    def write(self, addr: int, data: bytes) -> int:
+        """Apply a write; return the status error byte."""
+        hits = {name: r for name, r in self.model.registers.items()
+                if r.address < addr + len(data) and addr < r.address + r.size}
+        if any(name in _READ_ONLY for name in hits):
+            return p.ERR_ACCESS | self.error_byte
+        g = self.model.reg('goal_position')
+        if addr == g.address and len(data) >= g.size:
+            value = int.from_bytes(data[:g.size], 'little', signed=True)
+            if not 0 <= value <= self.model.max_tick:
+                return p.ERR_DATA_RANGE | self.error_byte
+        self.table[addr:addr + len(data)] = data
+        for name, r in hits.items():
+            value = int.from_bytes(self.table[r.address:r.address + r.size], 'little')
+            if name == 'goal_position':
+                self.goal = value
+            elif name == 'torque_enable':
+                self.torque = bool(value) and not self.hw_error
+        self._sync_table()
+        return self.error_byte
+
+
+class BusEmulator:
+    """Servos on a pty; start() spawns the thread that answers the driver."""
+
+    def __init__(self, model: str | ServoModel = 'xl320', ids=range(1, 9), speed_rad_s: float = 6.0,
+                 initial_ticks: dict[int, float] | None = None, sync_read: bool | None = None):
+        self.model = get_model(model) if isinstance(model, str) else model
+        self.sync_read = self.model.sync_read if sync_read is None else sync_read
+        speed = speed_rad_s / self.model.rad_per_tick
+        self.servos = {i: EmulatedServo(i, self.model, float((initial_ticks or {}).get(i, self.model.center)),
+                                        speed) for i in ids}
+        self.lock = threading.Lock()
+        self.goal_log: list[tuple[float, dict[int, int]]] = []
+        self.read_log: list[tuple[float, dict[int, int]]] = []
+        self.instructions: list[tuple[float, int]] = []   # (time, instruction) of every packet
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.port = os.ttyname(self._slave)
+        self._parser = p.Parser()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # -- run -------------------------------------------------------------------
+    def start(self) -> 'BusEmulator':
+        self._thread = threading.Thread(target=self._run, name='bus-emulator', daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread:
+            self._thread.join(2.0)
+        for fd in (self._master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self._master], [], [], 0.05)
+            if not ready:
+                continue
+            try:
+                data = os.read(self._master, 4096)
+            except OSError:
+                return
+            for pkt in self._parser.feed(data):
+                reply = self._handle(pkt)
+                if reply:
+                    os.write(self._master, reply)
+
+    # -- faults ------------------------------------------------------------------
+    def set_silent(self, dxl_id: int, silent: bool = True) -> None:
+        with self.lock:
+            self.servos[dxl_id].silent = silent
+
+    def set_garbled(self, dxl_id: int, garbled: bool = True) -> None:
+        with self.lock:
+            self.servos[dxl_id].garbled = garbled
+
+    def set_hardware_error(self, dxl_id: int, bits: int = 0x20) -> None:
+        """Bit 5 overload, 2 overheating, 0 input voltage (e-Manual, Hardware Error Status)."""
+        with self.lock:
+            s = self.servos[dxl_id]
+            s.step(time.monotonic())
+            s.hw_error, s.torque = bits, False if bits else s.torque
+            s._sync_table()
+
+    def clear_faults(self) -> None:
+        with self.lock:
+            for s in self.servos.values():
+                s.silent = s.garbled = False
+                s.hw_error = 0
+
+    # -- inspection ------------------------------------------------------------
+    def state(self, dxl_id: int) -> EmulatedServo:
+        with self.lock:
+            s = self.servos[dxl_id]
+            s.step(time.monotonic())
+            return s
+
+    def goals(self) -> list[tuple[float, dict[int, int]]]:
+        with self.lock:
+            return list(self.goal_log)
+
+    def reads(self) -> list[tuple[float, dict[int, int]]]:
+        with self.lock:
+            return list(self.read_log)
+
+    # -- protocol ----------------------------------------------------------------
+    def _reply(self, s: EmulatedServo, error: int, params: bytes = b'') -> bytes:
+        pkt = p.status(s.dxl_id, error, params)
+        if s.garbled:
+            pkt = pkt[:-1] + bytes([pkt[-1] ^ 0x5A])
+        return pkt
+
+    def _handle(self, pkt: p.Packet) -> bytes:
+        now = time.monotonic()
+        with self.lock:
+            self.instructions.append((now, pkt.instruction))
+            if not pkt.crc_ok:
+                return b''  # the id itself may be corrupt: stay quiet, the master times out
+            for s in self.servos.values():
+                s.step(now)
+            if pkt.instruction == p.SYNC_WRITE:
+                return self._sync_write(pkt, now)
+            if pkt.instruction == p.SYNC_READ:
+                return self._sync_read(pkt, now) if self.sync_read else b''
+            s = self.servos.get(pkt.dxl_id)
+            if s is None or s.silent:
+                return b''
+            if pkt.instruction == p.PING:
+                return self._reply(s, s.error_byte, self.model.model_number.to_bytes(2, 'little') + b'\x2a')
+            if pkt.instruction == p.READ and len(pkt.params) == 4:
+                addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
+                err, data = s.read(addr, n)
+                self._log_read(addr, n, {s.dxl_id: s}, now)
+                return self._reply(s, err, data)
+            if pkt.instruction == p.WRITE and len(pkt.params) >= 3:
+                addr = _u16(pkt.params, 0)
+                err = s.write(addr, pkt.params[2:])
+                self._log_goal(addr, {s.dxl_id: pkt.params[2:]}, now, err)
+                return self._reply(s, err)
+            return self._reply(s, p.ERR_INSTRUCTION | s.error_byte)
+
+    def _sync_write(self, pkt: p.Packet, now: float) -> bytes:
+        addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
+        data = pkt.params[4:]
+        written = {}
+        for k in range(0, len(data) - n + 1, n + 1):
+            dxl_id, chunk = data[k], data[k + 1:k + 1 + n]
+            s = self.servos.get(dxl_id)
+            if s is not None and not s.silent and s.write(addr, chunk) & 0x7F == 0:
+                written[dxl_id] = chunk
+        self._log_goal(addr, written, now, 0)
+        return b''  # broadcast: no status packets
+
+    def _sync_read(self, pkt: p.Packet, now: float) -> bytes:
+        addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
+        out, answered = bytearray(), {}
+        for dxl_id in pkt.params[4:]:
+            s = self.servos.get(dxl_id)
+            if s is None or s.silent:
+                continue
+            err, data = s.read(addr, n)
+            out += self._reply(s, err, data)
+            answered[dxl_id] = s
+        self._log_read(addr, n, answered, now)
+        return bytes(out)
+
+    def _log_goal(self, addr: int, chunks: dict[int, bytes], now: float, err: int) -> None:
+        g = self.model.reg('goal_position')
+        if addr == g.address and chunks and err & 0x7F == 0:
+            self.goal_log.append((now, {i: int.from_bytes(c[:g.size], 'little') for i, c in chunks.items()}))
+
+    def _log_read(self, addr: int, n: int, servos: dict[int, EmulatedServo], now: float) -> None:
+        r = self.model.reg('present_position')
+        if servos and addr <= r.address and r.address + r.size <= addr + n:
+            self.read_log.append((now, {i: int(round(s.present)) for i, s in servos.items()}))
+
+
+def _u16(b: bytes, i: int) -> int:
+    return b[i] | (b[i + 1] << 8)
+
+
+def _parse_ids(text: str) -> list[int]:
+    out = []
+    for part in text.split(','):
+        a, _, b = part.partition('-')
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--model', default='xl320')
+    ap.add_argument('--ids', default='1-8', help='e.g. 1-8 or 1,2,5')
+    ap.add_argument('--speed', type=float, default=6.0, help='servo speed, rad/s')
+    ap.add_argument('--link', help='also make this symlink to the pty')
+    args = ap.parse_args(argv)
+    emu = BusEmulator(args.model, _parse_ids(args.ids), args.speed).start()
+    if args.link:
+        if os.path.islink(args.link):
+            os.unlink(args.link)
+        os.symlink(emu.port, args.link)
+    print(emu.port, flush=True)
+    try:
+        for line in sys.stdin:
+            cmd = line.split()
+            if not cmd:
+                continue
+            if cmd[0] == 'silent':
+                emu.set_silent(int(cmd[1]))
+            elif cmd[0] == 'error':
+                emu.set_hardware_error(int(cmd[1]), int(cmd[2], 0) if len(cmd) > 2 else 0x20)
+            elif cmd[0] == 'garble':
+                emu.set_garbled(int(cmd[1]))
+            elif cmd[0] == 'clear':
+                emu.clear_faults()
+            print('ok' if cmd[0] in ('silent', 'error', 'garble', 'clear') else f'unknown: {cmd[0]}',
+                  flush=True)
+        while not sys.stdin.isatty():  # stdin closed (e.g. started in the background): keep serving
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.close()
+        if args.link and os.path.islink(args.link):
+            os.unlink(args.link)
+
+
+if __name__ == '__main__':
+    main()

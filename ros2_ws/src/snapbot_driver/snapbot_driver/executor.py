@@ -1,0 +1,393 @@
+"""The open-loop trajectory executor on a servo bus (a TrajectoryExecutor).
+
+One worker thread owns the bus and does all I/O: idle position reads at the
+state rate, plans, torque and shutdown. Callers (the action server, the
+node's services) hand it jobs and wait. Safety rules, whatever a caller says:
+
+- nothing is written before the first complete good read (state unknown);
+- torque on first sets every goal to the present position;
+- a plan is checked against the calibrated range and tick range as a whole
+  before its first write; a start far from the present pose is approached at
+  a bounded speed, not jumped to;
+- on cancel or a fault mid-plan every servo is told to hold where it was
+  last read (the silent one included, in case it still listens);
+- consecutive failed reads beyond a bound, or a hardware error, put the
+  driver in FAULT: goals are refused and torque is turned off if configured;
+  a torque-on request that succeeds clears it;
+- on shutdown torque goes off when configured, else the servos hold.
+"""
+from __future__ import annotations
+
+import enum
+import logging
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass
+
+import numpy as np
+
+from snapbot_description.joints import JointTable
+from snapbot_description.trajectory import ExecutionResult, Plan, Progress, make_plan
+from snapbot_driver.bus import BusError, ReadResult
+from snapbot_driver.servo_models import Calibration
+
+log = logging.getLogger('snapbot_driver')
+
+
+class State(enum.Enum):
+    UNKNOWN = 'unknown'  # no complete good read yet
+    READY = 'ready'
+    FAULT = 'fault'
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    state_rate: float = 25.0            # Hz, idle position reads (and /joint_states)
+    torque_on_start: bool = True        # after the first good read, goals = present
+    torque_off_on_shutdown: bool = True
+    torque_off_on_fault: bool = True
+    max_read_failures: int = 10         # consecutive failed reads -> FAULT
+    approach_speed: float = 0.5         # rad/s, to reach a plan's first point
+    approach_tolerance: float = 0.02    # rad, closer than this: no approach
+    home_speed: float = 0.3             # rad/s, go_home()
+    command_period: float = 0.05        # s, spacing of generated (approach, home) commands
+
+
+class ServoExecutor:
+    """Implements snapbot_description's TrajectoryExecutor on a ServoBus."""
+
+    def __init__(self, bus, calibration: Calibration, table: JointTable,
+                 config: ExecutorConfig = ExecutorConfig()):
+        if tuple(calibration.joint_names) != tuple(table.names):
+            raise ValueError('calibration and joint table disagree on the joints')
+        self.bus, self.cal, self.table, self.cfg = bus, calibration, table, config
+        n = len(table)
+        self._lock = threading.Lock()        # guards the cached state below
+        self._q = np.full(n, np.nan)
+        self._dq = np.zeros(n)
+        self._t_read = None
+        self._ticks: dict[int, int] = {}     # last good reading per id (raw)
+        self._state = State.UNKNOWN
+        self._message = 'starting'
+        self._torque = False
+        self._failures = 0
+        self._jobs: queue.Queue = queue.Queue()
+        self._busy = threading.Lock()        # one motion at a time
+        self._cancel = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.command_log: deque[float] = deque(maxlen=100_000)  # time of each goal write
+
+    # -- public API (any thread) ------------------------------------------------------
+    def start(self) -> 'ServoExecutor':
+        self._thread = threading.Thread(target=self._worker, name='servo-bus', daemon=True)
+        self._thread.start()
+        return self
+
+    def shutdown(self, timeout: float = 5.0) -> None:
+        if self._thread and self._thread.is_alive():
+            self._cancel.set()
+            self._submit(self._do_shutdown, wait=False)
+            self._thread.join(timeout)
+
+    def status(self) -> tuple[State, str, bool]:
+        with self._lock:
+            return self._state, self._message, self._torque
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        with self._lock:
+            return self._q.copy(), self._dq.copy()
+
+    def execute(self, plan: Plan, feedback: Callable[[Progress], None],
+                should_cancel: Callable[[], bool]) -> ExecutionResult:
+        if not self._busy.acquire(blocking=False):
+            return self._fail('refused: another motion is running')
+        try:
+            why = self._refusal(plan)
+            if why:
+                return self._fail(f'refused: {why}')
+            progress: queue.Queue = queue.Queue()
+            self._cancel.clear()
+            fut = self._submit(lambda: self._run_plan(plan, progress.put), wait=False)
+            while True:
+                try:
+                    result = fut.result(timeout=0.02)
+                    break
+                except TimeoutError:
+                    if not self._thread.is_alive():
+                        return self._fail('the servo bus thread has stopped')
+                if should_cancel():
+                    self._cancel.set()
+                while not progress.empty():
+                    feedback(progress.get())
+            while not progress.empty():
+                feedback(progress.get())
+            return result
+        finally:
+            self._busy.release()
+
+    def set_torque(self, on: bool) -> tuple[bool, str]:
+        if on and not self._busy.acquire(blocking=False):
+            return False, 'a motion is running'
+        try:
+            return self._submit(lambda: self._do_torque(on))
+        finally:
+            if on:
+                self._busy.release()
+
+    def go_home(self) -> tuple[bool, str]:
+        """Move slowly (home_speed) from where the joints are to the home pose."""
+        q, _ = self.joint_state()
+        if not np.all(np.isfinite(q)):
+            return False, 'joint state unknown'
+        q0 = np.clip(q, self.cal.lower, self.cal.upper)
+        dist = float(np.max(np.abs(self.table.home - q0)))
+        dur = max(dist / self.cfg.home_speed, 2 * self.cfg.command_period)
+        n = int(np.ceil(dur / self.cfg.command_period))
+        t = np.arange(1, n + 1) * (dur / n)
+        s = 0.5 - 0.5 * np.cos(np.pi * t / dur)  # smooth start and stop
+        pos = q0 + s[:, None] * (self.table.home - q0)
+        plan = make_plan(self.table.names, t, pos, 1, self.table)
+        r = self.execute(plan, lambda _p: None, lambda: False)
+        return r.success, r.message or f'home in {r.duration:.2f} s'
+
+    # -- checks ----------------------------------------------------------------------
+    def _refusal(self, plan: Plan) -> str:
+        state, message, torque = self.status()
+        if state is State.UNKNOWN:
+            return f'servo state unknown ({message})'
+        if state is State.FAULT:
+            return f'driver in fault: {message}'
+        if not torque:
+            return 'torque is off (call set_torque first)'
+        if tuple(plan.joint_names) != tuple(self.table.names):
+            return 'plan joints differ from the joint table'
+        return self.cal.check_positions(plan.positions)
+
+    def _fail(self, message: str, canceled: bool = False, errors=None, duration=0.0, points=0):
+        e = np.zeros(len(self.table)) if errors is None else errors
+        return ExecutionResult(False, message, float(e.max(initial=0.0)), e, duration, points, canceled)
+
+    # -- worker ----------------------------------------------------------------------
+    def _submit(self, fn, wait: bool = True):
+        fut: Future = Future()
+        self._jobs.put((fn, fut))
+        return fut.result() if wait else fut
+
+    def _worker(self) -> None:
+        try:
+            self.bus.open()
+        except BusError as e:
+            self._set_state(State.UNKNOWN, f'bus not ready: {e}')
+            log.error('%s', e)
+            # Keep serving jobs (they refuse) and retry the open once a second.
+        period = 1.0 / self.cfg.state_rate
+        next_read = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                fn, fut = self._jobs.get(timeout=max(0.0, next_read - time.monotonic()))
+            except queue.Empty:
+                fn = None
+            if fn is not None:
+                try:
+                    fut.set_result(fn())
+                except Exception as e:  # a job's failure must not kill the bus thread
+                    log.exception('bus job failed')
+                    fut.set_exception(e)
+                continue
+            next_read = max(next_read + period, time.monotonic())
+            if not self.bus.is_open:
+                self._try_open()
+                next_read = time.monotonic() + 1.0
+                continue
+            try:
+                self._idle_read()
+            except Exception:  # keep the bus thread alive; a real fault shows up as failed reads
+                log.exception('idle read failed')
+
+    def _try_open(self) -> None:
+        try:
+            self.bus.open()
+            self._set_state(State.UNKNOWN, 'bus open, waiting for a good read')
+        except BusError as e:
+            self._set_state(State.UNKNOWN, f'bus not ready: {e}')
+            self.bus.close()
+
+    def _idle_read(self) -> None:
+        res = self._read()
+        state, _, _ = self.status()
+        if state is State.UNKNOWN and res.ok:
+            self._set_state(State.READY, 'ready')
+            if self.cfg.torque_on_start:
+                ok, msg = self._do_torque(True)
+                if not ok:
+                    log.error('torque on at start-up failed: %s', msg)
+
+    def _read(self) -> ReadResult:
+        """Read all positions, update the cache, count failures, trip FAULT."""
+        res = self.bus.read_positions()
+        now = time.monotonic()
+        with self._lock:
+            if res.ticks:
+                self._ticks.update(res.ticks)
+                fresh = self.cal.to_rad(np.array([res.ticks.get(i, np.nan) for i in self.cal.ids]))
+                q = np.where(np.isnan(fresh), self._q, fresh)
+                if self._t_read is not None and now > self._t_read and np.all(np.isfinite(self._q)):
+                    self._dq = np.nan_to_num((q - self._q) / (now - self._t_read))
+                self._q, self._t_read = q, now
+            self._failures = 0 if res.ok else self._failures + 1
+            failures = self._failures
+        if not res.ok:
+            hw = {i: r for i, r in res.faults.items() if 'hardware error' in r}
+            if hw or failures >= self.cfg.max_read_failures:
+                self._enter_fault(_describe(hw or res.faults))
+        return res
+
+    def _enter_fault(self, why: str) -> None:
+        state, _, _ = self.status()
+        if state is State.FAULT:
+            return
+        log.error('fault: %s', why)
+        self._set_state(State.FAULT, why)
+        if self.cfg.torque_off_on_fault:
+            faults = self.bus.set_torque(False)
+            with self._lock:
+                self._torque = False
+            if faults:
+                log.error('torque off failed: %s', _describe(faults))
+
+    def _set_state(self, state: State, message: str) -> None:
+        with self._lock:
+            self._state, self._message = state, message
+
+    def _hold(self) -> None:
+        """Every servo: goal = where it was last read (stop, do not go limp)."""
+        with self._lock:
+            ticks = dict(self._ticks)
+        if set(ticks) != set(self.cal.ids):
+            return  # never read a servo: no safe goal for it, write nothing
+        try:
+            self.bus.write_goals(ticks)
+            self.command_log.append(time.monotonic())
+        except BusError as e:
+            log.error('hold failed: %s', e)
+
+    def _do_torque(self, on: bool) -> tuple[bool, str]:
+        if not self.bus.is_open:
+            return False, 'bus not open'
+        if on:
+            res = self._read()
+            if not res.ok:
+                return False, f'cannot read every servo: {_describe(res.faults)}'
+            self.bus.write_goals(res.ticks)  # torque on must not move anything
+        faults = self.bus.set_torque(on)
+        with self._lock:
+            self._torque = on and not faults
+        if faults:
+            if on:
+                self.bus.set_torque(False)
+            return False, f'torque {"on" if on else "off"} failed: {_describe(faults)}'
+        if on:
+            self._set_state(State.READY, 'ready')
+        return True, f'torque {"on" if on else "off"}'
+
+    def _do_shutdown(self) -> None:
+        try:
+            if self.bus.is_open:
+                if self.cfg.torque_off_on_shutdown:
+                    faults = self.bus.set_torque(False)
+                    if faults:
+                        log.error('torque off at shutdown failed: %s', _describe(faults))
+                else:
+                    self._hold()
+        finally:
+            self.bus.close()
+            self._stop.set()
+
+    # -- the plan ----------------------------------------------------------------------
+    def _run_plan(self, plan: Plan, report: Callable[[Progress], None]) -> ExecutionResult:
+        why = self._refusal(plan)  # state may have changed while the job queued
+        if why:
+            return self._fail(f'refused: {why}')
+        res = self._read()
+        if not res.ok:
+            self._hold()
+            return self._fail(f'cannot start: {_describe(res.faults)}')
+        q_now, _ = self.joint_state()
+        times, positions, first = self._with_approach(plan, q_now)
+        n_plan, n_cmd = len(plan), len(times)
+        err = np.zeros(len(self.table))
+        last_goal, last_is_plan = q_now, False
+        t0 = time.monotonic()
+        state_period = 1.0 / self.cfg.state_rate
+        k = 0
+        for k in range(n_cmd):
+            target = t0 + times[k]
+            while True:  # sleep until the command's time; never spin
+                if self._cancel.is_set():
+                    self._hold()
+                    return self._fail('canceled', True, err, time.monotonic() - t0, max(0, k - first))
+                left = target - time.monotonic()
+                if left <= 0:
+                    break
+                if left > 1.5 * state_period:
+                    time.sleep(state_period)
+                    self._read()  # keep /joint_states fresh through slow plans
+                else:
+                    time.sleep(left)
+            res = self._read()
+            if not res.ok:
+                self._hold()
+                return self._fail(f'servo fault at command {k - first} '
+                                  f'(t = {times[k] - times[first]:.3f} s): {_describe(res.faults)}',
+                                  False, err, time.monotonic() - t0, max(0, k - first))
+            q_meas, _ = self.joint_state()
+            if last_is_plan:
+                err = np.maximum(err, np.abs(last_goal - q_meas))
+            try:
+                self.bus.write_goals(dict(zip(self.cal.ids, self.cal.to_ticks(positions[k]).tolist())))
+            except BusError as e:
+                self._hold()
+                return self._fail(f'write failed at command {k - first}: {e}', False, err,
+                                  time.monotonic() - t0, max(0, k - first))
+            self.command_log.append(time.monotonic())
+            last_goal, last_is_plan = positions[k], k >= first
+            if k >= first:
+                i = k - first
+                report(Progress((i + 1) / n_plan, int(plan.repeat_index[i]),
+                                time.monotonic() - t0, float(err.max())))
+        # The last command's error: one period later, where did the servos get?
+        time.sleep(self.cfg.command_period)
+        res = self._read()
+        if not res.ok:
+            self._hold()
+            return self._fail(f'servo fault after the last command: {_describe(res.faults)}',
+                              False, err, time.monotonic() - t0, n_plan)
+        q_meas, _ = self.joint_state()
+        err = np.maximum(err, np.abs(last_goal - q_meas))
+        return ExecutionResult(True, '', float(err.max()), err, time.monotonic() - t0, n_plan)
+
+    def _with_approach(self, plan: Plan, q_now: np.ndarray):
+        """Prefix a bounded-speed move from the present pose to the first point;
+        the plan's own times then start after it. Returns (times, positions, index
+        of the plan's first command)."""
+        q0 = plan.positions[0]
+        dist = float(np.max(np.abs(q0 - q_now)))
+        if dist <= self.cfg.approach_tolerance:
+            return plan.times, plan.positions, 0
+        dur = dist / self.cfg.approach_speed
+        n = max(1, int(np.ceil(dur / self.cfg.command_period)))
+        ta = np.arange(1, n) * (dur / n)  # the last step lands on the plan's first point
+        qa = q_now + (ta / dur)[:, None] * (q0 - q_now)
+        qa = np.clip(qa, self.cal.lower, self.cal.upper)
+        # The plan's first point is then due at dur + t_0.
+        return (np.concatenate([ta, dur + plan.times]),
+                np.concatenate([qa.reshape(-1, len(q0)), plan.positions]), len(ta))
+
+
+def _describe(faults: dict[int, str]) -> str:
+    return '; '.join(f'servo {i}: {r}' for i, r in sorted(faults.items()))
