@@ -1,0 +1,105 @@
+"""SnapbotSim.execute: a Plan played at its timestamps, its tracking errors,
+the tracks of the last run, feedback and cancel."""
+import inspect
+
+import numpy as np
+import pytest
+
+from snapbot_description import TrajectoryExecutor, load_joint_table, make_plan
+from snapbot_sim import gaits
+from snapbot_sim.simulator import SnapbotSim
+
+TABLE = load_joint_table()
+
+
+@pytest.fixture(scope='module')
+def sim():
+    return SnapbotSim()
+
+
+def plan_of(trajectory, repeats=1):
+    t, q = trajectory
+    return make_plan(TABLE.names, t, q, repeats, TABLE)
+
+
+def test_simulator_offers_the_trajectory_executor_protocol(sim):
+    for name in ('execute', 'joint_state'):
+        want = inspect.signature(getattr(TrajectoryExecutor, name)).parameters
+        have = inspect.signature(getattr(sim, name)).parameters
+        assert list(have) == [p for p in want if p != 'self']
+    q, dq = sim.joint_state()
+    assert q.shape == dq.shape == (len(TABLE),)
+
+
+def test_run_lasts_the_plan_and_tracks_every_command(sim):
+    plan = plan_of(gaits.trot(), repeats=3)
+    sim.reset()
+    progress = []
+    result = sim.execute(plan, progress.append, lambda: False)
+    assert result.success and not result.canceled and result.message == ''
+    assert result.points_executed == len(plan) == 121
+    # Held one command interval after the last command.
+    assert result.duration == pytest.approx(plan.duration + 0.05, abs=1e-6)
+    track = sim.last_run
+    assert track.measured.shape == track.commanded.shape == (121, 8)
+    np.testing.assert_allclose(track.commanded, plan.positions)
+    np.testing.assert_allclose(track.times, np.append(plan.times[1:], plan.duration + 0.05))
+    assert track.pose[-1, 0] == pytest.approx(sim.body_pose()[0])
+    errors = np.abs(track.commanded - track.measured).max(axis=0)
+    np.testing.assert_allclose(result.joint_tracking_errors, errors)
+    assert result.max_tracking_error == pytest.approx(errors.max())
+    # A gait well inside the servo's speed: tracking within a few ticks' worth.
+    assert 0.005 < result.max_tracking_error < 0.3
+    assert [p.repeat_index for p in progress][::40] == [0, 0, 1, 2]
+    assert progress[-1].progress == pytest.approx(1.0)
+    assert np.all(np.diff([p.progress for p in progress]) > 0)
+
+
+def test_a_jump_beyond_the_servo_speed_shows_as_tracking_error(sim):
+    t = np.array([0.0, 0.05, 0.1])
+    q = np.zeros((3, 8))
+    q[1, 1] = 0.55  # 11 rad/s: allowed by the table, but the leg lags
+    plan = make_plan(TABLE.names, t, q, 1, TABLE)
+    sim.reset()
+    result = sim.execute(plan)
+    assert result.joint_tracking_errors[1] > 0.1
+    assert result.joint_tracking_errors[1] == pytest.approx(result.max_tracking_error)
+
+
+def test_cancel_stops_at_once_and_holds_the_pose(sim):
+    plan = plan_of(gaits.trot(), repeats=3)
+    sim.reset()
+    calls = []
+
+    def should_cancel():
+        calls.append(1)
+        return len(calls) > 30
+
+    result = sim.execute(plan, None, should_cancel)
+    assert result.canceled and not result.success
+    assert result.points_executed == 30 and 'cancel' in result.message
+    assert sim.time == pytest.approx(sim.last_run.times[-1])
+    q_stop = sim.joint_state()[0]
+    pose_stop = np.array(sim.body_pose())
+    sim.step(500)
+    np.testing.assert_allclose(sim.joint_state()[0], q_stop, atol=0.05)
+    np.testing.assert_allclose(sim.body_pose()[:2], pose_stop[:2], atol=0.01)
+
+
+def test_real_time_pacing_changes_nothing_but_the_wall_clock():
+    t, q = gaits.trot(duration=0.5, period=0.5)
+    tracks = []
+    for realtime in (False, True):
+        s = SnapbotSim(realtime=realtime)
+        s.execute(make_plan(TABLE.names, t, q, 1, TABLE))
+        tracks.append(np.c_[s.last_run.measured, s.last_run.pose])
+    np.testing.assert_array_equal(*tracks)
+
+
+def test_goal_in_another_joint_order_runs_in_table_order(sim):
+    t, q = gaits.trot()
+    names = list(TABLE.names)[::-1]
+    plan = make_plan(names, t, q[:, ::-1], 1, TABLE)  # make_plan reorders to the table
+    assert plan.joint_names == TABLE.names
+    sim.reset()
+    assert sim.execute(plan).success

@@ -1,0 +1,99 @@
+"""Servo-like actuation and ground contact: the robot stands on its torque
+limit, walks forward with a trot, turns both ways, is deterministic, and
+random in-range commands raise no MuJoCo warning."""
+import math
+
+import numpy as np
+import pytest
+
+from snapbot_description import load_joint_table, make_plan
+from snapbot_sim import gaits
+from snapbot_sim.simulator import SnapbotSim
+
+TABLE = load_joint_table()
+HIPS = [TABLE.index(f'{leg}_hip') for leg in gaits.LEGS]
+
+
+@pytest.fixture(scope='module')
+def sim():
+    return SnapbotSim()
+
+
+def run(sim, trajectory, repeats=3):
+    t, q = trajectory
+    sim.reset()
+    result = sim.execute(make_plan(TABLE.names, t, q, repeats, TABLE))
+    assert result.success, result.message
+    x, y, _ = sim.body_pose()
+    return x, y, math.degrees(sim.last_run.pose[-1, 2]), result
+
+
+def test_stands_on_four_legs_and_on_a_diagonal_pair(sim):
+    sim.reset()
+    sim.step(1000)
+    torso = sim.model.body('torso').id
+    assert sim.data.xpos[torso, 2] > 0.10
+    np.testing.assert_allclose(sim.joint_state()[0], TABLE.home, atol=0.03)
+    # Holding the body takes a good share of the stall torque, but not all.
+    share = np.abs(sim.data.actuator_force[HIPS]) / TABLE.effort[HIPS]
+    assert np.all((share > 0.1) & (share < 0.6))
+    q = TABLE.home.copy()
+    q[[TABLE.index('fr_hip'), TABLE.index('rl_hip')]] = -0.6
+    sim.set_command(q)
+    sim.step(1000)
+    assert sim.data.xpos[torso, 2] > 0.09
+    assert abs(sim.joint_state()[0][TABLE.index('fl_hip')]) < 0.1
+
+
+def test_trot_walks_forward_several_centimetres_in_six_seconds(sim):
+    x, y, yaw, _ = run(sim, gaits.trot())
+    assert x > 0.05
+    assert abs(y) < x / 3 and abs(yaw) < 15
+
+
+def test_trot_with_swapped_knee_signs_walks_backward(sim):
+    t, q = gaits.trot()
+    x, _, _, _ = run(sim, (t, -q * np.where(np.isin(np.arange(8), HIPS), -1, 1)))
+    assert x < -0.05
+
+
+@pytest.mark.parametrize('direction, sign', [('left', 1), ('right', -1)])
+def test_turning_pattern_turns_tens_of_degrees_the_right_way(sim, direction, sign):
+    x, y, yaw, _ = run(sim, gaits.turn(direction))
+    assert sign * yaw > 20
+    assert math.hypot(x, y) < 0.05
+
+
+def test_servo_goal_moves_at_most_at_the_joint_velocity(sim):
+    sim.reset()
+    j = TABLE.index('fl_knee')
+    q = TABLE.home.copy()
+    q[j] = TABLE.upper[j]
+    sim.set_command(q)
+    steps = 10  # 0.02 s: the rate-limited goal has gone 0.24 rad of 0.70
+    sim.step(steps)
+    assert sim.joint_state()[0][j] <= TABLE.velocity[j] * steps * sim.model.opt.timestep + 0.01
+    sim.step(200)
+    assert sim.joint_state()[0][j] == pytest.approx(TABLE.upper[j], abs=0.05)
+
+
+def test_same_seed_same_run_different_seed_different_run():
+    def track(seed):
+        s = SnapbotSim(seed=seed, reset_noise=0.05)
+        t, q = gaits.trot()
+        s.execute(make_plan(TABLE.names, t, q, 1, TABLE))
+        return np.c_[s.last_run.measured, s.last_run.pose]
+    a, b, c = track(3), track(3), track(4)
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 1e-3
+
+
+def test_random_in_range_commands_raise_no_mujoco_warning(sim):
+    rng = np.random.default_rng(0)
+    sim.reset()
+    for _ in range(200):  # 10 s, a new goal every 0.05 s
+        sim.set_command(rng.uniform(TABLE.lower, TABLE.upper))
+        sim.step(25)
+        assert np.all(np.abs(sim.data.actuator_force) <= TABLE.effort + 1e-9)
+    assert sim.warnings() == {}
+    assert np.all(np.isfinite(sim.data.qpos))
