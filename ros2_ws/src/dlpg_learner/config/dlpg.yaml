@@ -1,0 +1,48 @@
+# DLPG for Snapbot (paper section IV-B). Keys are the fields of
+# dlpg_learner.trainer.DLPGConfig (each field's docstring says what it does);
+# load with dlpg_learner.trainer.load_config(). Units: seconds; anchors are
+# normalised, joint = home + half_range * u, from the joint table's limits.
+dlpg:
+  # The trajectory: 8 joints, 2 s, 10 anchors a joint, first = last (paper),
+  # played 3 times (the repeat count is the rollout's business).
+  n_joints: 8
+  n_anchors: 10
+  period: 2.0
+  periodic: true
+  # SE length scale = 0.125 * 2 s = 0.25 s, about one anchor gap (2 s / 9).
+  # The paper's "1/(4T)" taken as seconds is longer than the period and
+  # flattens the mean; we use a fraction of the period instead.
+  length_ratio: 0.125
+  # Policy: 2 hidden layers of 256 tanh (paper), z of 32, one-hot of 3 contexts
+  # (turn_left, go_straight, turn_right), Laplace likelihood b = 1.
+  n_contexts: 3
+  latent_dim: 32
+  hidden: [256, 256]
+  activation: tanh
+  laplace_b: 1.0
+  # Algorithm 1: p0 with probability 0.5 exp(-step / 2), one update every 50 rollouts.
+  algorithm: dlpg
+  rollouts_per_update: 50
+  prior_prob: 0.5
+  prior_decay: 2.0
+  prior_std: 0.5
+  # Exploration: the leveraged-GRP band around the decoded anchors: smooth
+  # noise of std 0.2 (normalised) at the anchors, x0.9 per update, floor 0.05.
+  noise_std: 0.2
+  noise_decay: 0.9
+  noise_min: 0.05
+  # Update: Adam 1e-3, 200 minibatch steps of 128 on D_{step-1} U D_step.
+  lr: 0.001
+  n_iters: 200
+  batch_size: 128
+  # KL weight 0.3: 1 collapsed the posterior in an earlier HalfCheetah try;
+  # 0.05 kept the KL up but let z ~ p(z) decode between modes (tests/dlpg_learner).
+  kl_weight: 0.3
+  # Weights: exp of the per-context reward z-score / 0.5 (softmax-like, sharp),
+  # mean 1; see weights.py for why the paper's raw R cannot be used.
+  weight_transform: exp
+  weight_temperature: 0.5
+  top_fraction: 0.333
+  weights_per_context: true
+  reinforce_iters: 20
+  seed: 0

@@ -1,0 +1,367 @@
+"""Algorithm 1 as a reusable trainer with a pluggable rollout.
+
+The same loop drives gymnasium (``scripts/bench_gym.py``) and the ROS graph
+(the learner node): it only needs a way to turn a path and a context into a
+reward. Two ways to drive it:
+
+- pull: ``Trainer(cfg, rollout).run(n_episodes)`` calls
+  ``rollout(path: GRPath, context: int) -> float | RolloutResult``;
+- push (a ROS node, several workers): ``p = trainer.propose()``, run
+  ``p.path`` somewhere, then ``trainer.record(p, reward)``; an update runs
+  by itself after every ``rollouts_per_update`` recorded episodes.
+
+All randomness comes from two generators seeded in ``__init__`` (numpy for
+contexts, p0 and the GRP band; torch for z, minibatches and the network
+initialisation), and both are in the checkpoint, so ``load`` then
+continuing gives the same next update as never stopping. Checkpoint between
+``record`` and the next ``propose``: proposals in flight are not saved.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Union
+
+import numpy as np
+import torch
+import yaml
+
+from dlpg_learner.dlpg import dlpg_update
+from dlpg_learner.grp import GRPath, GRPSpace
+from dlpg_learner.policy import LatentPolicy, MeanPolicy, one_hot
+from dlpg_learner.reinforce import reinforce_update
+from dlpg_learner.weights import TRANSFORMS, reward_weights
+
+
+@dataclass
+class DLPGConfig:
+    """Hyperparameters of DLPG and its REINFORCE baseline (defaults: Snapbot, section IV-B)."""
+
+    # --- the trajectory: a GRP through anchors (section III-A) ---
+    n_joints: int = 8
+    """J, joints per trajectory."""
+    n_anchors: int = 10
+    """M, anchors a joint, counting a periodic set's repeated last anchor (paper: 10 Snapbot, 20 MuJoCo)."""
+    period: float = 2.0
+    """Seconds covered by the anchors: one gait cycle when periodic (Snapbot 2 s; 1/3 s, 1/2 s MuJoCo)."""
+    periodic: bool = True
+    """First anchor equals last and the path repeats smoothly (the gait is played several times)."""
+    length_ratio: float = 0.125
+    """SE length scale as a fraction of the period. The paper's "1/(4T)" read as seconds is
+    longer than the period and flattens the mean; a fraction of the period keeps it expressive."""
+
+    # --- the policy (section III-B) ---
+    n_contexts: int = 3
+    """Size of the one-hot context c (Snapbot: turn left, go straight, turn right; 1 = no context)."""
+    latent_dim: int = 32
+    """Size of z."""
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden layer sizes of encoder and decoder (paper: 256 Snapbot, 128 MuJoCo)."""
+    activation: str = 'tanh'
+    """Hidden activation (paper: tanh Snapbot, softplus MuJoCo)."""
+    laplace_b: float = 1.0
+    """Scale b of the Laplace likelihood, eq. 10 (paper: 1), in normalised anchor units."""
+
+    # --- Algorithm 1: exploration ---
+    algorithm: str = 'dlpg'
+    """'dlpg' (eqs. 8-9) or 'reinforce' (eq. 5, the paper's baseline)."""
+    rollouts_per_update: int = 50
+    """Episodes between updates (paper: 50; 50 HalfCheetah, 100 Ant)."""
+    prior_prob: float = 0.5
+    """p0 is used with probability prior_prob * exp(-step / prior_decay) (paper: 0.5 exp(-step/2))."""
+    prior_decay: float = 2.0
+    """See prior_prob."""
+    prior_std: float = 0.5
+    """Standard deviation of p0's paths away from the pinned start and end, normalised units."""
+    noise_std: float = 0.2
+    """Exploration: std, at the anchors, of the smooth leveraged-GRP band sampled around the
+    decoded anchors (normalised units); sets the anchors' leverage (Fig. 1b)."""
+    noise_decay: float = 0.9
+    """The band's std is multiplied by this after every update ..."""
+    noise_min: float = 0.05
+    """... down to this floor."""
+
+    # --- the update ---
+    lr: float = 1e-3
+    """Adam learning rate (the optimiser and networks carry over between updates)."""
+    n_iters: int = 200
+    """Minibatch steps per update on D_train = D_{step-1} U D_step."""
+    batch_size: int = 128
+    """Minibatch size."""
+    kl_weight: float = 0.3
+    """Weight of the KL term (eq. 9). 1 collapsed the posterior on HalfCheetah (KL ~ 1e-5);
+    0.05 keeps the KL up but lets z ~ p(z) decode to paths between the learned modes."""
+    weight_transform: str = 'exp'
+    """Reward-to-weight transform, one of weights.TRANSFORMS (rewards are not positive in practice)."""
+    weight_temperature: float = 0.5
+    """Temperature of the 'exp' and 'squash' transforms (on z-scores; smaller is sharper)."""
+    top_fraction: float = 0.333
+    """Fraction of D_train kept by the 'rank' transform."""
+    weights_per_context: bool = True
+    """Transform rewards within each context: contexts' rewards differ in scale."""
+    reinforce_iters: int = 20
+    """Gradient steps per update of the REINFORCE baseline (full batch)."""
+
+    seed: int = 0
+    """Seeds every random number of the run (here, and nowhere else)."""
+
+    def __post_init__(self):
+        self.hidden = tuple(int(h) for h in self.hidden)
+        if self.algorithm not in ('dlpg', 'reinforce'):
+            raise ValueError(f"algorithm must be 'dlpg' or 'reinforce', got {self.algorithm!r}")
+        if self.weight_transform not in TRANSFORMS:
+            raise ValueError(f'weight_transform must be one of {TRANSFORMS}')
+        if self.n_joints < 1 or self.n_contexts < 1 or self.rollouts_per_update < 1:
+            raise ValueError('n_joints, n_contexts and rollouts_per_update must be at least 1')
+        if self.period <= 0 or self.length_ratio <= 0:
+            raise ValueError('period and length_ratio must be positive')
+
+    @property
+    def length(self) -> float:
+        """The SE length scale in seconds."""
+        return self.length_ratio * self.period
+
+    def space(self) -> GRPSpace:
+        return GRPSpace(self.n_joints, self.n_anchors, self.period, self.periodic, self.length)
+
+
+def config_dir() -> Path:
+    """dlpg_learner/config: the source tree (symlink installs resolve to it) or the share dir."""
+    src = Path(__file__).resolve().parents[1] / 'config'
+    if src.is_dir():
+        return src
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('dlpg_learner')) / 'config'
+
+
+def load_config(path: str | Path | None = None, section: str = 'dlpg', **overrides) -> DLPGConfig:
+    """DLPGConfig from the ``section`` mapping of a YAML file (default config/dlpg.yaml), then overrides."""
+    path = Path(path) if path is not None else config_dir() / 'dlpg.yaml'
+    with open(path) as f:
+        data = yaml.safe_load(f) or {}
+    values = dict(data.get(section, {}) or {})
+    values.update(overrides)
+    known = {f.name for f in dataclasses.fields(DLPGConfig)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f'{path}: unknown DLPG settings {unknown}')
+    return DLPGConfig(**values)
+
+
+@dataclass
+class RolloutResult:
+    """What a rollout may return instead of a bare reward."""
+
+    reward: float
+    valid: bool = True
+    """False: the episode failed (fault, robot out of view) and is not learned from."""
+    info: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """One episode to run: the context, the normalised anchors tau, the path in joint units."""
+
+    id: int
+    context: int
+    tau: np.ndarray      # (J, n_free) normalised anchors, as recorded in the data set
+    path: GRPath         # joint units, evaluable at any rate
+    source: str          # 'prior' (p0) or 'policy'
+
+
+Rollout = Callable[[GRPath, int], Union[float, RolloutResult]]
+
+
+class Trainer:
+    """Algorithm 1 of the paper.
+
+    ``lower``/``upper`` (J,) are joint limits and ``home`` (J,) the pose the
+    prior p0 starts and ends at (default: mid-range). Anchors are learned in
+    normalised units u, joint = home + half_range * u, and clipped to the limits.
+    """
+
+    def __init__(self, config: DLPGConfig, rollout: Rollout | None = None,
+                 lower=None, upper=None, home=None):
+        self.cfg = cfg = config
+        self.rollout = rollout
+        self.space = cfg.space()
+        J = cfg.n_joints
+        lower = np.full(J, -1.0) if lower is None else np.asarray(lower, float)
+        upper = np.full(J, 1.0) if upper is None else np.asarray(upper, float)
+        if lower.shape != (J,) or upper.shape != (J,) or np.any(lower >= upper):
+            raise ValueError(f'lower and upper must be {J} limits with lower < upper')
+        self.lower, self.upper = lower, upper
+        self.home = 0.5 * (lower + upper) if home is None else np.asarray(home, float)
+        self.scale = 0.5 * (upper - lower)
+        self.u_low = ((lower - self.home) / self.scale)[:, None]
+        self.u_high = ((upper - self.home) / self.scale)[:, None]
+
+        # Seeding, in one place.
+        self.rng = np.random.default_rng(cfg.seed)
+        self.gen = torch.Generator().manual_seed(cfg.seed)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(cfg.seed)
+            if cfg.algorithm == 'dlpg':
+                self.policy = LatentPolicy(self.space.dim, cfg.n_contexts, cfg.latent_dim,
+                                           cfg.hidden, cfg.activation)
+            else:
+                self.policy = MeanPolicy(self.space.dim, cfg.n_contexts, cfg.hidden, cfg.activation)
+        self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
+
+        self.step = 0             # updates done
+        self.n_episodes = 0       # episodes recorded
+        self._next_id = 0
+        self.d_prev: list[dict] = []   # D_{step-1}
+        self.d_step: list[dict] = []   # D_step
+        self.history: list[dict] = []  # one entry per update
+        self.episodes: list[dict] = []  # (episode, context, reward, source) of every recorded episode
+
+    # --- Algorithm 1, lines 4-8 ---
+    @property
+    def prior_probability(self) -> float:
+        return self.cfg.prior_prob * math.exp(-self.step / self.cfg.prior_decay)
+
+    @property
+    def noise_std(self) -> float:
+        c = self.cfg
+        return max(c.noise_min, c.noise_std * c.noise_decay ** self.step)
+
+    def propose(self, context: int | None = None) -> Proposal:
+        """Sample a context (unless given) and a path from p0 or from the policy."""
+        c = int(self.rng.integers(self.cfg.n_contexts)) if context is None else int(context)
+        if self.rng.random() < self.prior_probability:
+            u, source = self.space.sample_prior(self.rng, self.cfg.prior_std)[0], 'prior'
+        else:
+            mu = self.policy.sample_mean(one_hot([c], self.cfg.n_contexts).float(), self.gen)
+            mu = mu.numpy().astype(float).reshape(self.cfg.n_joints, self.space.n_free)
+            u, source = self.space.sample_band(self.rng, mu, self.noise_std), 'policy'
+        u = np.clip(u, self.u_low, self.u_high)
+        self._next_id += 1
+        return Proposal(self._next_id, c, u, self.to_path(u), source)
+
+    def to_path(self, tau: np.ndarray) -> GRPath:
+        """The mean path, in joint units, through normalised anchors tau (J, n_free)."""
+        return self.space.path(tau, self.home, self.scale)
+
+    def deploy_path(self, context: int, z: np.ndarray | None = None) -> GRPath:
+        """The policy's path for a context, no exploration noise (z = 0, the mode of p(z), by default)."""
+        c = one_hot([int(context)], self.cfg.n_contexts).float()
+        with torch.no_grad():
+            if isinstance(self.policy, LatentPolicy):
+                zz = torch.zeros(1, self.cfg.latent_dim) if z is None else torch.as_tensor(
+                    np.asarray(z, np.float32).reshape(1, -1))
+                mu = self.policy.decode(c, zz)
+            else:
+                mu = self.policy(c)
+        u = np.clip(mu.numpy().astype(float).reshape(self.cfg.n_joints, -1), self.u_low, self.u_high)
+        return self.to_path(u)
+
+    # --- lines 9-15 ---
+    def record(self, proposal: Proposal, result: float | RolloutResult) -> dict | None:
+        """Add an episode to D_step; returns the update's statistics when one ran."""
+        if not isinstance(result, RolloutResult):
+            result = RolloutResult(float(result))
+        if not result.valid:
+            return None
+        if not math.isfinite(result.reward):
+            raise ValueError(f'reward of episode {proposal.id} is not finite: {result.reward}')
+        self.n_episodes += 1
+        self.d_step.append({'tau': np.asarray(proposal.tau, float).ravel(), 'context': proposal.context,
+                            'reward': float(result.reward), 'source': proposal.source})
+        self.episodes.append({'episode': self.n_episodes, 'context': proposal.context,
+                              'reward': float(result.reward), 'source': proposal.source})
+        if len(self.d_step) >= self.cfg.rollouts_per_update:
+            return self.update()
+        return None
+
+    def run(self, n_episodes: int, callback: Callable[[dict], None] | None = None) -> list[dict]:
+        """Propose, roll out and record ``n_episodes`` episodes with the pluggable rollout."""
+        if self.rollout is None:
+            raise RuntimeError('Trainer.run needs a rollout function')
+        for _ in range(n_episodes):
+            p = self.propose()
+            stats = self.record(p, self.rollout(p.path, p.context))
+            if stats is not None and callback is not None:
+                callback(stats)
+        return self.history
+
+    def training_weights(self, rewards: np.ndarray, contexts: np.ndarray) -> np.ndarray:
+        c = self.cfg
+        if not c.weights_per_context:
+            return reward_weights(rewards, c.weight_transform, c.weight_temperature, c.top_fraction)
+        w = np.empty_like(rewards)
+        for k in np.unique(contexts):
+            m = contexts == k
+            w[m] = reward_weights(rewards[m], c.weight_transform, c.weight_temperature, c.top_fraction)
+        return w
+
+    def update(self) -> dict:
+        """One update on D_train = D_{step-1} U D_step, then step += 1 and D_step = {}."""
+        c = self.cfg
+        d_train = self.d_prev + self.d_step
+        tau = np.stack([d['tau'] for d in d_train])
+        ctx = np.array([d['context'] for d in d_train])
+        rew = np.array([d['reward'] for d in d_train])
+        if c.algorithm == 'dlpg':
+            w = self.training_weights(rew, ctx)
+            stats = dlpg_update(self.policy, self.optimizer, tau, ctx, w, n_iters=c.n_iters,
+                                batch_size=c.batch_size, kl_weight=c.kl_weight, b=c.laplace_b,
+                                generator=self.gen)
+        else:
+            stats = reinforce_update(self.policy, self.optimizer, tau, ctx, rew, n_iters=c.reinforce_iters,
+                                     b=c.laplace_b, generator=self.gen)
+        batch = np.array([d['reward'] for d in self.d_step])
+        stats.update(step=self.step + 1, episodes=self.n_episodes, reward_mean=float(batch.mean()),
+                     reward_max=float(batch.max()), noise_std=self.noise_std,
+                     prior_fraction=float(np.mean([d['source'] == 'prior' for d in self.d_step])))
+        self.history.append(stats)
+        self.step += 1
+        self.d_prev, self.d_step = self.d_step, []
+        return stats
+
+    # --- checkpoints ---
+    def state_dict(self) -> dict:
+        def pack(ds):
+            return {'tau': torch.as_tensor(np.stack([d['tau'] for d in ds])) if ds else torch.zeros(0),
+                    'context': [d['context'] for d in ds], 'reward': [d['reward'] for d in ds],
+                    'source': [d['source'] for d in ds]}
+        return {'config': dataclasses.asdict(self.cfg),
+                'limits': {'lower': self.lower.tolist(), 'upper': self.upper.tolist(), 'home': self.home.tolist()},
+                'policy': self.policy.state_dict(), 'optimizer': self.optimizer.state_dict(),
+                'd_prev': pack(self.d_prev), 'd_step': pack(self.d_step),
+                'step': self.step, 'n_episodes': self.n_episodes, 'next_id': self._next_id,
+                'numpy_rng': self.rng.bit_generator.state, 'torch_rng': self.gen.get_state(),
+                'history': self.history, 'episodes': self.episodes}
+
+    def save(self, path: str | Path) -> None:
+        """Write a checkpoint atomically (a crash never leaves half a file)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + '.tmp')
+        torch.save(self.state_dict(), tmp)
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: str | Path, rollout: Rollout | None = None) -> 'Trainer':
+        """A trainer that continues exactly where the checkpoint stopped."""
+        # Our own files: numpy's RNG state is plain dicts and ints; weights_only
+        # refuses nothing we store, and refuses arbitrary code in a foreign file.
+        s = torch.load(path, weights_only=True)
+        cfg = DLPGConfig(**s['config'])
+        t = cls(cfg, rollout, **s['limits'])
+        t.policy.load_state_dict(s['policy'])
+        t.optimizer.load_state_dict(s['optimizer'])
+
+        def unpack(p):
+            return [{'tau': p['tau'][i].numpy().astype(float), 'context': int(p['context'][i]),
+                     'reward': float(p['reward'][i]), 'source': p['source'][i]}
+                    for i in range(len(p['context']))]
+        t.d_prev, t.d_step = unpack(s['d_prev']), unpack(s['d_step'])
+        t.step, t.n_episodes, t._next_id = s['step'], s['n_episodes'], s['next_id']
+        t.rng.bit_generator.state = s['numpy_rng']
+        t.gen.set_state(s['torch_rng'])
+        t.history, t.episodes = list(s['history']), list(s['episodes'])
+        return t

@@ -1,0 +1,137 @@
+"""Algorithm 1: the trainer, the synthetic benchmark against REINFORCE, checkpoints, config."""
+import numpy as np
+import pytest
+import torch
+
+from dlpg_learner.grp import GRPSpace
+from dlpg_learner.trainer import DLPGConfig, RolloutResult, Trainer, config_dir, load_config
+
+torch.set_num_threads(1)
+
+
+def synthetic_task():
+    """reward = minus the mean distance of the path to a hidden target path."""
+    space = GRPSpace(2, 9, 1.0, True, 0.15)
+    target = space.path(space.sample_prior(np.random.default_rng(123), 0.6)[0] + 0.3)
+    t = np.linspace(0.0, 1.0, 40, endpoint=False)
+    q_target = target.positions(t)
+
+    def rollout(path, context):
+        return -float(np.abs(path.positions(t) - q_target).mean())
+    return rollout
+
+
+def small_config(**kw):
+    base = dict(n_joints=2, n_anchors=9, period=1.0, length_ratio=0.15, n_contexts=1, hidden=(64, 64),
+                latent_dim=4, activation='softplus', rollouts_per_update=20, n_iters=100, batch_size=64)
+    base.update(kw)
+    return DLPGConfig(**base)
+
+
+def rollouts_to_reach(algorithm, threshold, n_updates=15, seed=0):
+    rollout = synthetic_task()
+    trainer = Trainer(small_config(algorithm=algorithm, seed=seed), rollout)
+    dist = []
+    for _ in range(n_updates):
+        trainer.run(20)
+        dist.append(-rollout(trainer.deploy_path(0), 0))
+    hit = [i for i, d in enumerate(dist) if d < threshold]
+    return (20 * (hit[0] + 1) if hit else np.inf), dist
+
+
+def test_dlpg_finds_the_hidden_target_faster_than_reinforce():
+    start = -synthetic_task()(GRPSpace(2, 9, 1.0, True, 0.15).path(np.zeros((2, 8))), 0)
+    n_dlpg, d_dlpg = rollouts_to_reach('dlpg', 0.12)
+    n_rf, d_rf = rollouts_to_reach('reinforce', 0.12)
+    assert start > 0.25                    # the target is not the initial guess
+    assert n_dlpg <= 300 and d_dlpg[-1] < 0.1
+    assert n_rf > n_dlpg
+
+
+def test_prior_is_used_with_probability_half_exp_minus_step_over_two():
+    trainer = Trainer(small_config(seed=1), synthetic_task())
+    sources = [trainer.propose().source for _ in range(400)]
+    assert 0.4 < np.mean([s == 'prior' for s in sources]) < 0.6
+    trainer.step = 6                      # 0.5 exp(-3) = 0.025
+    sources = [trainer.propose().source for _ in range(400)]
+    assert np.mean([s == 'prior' for s in sources]) < 0.06
+
+
+def test_update_every_n_rollouts_on_previous_and_current_batch():
+    seen = []
+    trainer = Trainer(small_config(rollouts_per_update=5, n_iters=2), synthetic_task())
+    original = trainer.update
+
+    def spy():
+        seen.append((len(trainer.d_prev), len(trainer.d_step)))
+        return original()
+    trainer.update = spy
+    trainer.run(17)
+    assert seen == [(0, 5), (5, 5), (5, 5)] and trainer.step == 3 and len(trainer.d_step) == 2
+
+
+def test_invalid_episodes_are_not_learned_from_and_paths_respect_limits():
+    lower, upper = np.array([-0.3, 0.2]), np.array([0.5, 1.2])
+    trainer = Trainer(small_config(prior_std=3.0, seed=2), lambda p, c: 0.0, lower=lower, upper=upper)
+    for _ in range(30):
+        p = trainer.propose()
+        assert np.all(p.path.anchors >= lower[:, None] - 1e-12) and np.all(p.path.anchors <= upper[:, None] + 1e-12)
+    assert trainer.record(p, RolloutResult(1.0, valid=False)) is None and trainer.n_episodes == 0
+    with pytest.raises(ValueError):
+        trainer.record(p, float('nan'))
+
+
+def test_contexts_and_joints_are_generic():
+    cfg = small_config(n_joints=5, n_anchors=6, n_contexts=4, periodic=False, rollouts_per_update=8, n_iters=3)
+    got = []
+    trainer = Trainer(cfg, lambda path, c: got.append((path.anchors.shape, c)) or float(c))
+    trainer.run(16)
+    assert {s for s, _ in got} == {(5, 6)} and {c for _, c in got} <= {0, 1, 2, 3}
+    assert trainer.step == 2 and trainer.deploy_path(3).positions([0.0, 0.5]).shape == (2, 5)
+
+
+def test_save_then_resume_gives_the_same_next_update(tmp_path):
+    """Interrupted mid-batch and resumed: the same data, policy and optimiser after the next update."""
+    cfg = small_config(seed=7, rollouts_per_update=10, n_iters=20)
+    straight = Trainer(cfg, synthetic_task())
+    straight.run(36)
+
+    first = Trainer(cfg, synthetic_task())
+    first.run(23)
+    first.save(tmp_path / 'ckpt.pt')
+    del first
+    resumed = Trainer.load(tmp_path / 'ckpt.pt', synthetic_task())
+    assert resumed.step == 2 and len(resumed.d_step) == 3
+    resumed.run(13)
+
+    assert resumed.step == straight.step == 3
+    for a, b in zip(straight.policy.state_dict().values(), resumed.policy.state_dict().values()):
+        assert torch.equal(a, b)
+    assert [e['reward'] for e in resumed.episodes] == [e['reward'] for e in straight.episodes]
+    np.testing.assert_array_equal(resumed.propose().tau, straight.propose().tau)
+    sa, sb = straight.optimizer.state_dict()['state'], resumed.optimizer.state_dict()['state']
+    assert all(torch.equal(sa[k]['exp_avg'], sb[k]['exp_avg']) for k in sa)
+
+
+def test_a_different_seed_gives_a_different_run():
+    a, b = Trainer(small_config(seed=1)), Trainer(small_config(seed=2))
+    assert not np.array_equal(a.propose().tau, b.propose().tau)
+    a2 = Trainer(small_config(seed=1))
+    a.__init__(small_config(seed=1))
+    np.testing.assert_array_equal(a.propose().tau, a2.propose().tau)
+
+
+def test_config_loading(tmp_path):
+    cfg = load_config()
+    assert (cfg.n_joints, cfg.n_anchors, cfg.period, cfg.n_contexts) == (8, 10, 2.0, 3)
+    assert cfg.hidden == (256, 256) and cfg.activation == 'tanh'
+    assert load_config(kl_weight=0.7).kl_weight == 0.7
+    for name in ('gym_halfcheetah.yaml', 'gym_ant.yaml'):
+        g = load_config(config_dir() / name)
+        assert g.hidden == (128, 128) and g.activation == 'softplus' and g.n_anchors == 20
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('dlpg:\n  n_anchor: 3\n')
+    with pytest.raises(ValueError, match='n_anchor'):
+        load_config(bad)
+    with pytest.raises(ValueError):
+        DLPGConfig(algorithm='ppo')
