@@ -79,16 +79,16 @@ class LocalizerNode(Node):
         except (KeyError, ValueError) as e:
             self.report(f'unusable image ({msg.encoding}, {msg.width}x{msg.height}): {e}')
             return
-        self.handle(img, order, msg.header.stamp, msg.header)
+        self.process_frame(img, order, msg.header.stamp, msg.header)
 
     def on_device(self) -> None:
         ok, frame = self.cap.read()
         if not ok:
             self.report(f'camera device {self.get_parameter("camera_device").value!r} gave no frame')
             return
-        self.handle(frame, 'bgr', self.get_clock().now().to_msg(), None)
+        self.process_frame(frame, 'bgr', self.get_clock().now().to_msg(), None)
 
-    def handle(self, img, order, stamp, header) -> None:
+    def process_frame(self, img, order, stamp, header) -> None:
         est = self.localizer.process(img, stamp.sec + 1e-9 * stamp.nanosec, order)
         self.counts['frames'] += 1
         if est.ok:
