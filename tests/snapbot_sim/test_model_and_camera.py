@@ -87,7 +87,7 @@ def test_image_shows_both_discs_where_the_camera_model_projects_them(sim, pose):
 
 
 def test_camera_parameters_change_the_image():
-    s = SnapbotSim(camera_height=2.0, camera_fovy=40.0, image_width=320, image_height=240)
+    s = SnapbotSim(camera_height=2.0, camera_fovy=40.0, image_width=320, image_height=240, render_samples=4)
     try:
         img = s.render_camera()
         cam = s.camera_model()

@@ -10,6 +10,7 @@ camera_x: 0.0           # m, world position above the floor
 camera_y: 0.0
 image_width: 640
 image_height: 480
+render_samples: 0       # MSAA samples; 4 smooths edges, ~2x render time on a CPU
 
 # Physics and servos
 timestep: 0.002         # s

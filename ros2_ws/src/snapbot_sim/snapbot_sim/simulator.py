@@ -70,6 +70,9 @@ class SimConfig:
     """World position of the camera above the floor, m."""
     image_width: int = 640
     image_height: int = 480
+    render_samples: int = 0
+    """Multisample anti-aliasing samples; 4 smooths edges at about twice the
+    render time (llvmpipe: ~6 ms vs ~14 ms for 640x480)."""
     timestep: float = 0.002
     """Physics step, s."""
     quantize: bool = True
@@ -145,6 +148,11 @@ class _Observer:
     next_time: float = 0.0
 
 
+def yaw_quaternion(yaw: float) -> tuple[float, float]:
+    """(z, w) of the unit quaternion of a rotation by yaw about +z (x = y = 0)."""
+    return math.sin(yaw / 2), math.cos(yaw / 2)
+
+
 def load_sim_yaml(path: str | Path | None = None) -> dict:
     """config/sim.yaml (or another file) as a dict: SimConfig fields and node parameters."""
     import yaml
@@ -181,6 +189,7 @@ def build_model(config: SimConfig) -> mujoco.MjModel:
     cam.fovy = config.camera_fovy
     spec.visual.global_.offwidth = max(int(config.image_width), 1)
     spec.visual.global_.offheight = max(int(config.image_height), 1)
+    spec.visual.quality.offsamples = int(config.render_samples)
     spec.option.timestep = config.timestep
     return spec.compile()
 
@@ -221,6 +230,7 @@ class SnapbotSim:
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
         self._render_thread: int | None = None
+        self._running = False
         self.reset()
 
     # -- set-up ---------------------------------------------------------
@@ -398,6 +408,18 @@ class SnapbotSim:
         """
         if plan.joint_names != self.table.names:
             raise ValueError('plan joint order differs from the joint table')
+        self._running = True
+        try:
+            return self._execute(plan, feedback, should_cancel)
+        finally:
+            self._running = False
+
+    @property
+    def running(self) -> bool:
+        """True while execute() plays a plan (e.g. to pause wall-clock camera frames)."""
+        return self._running
+
+    def _execute(self, plan, feedback, should_cancel) -> ExecutionResult:
         dt = self.model.opt.timestep
         n = len(plan)
         hold = float(plan.times[-1] - plan.times[-2]) if n > 1 else 0.05

@@ -1,0 +1,132 @@
+"""sim_node: SnapbotSim on ROS, standing in for the driver and the ceiling camera.
+
+Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
+plus /snapbot_sim/ground_truth_pose, /camera/image_raw (+ camera_info) and
+/snapbot_sim/reset. Parameters: config/sim.yaml. While a trajectory runs,
+camera frames are taken every 1/camera_rate s of sim time (so a fast episode
+still yields its frames); otherwise on the wall clock. Frames are rendered
+in one thread of their own: the GL context is bound to the thread that made it.
+"""
+import queue
+import sys
+import threading
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from snapbot_description.trajectory_server import TrajectoryActionServer
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
+
+from snapbot_sim.simulator import SnapbotSim, config_from_dict, load_sim_yaml, yaw_quaternion
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__('sim')
+        loose = ParameterDescriptor(dynamic_typing=True)  # 2 or 2.0 for a float
+        p = {k: self.declare_parameter(k, v, loose).value for k, v in load_sim_yaml().items()}
+        self.frame_id = str(p['frame_id'])
+        self.sim = SnapbotSim(config_from_dict(p))
+        self.cam = self.sim.camera_model()
+        timers = MutuallyExclusiveCallbackGroup()
+        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot_sim/ground_truth_pose', 10)
+        self.image_pub = self.create_publisher(Image, '/camera/image_raw', 2)
+        self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 2)
+        self.create_service(Trigger, '/snapbot_sim/reset', self.on_reset, callback_group=timers)
+        self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
+        self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
+        self.create_timer(1.0 / float(p['pose_rate']), self.publish_pose, timers)
+        self.frames: queue.Queue = queue.Queue(maxsize=1)
+        self.renderer = None
+        if float(p['camera_rate']) > 0:
+            period = 1.0 / float(p['camera_rate'])
+            self.sim.add_observer(period, self.sim_frame)
+            self.create_timer(period, self.idle_frame, timers)
+            self.renderer = threading.Thread(target=self.render_loop, name='render', daemon=True)
+            self.renderer.start()
+
+    def publish_joints(self):
+        q, dq = self.sim.joint_state()
+        self.joint_pub.publish(JointState(
+            header=self.header(''), name=list(self.sim.table.names),
+            position=q.tolist(), velocity=dq.tolist()))
+
+    def publish_pose(self):
+        x, y, yaw = self.sim.body_pose()
+        msg = PoseStamped(header=self.header(self.frame_id))
+        msg.pose.position.x, msg.pose.position.y = x, y
+        msg.pose.orientation.z, msg.pose.orientation.w = yaw_quaternion(yaw)
+        self.pose_pub.publish(msg)
+
+    def sim_frame(self, sim):
+        try:  # waits for the renderer: frames in sim time are not dropped
+            self.frames.put(sim.snapshot(), timeout=2.0)
+        except queue.Full:
+            self.get_logger().warning('renderer stalled: camera frame dropped')
+
+    def idle_frame(self):
+        if not self.sim.running:
+            try:
+                self.frames.put_nowait(self.sim.snapshot())
+            except queue.Full:  # the renderer is behind: skip a wall-clock frame
+                pass
+
+    def render_loop(self):
+        while (item := self.frames.get()) is not None:
+            img = self.sim.render_camera(item[1])
+            header = self.header('ceiling_camera')
+            h, w = img.shape[:2]
+            self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
+                                         step=3 * w, data=img.tobytes()))
+            c = self.cam
+            self.info_pub.publish(CameraInfo(
+                header=header, height=h, width=w, distortion_model='plumb_bob', d=[0.0] * 5,
+                k=c.K.ravel().tolist(), r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+                p=[c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]))
+        self.sim.close()
+
+    def on_reset(self, _request, response):
+        if self.sim.running:
+            response.success, response.message = False, 'a trajectory is executing; cancel it first'
+            return response
+        self.sim.reset()
+        response.success, response.message = True, 'home pose at (0, 0, 0)'
+        self.publish_pose()
+        return response
+
+    def header(self, frame_id):
+        return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
+
+    def shutdown(self):
+        if self.renderer is not None:
+            while True:  # make room for the sentinel
+                try:
+                    self.frames.put_nowait(None)
+                    break
+                except queue.Full:
+                    self.frames.get_nowait()
+            self.renderer.join(timeout=5.0)
+
+
+def main():
+    rclpy.init(args=sys.argv)
+    node = SimNode()
+    executor = MultiThreadedExecutor(num_threads=4)
+    try:
+        rclpy.spin(node, executor=executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,156 @@
+"""sim_node over real DDS, in its own process: the action refuses every kind
+of bad goal with its reason and without moving the robot, a good goal walks
+it, cancel stops it, reset brings it home, and the camera image shows the
+discs where the ground truth says they are."""
+import math
+
+import cv2
+import numpy as np
+import pytest
+from action_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import Image, JointState
+from snapbot_interfaces.action import ExecuteTrajectory
+from std_srvs.srv import Trigger
+
+from snapbot_description import load_joint_table
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_sim import gaits
+from snapbot_sim.simulator import SnapbotSim
+
+pytestmark = pytest.mark.integration
+TABLE = load_joint_table()
+ACTION = '/snapbot/execute_trajectory'
+POSE = '/snapbot_sim/ground_truth_pose'
+
+
+def pose_of(msg: PoseStamped):
+    o = msg.pose.orientation
+    return np.array([msg.pose.position.x, msg.pose.position.y, 2 * math.atan2(o.z, o.w)])
+
+
+def latest_pose(ros, after=None):
+    """A ground-truth pose published after the call (or after stamp `after`)."""
+    start = after or ros.node.get_clock().now()
+    msg = ros.wait_for_message(PoseStamped, POSE, timeout=30.0,
+                               predicate=lambda m: rclpy_time(m.header.stamp) > start.nanoseconds)
+    return pose_of(msg)
+
+
+def rclpy_time(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def goal_of(trajectory, repeats=3):
+    t, q = trajectory
+    return ExecuteTrajectory.Goal(trajectory=trajectory_msg(TABLE.names, t, q), repeats=repeats)
+
+
+@pytest.fixture
+def sim_node(procs):
+    return procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+
+
+def bad_goals():
+    """(what is wrong, goal, words the refusal must contain)."""
+    t, q = gaits.trot()
+    names = list(TABLE.names)
+    cases = []
+    g = goal_of((t, q))
+    g.trajectory.joint_names[0] = 'fl_ankle'
+    cases.append(('unknown joint', g, "unknown joints ['fl_ankle']"))
+    g = ExecuteTrajectory.Goal(trajectory=trajectory_msg(names[:-1], t, q[:, :-1]), repeats=3)
+    cases.append(('missing joint', g, "missing joints ['rr_knee']"))
+    bad = q.copy()
+    bad[3, 2] = np.nan
+    cases.append(('NaN', goal_of((t, bad)), 'point 3, joint fr_hip: position is nan'))
+    tt = t.copy()
+    tt[5] = tt[4]
+    cases.append(('time not increasing', goal_of((tt, q)), 'must increase strictly: point 5'))
+    bad = q.copy()
+    bad[2, 0] = 1.0
+    cases.append(('outside limits', goal_of((t, bad)), 'point 2, joint fl_hip: 1.0000 rad is outside the limits'))
+    cases.append(('repeats 0', goal_of((t, q), repeats=0), 'repeats must be a whole number'))
+    cases.append(('no points', ExecuteTrajectory.Goal(trajectory=trajectory_msg(names, [], []), repeats=1),
+                  'no points'))
+    return cases
+
+
+def test_every_bad_goal_is_refused_with_its_reason_and_nothing_moves(ros, sim_node):
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    joints = ros.collect(JointState, '/joint_states')
+    before = latest_pose(ros)
+    for what, goal, reason in bad_goals():
+        status, result = ros.execute(client, goal)
+        assert status == GoalStatus.STATUS_ABORTED, what
+        assert not result.success, what
+        assert result.message.startswith('refused:') and reason in result.message, (what, result.message)
+        assert result.points_executed == 0, what
+    after = latest_pose(ros)
+    np.testing.assert_allclose(after, before, atol=1e-9)
+    ros.spin_until(lambda: joints, 10.0, '/joint_states')
+    assert list(joints[-1].name) == list(TABLE.names)
+    np.testing.assert_allclose(joints[-1].position, TABLE.home, atol=0.03)
+
+
+def test_good_goal_walks_forward_and_reset_brings_it_home(ros, sim_node):
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    start = latest_pose(ros)
+    feedback = []
+    status, result = ros.execute(client, goal_of(gaits.trot()), feedback=feedback)
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    assert result.success and result.points_executed == 121
+    assert list(result.joint_names) == list(TABLE.names)
+    assert 0 < result.max_tracking_error == pytest.approx(max(result.joint_tracking_errors))
+    assert feedback and feedback[-1].progress == pytest.approx(1.0)
+    end = latest_pose(ros)
+    assert end[0] - start[0] > 0.05
+    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
+    response = ros.call(reset, Trigger.Request())
+    assert response.success, response.message
+    home = latest_pose(ros)
+    np.testing.assert_allclose(home, [0.0, 0.0, 0.0], atol=2e-3)
+
+
+def test_cancel_stops_the_robot(ros, sim_node):
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    feedback = []
+    handle = ros.send_goal(client, goal_of(gaits.trot(), repeats=100), feedback)
+    assert handle.accepted
+    ros.spin_until(lambda: feedback, 30.0, 'first feedback')
+    ros.wait_future(handle.cancel_goal_async(), 30.0, 'cancel response')
+    status, result = ros.get_result(handle)
+    assert status == GoalStatus.STATUS_CANCELED
+    assert 0 < result.points_executed < 100 * 40
+    stopped = latest_pose(ros)
+    ros.spin_for(0.5)
+    np.testing.assert_allclose(latest_pose(ros), stopped, atol=1e-9)
+
+
+def marker_centroid(img, colour):
+    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+    lo, hi = {'yellow': ((20, 150, 150), (35, 255, 255)), 'blue': ((100, 150, 150), (130, 255, 255))}[colour]
+    m = cv2.moments(cv2.inRange(hsv, np.array(lo), np.array(hi)), binaryImage=True)
+    return np.array([m['m10'] / m['m00'], m['m01'] / m['m00']])
+
+
+def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 5.0})
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    frames = ros.collect(Image, '/camera/image_raw', 2)
+    status, _ = ros.execute(client, goal_of(gaits.turn('left'), repeats=1))
+    assert status == GoalStatus.STATUS_SUCCEEDED
+    assert frames, 'no camera frames while the trajectory ran'
+    done = ros.node.get_clock().now()
+    x, y, yaw = latest_pose(ros, after=done)
+    assert abs(yaw) > 0.2  # it turned: the check below is not of the start pose
+    msg = ros.wait_for_message(Image, '/camera/image_raw', 30.0, qos=2,
+                               predicate=lambda m: rclpy_time(m.header.stamp) > done.nanoseconds)
+    assert (msg.encoding, msg.height, msg.width) == ('rgb8', 480, 640)
+    img = np.frombuffer(bytes(msg.data), np.uint8).reshape(480, 640, 3)
+    # Where the discs are at that pose: the same model and camera, in this process.
+    model = SnapbotSim()
+    model.reset(x, y, yaw)
+    cam = model.camera_model()
+    for colour, p in model.marker_positions_3d().items():
+        np.testing.assert_allclose(marker_centroid(img, colour), cam.project(p), atol=1.0, err_msg=colour)
