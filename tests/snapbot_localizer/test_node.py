@@ -2,16 +2,19 @@
 /camera/image_raw, /snapbot/pose out with the image's stamp; covered markers
 give no pose but a diagnostic; a camera device (a video file) as the source."""
 import math
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Image
 
 pytestmark = pytest.mark.integration
 sim_mod = pytest.importorskip('snapbot_sim.simulator')
+CONFIG = Path(__file__).resolve().parents[2] / 'ros2_ws/src/snapbot_localizer/config/localizer.yaml'
 
 
 @pytest.fixture(scope='module')
@@ -118,11 +121,17 @@ def test_camera_device_source(ros, procs, sim, tmp_path):
     for _ in range(200):
         out.write(frame)
     out.release()
+    # Parameters from a YAML file, as on the robot: the shipped one with the source changed.
+    params = yaml.safe_load(CONFIG.read_text())
+    params['/**']['ros__parameters'].update(camera_device=path, camera_rate=10.0, frame_id='test_floor',
+                                            publish_debug_image=True)
+    (tmp_path / 'params.yaml').write_text(yaml.safe_dump(params))
     poses = ros.collect(PoseStamped, '/snapbot/pose')
     debug = ros.collect(Image, '/snapbot_localizer/debug_image')
     procs.launch('snapbot_localizer', 'localizer_node',
-                 params={'camera_device': path, 'camera_rate': 10.0, 'publish_debug_image': True})
+                 args=['--ros-args', '--params-file', str(tmp_path / 'params.yaml')])
     ros.spin_until(lambda: poses and debug, 30.0, 'a pose and a debug image from the camera device')
+    assert poses[0].header.frame_id == 'test_floor'
     x, y, yaw = sim.body_pose()
     # JPEG compression moves the marker edges a little; still well within the 5 mm budget.
     assert math.hypot(poses[0].pose.position.x - x, poses[0].pose.position.y - y) < 0.005

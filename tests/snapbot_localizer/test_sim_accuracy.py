@@ -148,3 +148,13 @@ def test_calibrate_from_detected_markers_then_localize(sim, tmp_path):
     loc = Localizer(Calibration.load(tmp_path / 'cal.yaml'), SETTINGS)
     err = errors(sim, loc, view_poses(sim, 4, 3, seed=2))
     assert err[:, 0].max() <= POS_TOL and err[:, 1].max() <= YAW_TOL, np.round(err * [1000, 57.3], 2)
+
+
+def test_ignoring_the_marker_height_would_fail_the_budget(sim):
+    """The markers ride 0.14 m up: mapped as if on the floor, edge poses are centimetres off.
+    (Shows the accuracy tests above can fail, and why the camera matrix is in the YAML.)"""
+    from dataclasses import replace
+    cal = Calibration.load(PKG / 'config/calibration_sim.yaml')
+    flat = Localizer(cal, replace(SETTINGS, marker_height=0.0, marker_distance_tolerance=0.05))
+    err = errors(sim, flat, view_poses(sim, 3, 2))
+    assert err[:, 0].max() > 0.05

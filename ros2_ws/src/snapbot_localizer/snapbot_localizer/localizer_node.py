@@ -17,6 +17,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -44,8 +45,9 @@ class LocalizerNode(Node):
     def __init__(self):
         super().__init__('localizer')
         defaults = LocalizerSettings().as_dict()
+        loose = ParameterDescriptor(dynamic_typing=True)  # 1 or 1.0 for a float from YAML
         for name, value in defaults.items():
-            self.declare_parameter(name, [float(v) for v in value] if name == 'center_offset' else value)
+            self.declare_parameter(name, value, loose)
         self.declare_parameter('calibration_file', '')
         self.declare_parameter('frame_id', 'floor')
         self.declare_parameter('camera_device', '')
