@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from snapbot_description.joints import JointTable
-from snapbot_description.trajectory import ExecutionResult, Plan, Progress, make_plan
+from snapbot_description.trajectory import ExecutionResult, Plan, Progress, TrajectoryError, make_plan
 from snapbot_driver.bus import BusError, ReadResult
 from snapbot_driver.servo_models import Calibration
 
@@ -104,15 +104,19 @@ class ServoExecutor:
 
     def execute(self, plan: Plan, feedback: Callable[[Progress], None],
                 should_cancel: Callable[[], bool]) -> ExecutionResult:
+        return self._execute(plan, feedback, should_cancel)
+
+    def _execute(self, plan, feedback, should_cancel, start=None) -> ExecutionResult:
+        """`start`: a pose outside the calibrated range that the plan leaves from."""
         if not self._busy.acquire(blocking=False):
             return self._fail('refused: another motion is running')
         try:
-            why = self._refusal(plan)
+            why = self._refusal(plan, start)
             if why:
                 return self._fail(f'refused: {why}')
             progress: queue.Queue = queue.Queue()
             self._cancel.clear()
-            fut = self._submit(lambda: self._run_plan(plan, progress.put), wait=False)
+            fut = self._submit(lambda: self._run_plan(plan, progress.put, start), wait=False)
             while True:
                 try:
                     result = fut.result(timeout=0.02)
@@ -144,19 +148,23 @@ class ServoExecutor:
         q, _ = self.joint_state()
         if not np.all(np.isfinite(q)):
             return False, 'joint state unknown'
-        q0 = np.clip(q, self.cal.lower, self.cal.upper)
+        q0 = q  # may be outside the calibrated range (moved by hand): the way home leads back in
         dist = float(np.max(np.abs(self.table.home - q0)))
-        dur = max(dist / self.cfg.home_speed, 2 * self.cfg.command_period)
+        # Cosine profile: its peak speed, pi/2 x the mean, is home_speed.
+        dur = max(0.5 * np.pi * dist / self.cfg.home_speed, 2 * self.cfg.command_period)
         n = int(np.ceil(dur / self.cfg.command_period))
         t = np.arange(1, n + 1) * (dur / n)
         s = 0.5 - 0.5 * np.cos(np.pi * t / dur)  # smooth start and stop
         pos = q0 + s[:, None] * (self.table.home - q0)
-        plan = make_plan(self.table.names, t, pos, 1, self.table)
-        r = self.execute(plan, lambda _p: None, lambda: False)
+        try:
+            plan = make_plan(self.table.names, t, pos, 1, self.table)
+        except TrajectoryError as e:
+            return False, f'cannot plan the way home: {e}'
+        r = self._execute(plan, lambda _p: None, lambda: False, start=q0)
         return r.success, r.message or f'home in {r.duration:.2f} s'
 
     # -- checks ----------------------------------------------------------------------
-    def _refusal(self, plan: Plan) -> str:
+    def _refusal(self, plan: Plan, start=None) -> str:
         state, message, torque = self.status()
         if state is State.UNKNOWN:
             return f'servo state unknown ({message})'
@@ -166,7 +174,10 @@ class ServoExecutor:
             return 'torque is off (call set_torque first)'
         if tuple(plan.joint_names) != tuple(self.table.names):
             return 'plan joints differ from the joint table'
-        return self.cal.check_positions(plan.positions)
+        if start is None:
+            return self.cal.check_positions(plan.positions)
+        return self.cal.check_positions(plan.positions, np.minimum(self.cal.lower, start),
+                                        np.maximum(self.cal.upper, start))
 
     def _fail(self, message: str, canceled: bool = False, errors=None, duration=0.0, points=0):
         e = np.zeros(len(self.table)) if errors is None else errors
@@ -309,8 +320,8 @@ class ServoExecutor:
             self._stop.set()
 
     # -- the plan ----------------------------------------------------------------------
-    def _run_plan(self, plan: Plan, report: Callable[[Progress], None]) -> ExecutionResult:
-        why = self._refusal(plan)  # state may have changed while the job queued
+    def _run_plan(self, plan: Plan, report: Callable[[Progress], None], start=None) -> ExecutionResult:
+        why = self._refusal(plan, start)  # state may have changed while the job queued
         if why:
             return self._fail(f'refused: {why}')
         res = self._read()
@@ -382,8 +393,7 @@ class ServoExecutor:
         dur = dist / self.cfg.approach_speed
         n = max(1, int(np.ceil(dur / self.cfg.command_period)))
         ta = np.arange(1, n) * (dur / n)  # the last step lands on the plan's first point
-        qa = q_now + (ta / dur)[:, None] * (q0 - q_now)
-        qa = np.clip(qa, self.cal.lower, self.cal.upper)
+        qa = q_now + (ta / dur)[:, None] * (q0 - q_now)  # between here and a checked point
         # The plan's first point is then due at dur + t_0.
         return (np.concatenate([ta, dur + plan.times]),
                 np.concatenate([qa.reshape(-1, len(q0)), plan.positions]), len(ta))
@@ -391,3 +401,38 @@ class ServoExecutor:
 
 def _describe(faults: dict[int, str]) -> str:
     return '; '.join(f'servo {i}: {r}' for i, r in sorted(faults.items()))
+
+
+def default_params() -> dict:
+    """config/driver.yaml: the one place the node's parameter defaults live."""
+    import yaml
+
+    from snapbot_description.joints import share_dir
+    with open(share_dir('snapbot_driver') / 'config' / 'driver.yaml') as f:
+        return dict(yaml.safe_load(f)['snapbot_driver']['ros__parameters'])
+
+
+def executor_from_params(params: dict, table: JointTable) -> ServoExecutor:
+    """Validate the whole configuration (model, calibration, ids) and build an
+    unstarted executor; raises ConfigError before any bus I/O."""
+    from snapbot_driver.bus import ServoBus
+    from snapbot_driver.servo_models import ConfigError, get_model, load_calibration
+
+    p = {**default_params(), **{k: v for k, v in params.items() if v is not None}}
+    model = get_model(str(p['servo_model']))
+    cal = load_calibration(table, model, p.get('calibration_file') or None, p.get('ids') or None)
+    for k in ('baudrate', 'latency_timer_ms', 'state_rate', 'approach_speed', 'home_speed'):
+        v = float(p[k])
+        if not (np.isfinite(v) and v > 0):
+            raise ConfigError(f'parameter {k} must be a positive number, got {p[k]!r}')
+    if float(p['state_rate']) < 20:
+        raise ConfigError('state_rate must be at least 20 Hz (/joint_states)')
+    if int(p['max_read_failures']) < 1:
+        raise ConfigError('max_read_failures must be at least 1')
+    cfg = ExecutorConfig(state_rate=float(p['state_rate']), torque_on_start=bool(p['torque_on_start']),
+                         torque_off_on_shutdown=bool(p['torque_off_on_shutdown']),
+                         torque_off_on_fault=bool(p['torque_off_on_fault']),
+                         max_read_failures=int(p['max_read_failures']),
+                         approach_speed=float(p['approach_speed']), home_speed=float(p['home_speed']))
+    bus = ServoBus(str(p['port']), int(p['baudrate']), model, list(cal.ids), float(p['latency_timer_ms']))
+    return ServoExecutor(bus, cal, table, cfg)

@@ -124,8 +124,11 @@ class Calibration:
         angle = (np.asarray(ticks, dtype=float) - self.model.center) * self.model.rad_per_tick
         return (angle - self.offset) * self.direction
 
-    def check_positions(self, q: np.ndarray) -> str:
-        """'' when every row of q (N, J) may be commanded, else the reason."""
+    def check_positions(self, q: np.ndarray, lower=None, upper=None) -> str:
+        """'' when every row of q (N, J) may be commanded, else the reason.
+        lower/upper widen the calibrated range (a move back into it)."""
+        lower = self.lower if lower is None else lower
+        upper = self.upper if upper is None else upper
         q = np.atleast_2d(np.asarray(q, dtype=float))
         if q.shape[-1] != len(self.ids):
             return f'{q.shape[-1]} positions for {len(self.ids)} joints'
@@ -133,11 +136,11 @@ class Calibration:
         if bad.any():
             i, j = map(int, np.argwhere(bad)[0])
             return f'point {i}, joint {self.joint_names[j]}: position is {q[i, j]}'
-        out = (q < self.lower - 1e-9) | (q > self.upper + 1e-9)
+        out = (q < lower - 1e-9) | (q > upper + 1e-9)
         if out.any():
             i, j = map(int, np.argwhere(out)[0])
             return (f'point {i}, joint {self.joint_names[j]} (servo {self.ids[j]}): {q[i, j]:.4f} rad '
-                    f'is outside its calibrated range [{self.lower[j]:.4f}, {self.upper[j]:.4f}]')
+                    f'is outside its calibrated range [{lower[j]:.4f}, {upper[j]:.4f}]')
         t = self.to_ticks(q)
         out = (t < 0) | (t > self.model.max_tick)
         if out.any():

@@ -1,0 +1,85 @@
+"""driver_node: the servo executor behind /snapbot/execute_trajectory.
+
+Only wiring: parameters (defaults in config/driver.yaml), the shared action
+server, /joint_states, and two services, ~/set_torque (std_srvs/SetBool) and
+~/go_home (std_srvs/Trigger, slow move to the joint table's home pose).
+"""
+import sys
+
+import numpy as np
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from snapbot_description import load_joint_table
+from snapbot_description.trajectory_server import TrajectoryActionServer
+from snapbot_driver.executor import default_params, executor_from_params
+from snapbot_driver.servo_models import ConfigError
+
+
+class DriverNode(Node):
+    def __init__(self):
+        super().__init__('snapbot_driver')
+        params = {k: self.declare_parameter(k, v).value for k, v in default_params().items()}
+        params['ids'] = self.declare_parameter('ids', Parameter.Type.INTEGER_ARRAY).value
+        self.table = load_joint_table()
+        self.servos = executor_from_params(params, self.table).start()
+        group = ReentrantCallbackGroup()
+        self.server = TrajectoryActionServer(self, self.servos, self.table, callback_group=group)
+        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self.create_timer(1.0 / params['state_rate'], self.publish_joint_state)
+        self.create_service(SetBool, '~/set_torque', self.on_set_torque, callback_group=group)
+        self.create_service(Trigger, '~/go_home', self.on_go_home, callback_group=group)
+        self._last_status = None
+        self.get_logger().info(f"servo bus {params['port']} ({params['servo_model']}, "
+                               f"ids {list(self.servos.cal.ids)})")
+
+    def publish_joint_state(self):
+        state, message, torque = self.servos.status()
+        if (state, message) != self._last_status:
+            self._last_status = (state, message)
+            self.get_logger().info(f'driver {state.value}: {message} (torque {"on" if torque else "off"})')
+        q, dq = self.servos.joint_state()
+        if not np.isfinite(q).all():  # nothing known yet: publish nothing
+            return
+        msg = JointState(name=list(self.table.names), position=q.tolist(), velocity=dq.tolist())
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.joint_pub.publish(msg)
+
+    def on_set_torque(self, request, response):
+        response.success, response.message = self.servos.set_torque(bool(request.data))
+        return response
+
+    def on_go_home(self, _request, response):
+        response.success, response.message = self.servos.go_home()
+        return response
+
+    def destroy_node(self):
+        self.servos.shutdown()
+        super().destroy_node()
+
+
+def main():
+    rclpy.init(args=sys.argv)
+    node, code = None, 0
+    try:
+        node = DriverNode()
+        rclpy.spin(node, executor=MultiThreadedExecutor())
+    except ConfigError as e:  # refused before any bus I/O
+        print(f'driver_node: configuration refused: {e}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,235 @@
+"""driver_node in its own process, on the unmodified SDK, against the emulated
+servo bus on a pty, driven through /snapbot/execute_trajectory over real DDS.
+
+The emulator runs in this process, so the test reads the wire directly:
+every goal write and position read with its time. Tests share one driver
+and run in file order; the destructive one (a servo going silent) is last.
+"""
+import numpy as np
+import pytest
+import yaml
+from action_msgs.msg import GoalStatus
+from harness import ProcessGroup, RosClient
+from sensor_msgs.msg import JointState
+from snapbot_interfaces.action import ExecuteTrajectory
+from std_srvs.srv import SetBool, Trigger
+
+from snapbot_description import load_joint_table, make_plan
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_driver import protocol as p
+from snapbot_driver.emulator import BusEmulator
+from snapbot_driver.servo_models import calibration_path, get_model, load_calibration
+
+pytestmark = pytest.mark.integration
+
+TABLE = load_joint_table()
+NAMES = list(TABLE.names)
+XL = get_model('xl320')
+IDS = list(range(1, 9))
+SERVO_SPEED = 2.0  # rad/s: slower than the test trajectory, so tracking lags
+START_TICKS = {i: 512 + 15 * i for i in IDS}  # not the home pose: start-up must not move there
+
+
+class Rig:
+    def __init__(self, emu, client, action, cal, node):
+        self.emu, self.client, self.action, self.cal, self.node = emu, client, action, cal, node
+
+    def send(self, times, positions, repeats=1, names=NAMES):
+        goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(names, times, positions),
+                                      repeats=repeats)
+        return self.client.send_goal(self.action, goal)
+
+    def run(self, times, positions, repeats=1, names=NAMES, timeout=30.0):
+        handle = self.send(times, positions, repeats, names)
+        assert handle.accepted
+        return self.client.get_result(handle, timeout)
+
+    def writes_since(self, t):
+        return [ins for when, ins in self.emu.instructions if when > t and ins in (p.WRITE, p.SYNC_WRITE)]
+
+
+@pytest.fixture(scope='module')
+def rig(ros_context, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp('driver')
+    # A calibration that exercises offset, direction and a narrowed range.
+    with open(calibration_path()) as f:
+        data = yaml.safe_load(f)
+    data['joints']['fl_hip'].update(direction=-1)
+    data['joints']['fr_knee'].update(offset=0.1)
+    data['joints']['rr_knee'].update(upper=0.5)
+    cal_file = tmp / 'calibration.yaml'
+    cal_file.write_text(yaml.safe_dump(data))
+    cal = load_calibration(TABLE, XL, cal_file)
+
+    emu = BusEmulator(XL, IDS, speed_rad_s=SERVO_SPEED, initial_ticks=START_TICKS).start()
+    group = ProcessGroup(tmp)
+    node = group.launch('snapbot_driver', 'driver_node', params={
+        'port': emu.port, 'servo_model': 'xl320', 'calibration_file': str(cal_file),
+        'max_read_failures': 100000})
+    client = RosClient(ros_context, group, name='driver_test')
+    try:
+        action = client.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
+        client.spin_until(lambda: all(emu.state(i).torque for i in IDS), 30.0, 'torque on at start-up')
+        yield Rig(emu, client, action, cal, node)
+    finally:
+        client.destroy()
+        group.stop_all()
+        emu.close()
+
+
+def ticks(cal, q):
+    return [dict(zip(cal.ids, row)) for row in cal.to_ticks(np.atleast_2d(q)).tolist()]
+
+
+def sine_trajectory(duration=1.0, rate=20.0, amp=0.4):
+    t = np.arange(0, int(duration * rate) + 1) / rate
+    q = np.zeros((len(t), 8))
+    q[:, 0] = amp * np.sin(2 * np.pi * t / duration)      # fl_hip, direction -1
+    q[:, 3] = 0.5 * amp * np.sin(2 * np.pi * t / duration)  # fr_knee, offset 0.1
+    return t, q
+
+
+def test_start_up_moves_nothing_and_publishes_the_measured_pose(rig):
+    goals = rig.emu.goals()
+    assert goals, 'torque-on must first set goals'
+    assert all(g == START_TICKS for _, g in goals)       # only "stay where you are"
+    assert all(abs(rig.emu.state(i).present - START_TICKS[i]) < 1 for i in IDS)
+    msg = rig.client.wait_for_message(JointState, '/joint_states')
+    assert list(msg.name) == NAMES
+    expected = rig.cal.to_rad(np.array([START_TICKS[i] for i in rig.cal.ids]))
+    np.testing.assert_allclose(msg.position, expected, atol=1e-6)
+
+
+def test_go_home_moves_slowly_to_the_home_pose(rig):
+    n0 = len(rig.emu.goals())
+    client = rig.client.wait_for_service(Trigger, '/snapbot_driver/go_home')
+    resp = rig.client.call(client, Trigger.Request(), timeout=60.0)
+    assert resp.success, resp.message
+    home = ticks(rig.cal, TABLE.home)[0]
+    assert rig.emu.goals()[-1][1] == home
+    assert all(abs(rig.emu.state(i).present - home[i]) <= 1 for i in IDS)
+    # Every step of the home move is small: 0.3 rad/s at 20 Hz is under 4 XL-320 ticks.
+    steps = np.array([[g[i] for i in IDS] for _, g in rig.emu.goals()[n0 - 1:]])
+    assert np.abs(np.diff(steps, axis=0)).max() <= 4
+
+
+def test_goals_reach_the_servos_in_order_and_never_early(rig):
+    t, q = sine_trajectory()
+    plan = make_plan(NAMES, t, q, 2, TABLE)
+    n0 = len(rig.emu.goals())
+    status, result = rig.run(t, q, repeats=2)
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.success, result.message
+    new = rig.emu.goals()[n0:]
+    assert [g for _, g in new] == ticks(rig.cal, plan.positions)   # direction and offset applied
+    stamps = np.array([w for w, _ in new])
+    assert np.all(np.diff(stamps) > 0)
+    # Commands are slept to, not sent as fast as the bus goes: the run spans the
+    # plan (less one period, for when this process noted the first write late).
+    assert stamps[-1] - stamps[0] >= plan.times[-1] - plan.times[0] - 0.05
+    assert result.points_executed == len(plan)
+
+
+def test_reported_tracking_error_matches_the_emulated_lag(rig):
+    t = np.arange(0, 21) / 20.0
+    q = np.zeros((len(t), 8))
+    q[:, 0] = np.maximum(0.0, 0.75 - 3.0 * np.abs(t - 0.25))   # up and down at 3 rad/s
+    n_goals, n_reads = len(rig.emu.goals()), len(rig.emu.reads())
+    status, result = rig.run(t, q)
+    assert result.success, result.message
+    goals, reads = rig.emu.goals()[n_goals:], rig.emu.reads()[n_reads:]
+    # Ground truth from the wire: the last read before each next command (and
+    # the first after the last one) against the goal in force.
+    truth = np.zeros(8)
+    for k, (w, g) in enumerate(goals):
+        end = goals[k + 1][0] if k + 1 < len(goals) else np.inf
+        seen = [r for when, r in reads if w < when < end]
+        if not seen:
+            continue
+        r = seen[-1] if k + 1 < len(goals) else seen[0]
+        truth = np.maximum(truth, [abs(g[i] - r[i]) * XL.rad_per_tick for i in rig.cal.ids])
+    errors = np.array(result.joint_tracking_errors)
+    np.testing.assert_allclose(errors, truth, atol=XL.rad_per_tick + 1e-9)
+    assert list(result.joint_names) == NAMES
+    assert result.max_tracking_error == pytest.approx(errors.max())
+    assert errors[0] > 0.05            # 3 rad/s asked of a 2 rad/s servo lags
+    assert np.all(errors[1:] <= XL.rad_per_tick)   # the still joints do not
+
+
+BAD_GOALS = {
+    'nan': lambda t, q: (t, np.where(np.arange(8) == 2, np.nan, q), NAMES, 1),
+    'unknown joint': lambda t, q: (t, q, NAMES[:-1] + ['tail'], 1),
+    'outside joint limits': lambda t, q: (t, q + np.eye(8)[1] * 0.9, NAMES, 1),
+    'outside calibrated range': lambda t, q: (t, q + np.eye(8)[7] * 0.6, NAMES, 1),
+    'too fast': lambda t, q: (t, q + np.outer(np.arange(len(t)) % 2, np.eye(8)[0]) * 0.7, NAMES, 1),
+    'times not increasing': lambda t, q: (t[::-1], q, NAMES, 1),
+    'zero repeats': lambda t, q: (t, q, NAMES, 0),
+}
+
+
+@pytest.mark.parametrize('case', list(BAD_GOALS))
+def test_bad_goal_is_refused_with_no_write_to_the_bus(rig, case):
+    t, q = np.array([0.0, 0.05, 0.10, 0.15]), np.zeros((4, 8))
+    times, positions, names, repeats = BAD_GOALS[case](t, q)
+    since = rig.emu.instructions[-1][0]
+    status, result = rig.run(times, positions, repeats, names)
+    assert status == GoalStatus.STATUS_ABORTED and not result.success
+    assert result.message.startswith('refused'), result.message
+    rig.client.spin_for(0.2)
+    assert rig.writes_since(since) == []
+
+
+def test_torque_service_switches_all_servos_and_torque_on_does_not_move(rig):
+    client = rig.client.wait_for_service(SetBool, '/snapbot_driver/set_torque')
+    assert rig.client.call(client, SetBool.Request(data=False)).success
+    assert not any(rig.emu.state(i).torque for i in IDS)
+    since = rig.emu.instructions[-1][0]
+    _, result = rig.run([0.0, 0.05], np.zeros((2, 8)))
+    assert not result.success and 'torque is off' in result.message
+    assert rig.writes_since(since) == []
+    present = {i: round(rig.emu.state(i).present) for i in IDS}
+    assert rig.client.call(client, SetBool.Request(data=True)).success
+    assert rig.emu.goals()[-1][1] == present
+    assert all(rig.emu.state(i).torque for i in IDS)
+
+
+def test_cancel_stops_motion_and_holds(rig):
+    t = np.arange(0, 81) / 20.0               # 4 s, slow: 0.3 rad over 2 s and back
+    q = np.zeros((len(t), 8))
+    q[:, 1] = 0.3 * np.sin(np.pi * t / 4.0)
+    fb = []
+    handle = rig.client.send_goal(rig.action, ExecuteTrajectory.Goal(
+        trajectory=trajectory_msg(NAMES, t, q), repeats=1), feedback=fb)
+    assert handle.accepted
+    rig.client.spin_until(lambda: fb and fb[-1].progress > 0.2, 20.0, 'feedback past 20 %')
+    rig.client.wait_future(handle.cancel_goal_async(), 10.0, 'cancel response')
+    status, result = rig.client.get_result(handle, 20.0)
+    assert status == GoalStatus.STATUS_CANCELED and not result.success
+    assert 0 < result.points_executed < len(t)
+    n_after = len(rig.emu.goals())
+    last_goal = rig.emu.goals()[-1][1]
+    rig.client.spin_for(0.5)
+    assert len(rig.emu.goals()) == n_after                     # nothing commanded after the hold
+    assert all(abs(rig.emu.state(i).present - last_goal[i]) <= 1 for i in IDS)   # standing still
+    assert last_goal[2] > 512 + 5                              # held mid-way, not sent home
+
+
+def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(rig):
+    t, q = sine_trajectory(duration=2.0, amp=0.3)
+    fb = []
+    handle = rig.client.send_goal(rig.action, ExecuteTrajectory.Goal(
+        trajectory=trajectory_msg(NAMES, t, q), repeats=1), feedback=fb)
+    assert handle.accepted
+    rig.client.spin_until(lambda: fb and fb[-1].progress > 0.25, 20.0, 'feedback past 25 %')
+    rig.emu.set_silent(4)
+    status, result = rig.client.get_result(handle, 20.0)
+    assert status == GoalStatus.STATUS_ABORTED and not result.success
+    assert 'servo 4' in result.message and 'no reply' in result.message, result.message
+    assert result.points_executed < len(t)
+    n_after = len(rig.emu.goals())
+    rig.client.spin_for(0.5)
+    assert len(rig.emu.goals()) == n_after
+    hold = rig.emu.goals()[-1][1]
+    for i in IDS:
+        if i != 4:
+            s = rig.emu.state(i)
+            assert s.torque and s.goal == hold[i] and abs(s.present - hold[i]) <= 1
