@@ -1,6 +1,5 @@
 """Pixel -> floor calibration: homography from points, YAML, marker-height
 parallax through the camera matrix, lens distortion, the calibrate command."""
-import math
 import subprocess
 import sys
 

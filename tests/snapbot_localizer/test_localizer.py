@@ -1,10 +1,11 @@
 """Pose from the two markers, and every way a frame gives no pose instead of a wrong one."""
 import math
+import subprocess
+import sys
+from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
-from pathlib import Path
 
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 
@@ -78,3 +79,11 @@ def test_a_teleport_is_accepted_after_consistent_frames(loc, synth, cam):
 def test_time_going_back_restarts_the_track(loc, synth, cam):
     assert loc.process(synth.render_robot(cam, 0.0, 0.0, 0.0)[0], 5.0).ok
     assert loc.process(synth.render_robot(cam, 0.5, 0.4, 1.0)[0], 0.1).ok
+
+
+def test_core_imports_without_rclpy():
+    """The detector, calibration and localizer run where ROS does not (scripts, notebooks)."""
+    code = ("import sys; sys.modules['rclpy'] = None; "
+            "import snapbot_localizer.detector, snapbot_localizer.calibration, snapbot_localizer.localizer")
+    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

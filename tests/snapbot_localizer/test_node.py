@@ -5,7 +5,6 @@ import math
 from pathlib import Path
 
 import cv2
-import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
