@@ -10,7 +10,7 @@ machine's speed.
 
 Accuracy: position and heading error against the sim's ground truth on a
 grid of poses across the view, as rendered, with image noise, and with the
-image dimmed/brightened.
+image dimmed/brightened; and along two walking gaits.
 
   source scripts/env.sh && python scripts/bench_localizer.py [--frames 300] [--grid 8 6]
 """
@@ -113,6 +113,32 @@ def main():
         pe, ye = np.array(pe), np.array(ye)
         print(f'  {name:28s} {len(pe):3d}/{len(frames):<3d} {pe.mean():9.2f} {np.percentile(pe, 95):6.2f} '
               f'{pe.max():7.2f} {ye.mean():9.3f} {np.percentile(ye, 95):6.3f} {ye.max():7.3f}')
+
+    # While walking: frames every 0.05 s of sim time through 6 s gaits (3 cycles).
+    from snapbot_description import load_joint_table, make_plan
+    from snapbot_sim import gaits
+    table = load_joint_table()
+    print('\nwhile walking (frames every 0.05 s, 3 cycles from (-0.3, -0.2, 0.3)); the torso tilts:')
+    for name, (t, q) in (('trot', gaits.trot()), ('turn left', gaits.turn('left'))):
+        walk = SnapbotSim()
+        snaps = []
+        walk.reset(-0.3, -0.2, 0.3)
+        walk.add_observer(0.05, lambda w: snaps.append((w.time, w.snapshot()[1], w.body_pose())))
+        walk.execute(make_plan(table.names, t, q, 3, table))
+        loc.reset()
+        pe, ye, rejected = [], [], 0
+        for ts, qpos, (x, y, yaw) in snaps:
+            est = loc.process(walk.render_camera(qpos), 10.0 + ts)
+            if not est.ok:
+                rejected += 1
+                continue
+            pe.append(1000 * math.hypot(est.x - x, est.y - y))
+            ye.append(math.degrees(abs(math.remainder(est.yaw - yaw, 2 * math.pi))))
+        walk.close()
+        pe, ye = np.array(pe), np.array(ye)
+        print(f'  {name:28s} {len(pe):3d}/{len(snaps):<3d} {pe.mean():9.2f} {np.percentile(pe, 95):6.2f} '
+              f'{pe.max():7.2f} {ye.mean():9.3f} {np.percentile(ye, 95):6.3f} {ye.max():7.3f}'
+              f'   ({rejected} rejected)')
     sim.close()
 
 

@@ -158,3 +158,35 @@ def test_ignoring_the_marker_height_would_fail_the_budget(sim):
     flat = Localizer(cal, replace(SETTINGS, marker_height=0.0, marker_distance_tolerance=0.05))
     err = errors(sim, flat, view_poses(sim, 3, 2))
     assert err[:, 0].max() > 0.05
+
+
+@pytest.mark.parametrize('gait', ['trot', 'turn'])
+def test_every_frame_of_a_walk_gives_a_pose(gait):
+    """Frames every 0.05 s of sim time through a 6 s gait: the motion check
+    never rejects real walking, and the poses stay close to the truth. The
+    torso tilts while a leg pair lifts (the discs bob 0.129..0.140 m), which
+    a top view cannot see: heading errors then reach about 2 deg, so this
+    test allows 3 deg; the 2 deg budget above is for a robot at rest."""
+    from snapbot_description import load_joint_table, make_plan
+    from snapbot_sim import gaits
+    table = load_joint_table()
+    t, q = gaits.trot() if gait == 'trot' else gaits.turn('left')
+    s = sim_mod.SnapbotSim()
+    try:
+        frames = []
+        s.reset(-0.3, -0.2, 0.3)
+        s.add_observer(0.05, lambda sim: frames.append((sim.time, sim.snapshot()[1], sim.body_pose())))
+        assert s.execute(make_plan(table.names, t, q, 3, table)).success
+        loc = Localizer(Calibration.load(PKG / 'config/calibration_sim.yaml'), SETTINGS)
+        err = []
+        for time_s, qpos, (x, y, yaw) in frames:
+            est = loc.process(s.render_camera(qpos), 10.0 + time_s)
+            assert est.ok, f'{gait} at t = {time_s:.2f} s: {est.reason}'
+            err.append((math.hypot(est.x - x, est.y - y), abs(math.remainder(est.yaw - yaw, 2 * math.pi))))
+        start, end = frames[0][2], frames[-1][2]
+        assert math.hypot(end[0] - start[0], end[1] - start[1]) > 0.05 or abs(end[2] - start[2]) > 0.5
+    finally:
+        s.close()
+    err = np.array(err)
+    assert len(err) >= 100
+    assert err[:, 0].max() <= POS_TOL and err[:, 1].max() <= math.radians(3.0), np.round(err * [1000, 57.3], 2)
