@@ -50,8 +50,8 @@ class LocalizerNode(Node):
             self.declare_parameter(name, value, loose)
         self.declare_parameter('calibration_file', '')
         self.declare_parameter('frame_id', 'floor')
-        self.declare_parameter('camera_device', '')
-        self.declare_parameter('camera_rate', 30.0)
+        self.declare_parameter('camera_device', '', loose)  # -p camera_device:=0 parses as an int
+        self.declare_parameter('camera_rate', 30.0, loose)
         self.declare_parameter('publish_debug_image', False)
         p = {n: self.get_parameter(n).value for n in defaults}
         cal_file = self.get_parameter('calibration_file').value or default_calibration()
@@ -64,12 +64,12 @@ class LocalizerNode(Node):
         self.counts = {'frames': 0, 'poses': 0}
         self.last_reason = ''
         self.create_timer(1.0, self.publish_diagnostics)
-        device = self.get_parameter('camera_device').value
+        device = str(self.get_parameter('camera_device').value)
         if device:
             self.cap = cv2.VideoCapture(int(device) if device.isdigit() else device)
             if not self.cap.isOpened():
                 raise RuntimeError(f'cannot open camera device {device!r}')
-            self.create_timer(1.0 / self.get_parameter('camera_rate').value, self.on_device)
+            self.create_timer(1.0 / float(self.get_parameter('camera_rate').value), self.on_device)
         else:
             self.cap = None
             self.create_subscription(Image, '/camera/image_raw', self.on_image, qos_profile_sensor_data)
@@ -86,7 +86,7 @@ class LocalizerNode(Node):
     def on_device(self) -> None:
         ok, frame = self.cap.read()
         if not ok:
-            self.report(f'camera device {self.get_parameter("camera_device").value!r} gave no frame')
+            self.report('camera device gave no frame')
             return
         self.process_frame(frame, 'bgr', self.get_clock().now().to_msg(), None)
 
