@@ -1,0 +1,76 @@
+"""The MuJoCo comparison tasks: actuator mapping, sub-step PD tracking, the paper's rewards, the benchmark script."""
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from dlpg_learner.grp import GRPSpace
+from dlpg_learner.gym_tasks import GymTask, TaskConfig, make_ppo_env
+
+torch.set_num_threads(1)
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def sine_path(task, period, amplitude=0.5, seed=0):
+    space = GRPSpace(task.n_joints, 20, period, True, 0.083 * period)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, task.n_joints)
+    u = amplitude * np.sin(2 * np.pi * space.times[None, :] / period + phase[:, None])
+    return space.path(u, 0.5 * (task.lower + task.upper), 0.5 * (task.upper - task.lower))
+
+
+def test_ant_trajectory_columns_drive_their_own_joints_by_name():
+    task = GymTask(TaskConfig('Ant-v5'))
+    m = task.model
+    assert task.joint_names == tuple(f'{p}_{i}' for i in range(1, 5) for p in ('hip', 'ankle'))
+    for j, name in enumerate(task.joint_names):
+        assert m.joint(int(m.actuator_trnid[task.actuator_of[j], 0])).name == name
+    assert list(task.actuator_of) != list(range(8))   # Ant-v5's actuator order differs
+
+
+@pytest.mark.parametrize('env_id, period', [('HalfCheetah-v5', 1 / 3), ('Ant-v5', 0.5)])
+def test_pd_at_every_substep_tracks_the_gait_and_reward_terms_add_up(env_id, period):
+    task = GymTask(TaskConfig(env_id))
+    res = task.rollout(sine_path(task, period))
+    assert res.info['steps'] == 100                         # 5 s at 20 Hz, no fall
+    assert res.info['tracking_error'] < 0.1                  # rad, mean over joints and sub-steps
+    terms = [k for k in ('forward', 'ctrl', 'heading', 'contact', 'survive') if k in res.info]
+    assert res.reward == pytest.approx(sum(res.info[k] for k in terms))
+    assert res.info['forward'] <= 100.0 + 1e-9               # min(x_d / dt, 1) per step
+    if env_id == 'Ant-v5':
+        assert res.info['survive'] == 100.0
+        assert res.info['contact'] < 0.0                     # cfrc_ext is filled in (mj_rnePostConstraint)
+    # holding the home pose earns about nothing but the survive bonus
+    still = task.rollout(GRPSpace(task.n_joints, 20, period, True, 0.03).path(
+        np.zeros((task.n_joints, 19)), 0.5 * (task.lower + task.upper), 0.5 * (task.upper - task.lower)))
+    assert abs(still.info['forward']) < 15.0
+
+
+def test_ppo_env_uses_the_paper_reward_and_5_s_episodes():
+    env = make_ppo_env('HalfCheetah-v5')
+    env.reset(seed=0)
+    n, total, done = 0, 0.0, False
+    while not done:
+        _, r, term, trunc, _ = env.step(np.full(6, 0.5))
+        assert r <= 1.0 + 1e-9 - 0.1 * 6 * 0.25 + 1e-6
+        total += r
+        n += 1
+        done = term or trunc
+    assert n == 100
+
+
+def test_bench_gym_quick_path_runs_and_reports(tmp_path):
+    spec = importlib.util.spec_from_file_location('bench_gym', ROOT / 'scripts' / 'bench_gym.py')
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    summary = bench.main(['--quick', '--tasks', 'halfcheetah', 'ant', '--episodes', '20',
+                          '--rollouts-per-update', '10', '--out', str(tmp_path)])
+    for task in ('halfcheetah', 'ant'):
+        assert set(summary[task]['methods']) == {'dlpg', 'reinforce', 'ppo'}
+        assert (tmp_path / f'dlpg_bench_{task}.png').stat().st_size > 1000
+        for method in ('dlpg', 'reinforce', 'ppo'):
+            run = json.loads((tmp_path / 'runs' / f'{task}_{method}_seed0_ep20.json').read_text())
+            assert len(run['rewards']) == 20 and np.all(np.isfinite(run['rewards']))
+    assert 'episodes to 95 %' in (tmp_path / 'summary.txt').read_text()
