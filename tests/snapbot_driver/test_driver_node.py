@@ -205,6 +205,7 @@ def test_cancel_stops_motion_and_holds(rig):
     status, result = rig.client.get_result(handle, 20.0)
     assert status == GoalStatus.STATUS_CANCELED and not result.success
     assert 0 < result.points_executed < len(t)
+    rig.client.spin_for(0.3)                                   # the hold is on the wire
     n_after = len(rig.emu.goals())
     last_goal = rig.emu.goals()[-1][1]
     rig.client.spin_for(0.5)
@@ -225,6 +226,7 @@ def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(rig):
     assert status == GoalStatus.STATUS_ABORTED and not result.success
     assert 'servo 4' in result.message and 'no reply' in result.message, result.message
     assert result.points_executed < len(t)
+    rig.client.spin_for(0.3)
     n_after = len(rig.emu.goals())
     rig.client.spin_for(0.5)
     assert len(rig.emu.goals()) == n_after

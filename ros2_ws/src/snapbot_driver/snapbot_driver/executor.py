@@ -190,12 +190,9 @@ class ServoExecutor:
         return fut.result() if wait else fut
 
     def _worker(self) -> None:
-        try:
-            self.bus.open()
-        except BusError as e:
-            self._set_state(State.UNKNOWN, f'bus not ready: {e}')
-            log.error('%s', e)
-            # Keep serving jobs (they refuse) and retry the open once a second.
+        # Until the bus opens (every servo answers PING with the right model)
+        # jobs are refused and the open is retried once a second.
+        self._try_open()
         period = 1.0 / self.cfg.state_rate
         next_read = time.monotonic()
         while not self._stop.is_set():
@@ -225,6 +222,8 @@ class ServoExecutor:
             self.bus.open()
             self._set_state(State.UNKNOWN, 'bus open, waiting for a good read')
         except BusError as e:
+            if self.status()[1] != f'bus not ready: {e}':
+                log.error('bus not ready: %s', e)
             self._set_state(State.UNKNOWN, f'bus not ready: {e}')
             self.bus.close()
 
@@ -263,11 +262,12 @@ class ServoExecutor:
         if state is State.FAULT:
             return
         log.error('fault: %s', why)
-        self._set_state(State.FAULT, why)
+        with self._lock:
+            self._state, self._message = State.FAULT, why
+            if self.cfg.torque_off_on_fault:
+                self._torque = False
         if self.cfg.torque_off_on_fault:
             faults = self.bus.set_torque(False)
-            with self._lock:
-                self._torque = False
             if faults:
                 log.error('torque off failed: %s', _describe(faults))
 
