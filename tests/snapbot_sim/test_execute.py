@@ -50,9 +50,11 @@ def test_run_lasts_the_plan_and_tracks_every_command(sim):
     assert result.max_tracking_error == pytest.approx(errors.max())
     # A gait well inside the servo's speed: tracking within a few ticks' worth.
     assert 0.005 < result.max_tracking_error < 0.3
-    assert [p.repeat_index for p in progress][::40] == [0, 0, 1, 2]
-    assert progress[-1].progress == pytest.approx(1.0)
+    # Feedback for the first and the last command at least, in order.
+    assert progress[0].progress == pytest.approx(1 / 121) and progress[0].repeat_index == 0
+    assert progress[-1].progress == pytest.approx(1.0) and progress[-1].repeat_index == 2
     assert np.all(np.diff([p.progress for p in progress]) > 0)
+    assert progress[-1].max_tracking_error == pytest.approx(result.max_tracking_error)
 
 
 def test_a_jump_beyond_the_servo_speed_shows_as_tracking_error(sim):

@@ -66,21 +66,26 @@ class SimNode(Node):
 
     def sim_frame(self, sim):
         try:  # waits for the renderer: frames in sim time are not dropped
-            self.frames.put(sim.snapshot(), timeout=2.0)
+            self.frames.put(self.frame(), timeout=2.0)
         except queue.Full:
             self.get_logger().warning('renderer stalled: camera frame dropped')
 
     def idle_frame(self):
         if not self.sim.running:
             try:
-                self.frames.put_nowait(self.sim.snapshot())
+                self.frames.put_nowait(self.frame())
             except queue.Full:  # the renderer is behind: skip a wall-clock frame
                 pass
 
+    def frame(self):
+        """(stamp, qpos): the image is stamped with when its state was, not when it was drawn."""
+        return self.get_clock().now().to_msg(), self.sim.snapshot()[1]
+
     def render_loop(self):
         while (item := self.frames.get()) is not None:
-            img = self.sim.render_camera(item[1])
-            header = self.header('ceiling_camera')
+            stamp, qpos = item
+            img = self.sim.render_camera(qpos)
+            header = Header(stamp=stamp, frame_id='ceiling_camera')
             h, w = img.shape[:2]
             self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
                                          step=3 * w, data=img.tobytes()))

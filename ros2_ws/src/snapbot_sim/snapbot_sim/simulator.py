@@ -55,6 +55,9 @@ SERVO_RESOLUTION = math.radians(300.0) / 1024.0
 
 MARKERS = ('yellow', 'blue')
 
+#: s of wall time between feedback calls of execute().
+FEEDBACK_PERIOD = 0.05
+
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -294,13 +297,22 @@ class SnapbotSim:
         """Advance n physics steps, the servos moving towards their goals."""
         m, d = self.model, self.data
         with self.lock:
-            for _ in range(n):
-                if self.config.rate_limit:
-                    self._target += np.clip(self._goal - self._target, -self._max_step, self._max_step)
+            while n > 0:
+                if self.config.rate_limit and not np.array_equal(self._target, self._goal):
+                    diff = self._goal - self._target
+                    near = np.abs(diff) <= self._max_step
+                    self._target = np.where(near, self._goal, self._target + np.clip(
+                        diff, -self._max_step, self._max_step))
+                    k = 1
                 else:
+                    # Goal reached: step in one call up to the next observer (3x faster).
                     self._target[:] = self._goal
+                    k = n
+                    for o in self._observers:
+                        k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
                 d.ctrl[self._act] = self._target
-                mujoco.mj_step(m, d)
+                mujoco.mj_step(m, d, k)
+                n -= k
                 for o in self._observers:
                     if d.time >= o.next_time - 1e-9:
                         o.next_time += o.period
@@ -431,8 +443,9 @@ class SnapbotSim:
         with self.lock:
             t0 = self.data.time
             start = np.array(self.body_pose())
-            warn0 = sum(int(w.number) for w in self.data.warning)
+            warn0 = int(self.data.warning.number.sum())
         done, canceled, message = 0, False, ''
+        last_feedback = t0_wall
         for i in range(n):
             if should_cancel is not None and should_cancel():
                 canceled, message = True, f'canceled after {i} of {n} commands'
@@ -447,13 +460,18 @@ class SnapbotSim:
                 self.step(max(steps, 0))
                 measured[i] = self.data.qpos[self._qadr]
                 pose[i] = self.body_pose()
-                bad = sum(int(w.number) for w in self.data.warning) > warn0
+                bad = int(self.data.warning.number.sum()) > warn0
             err = np.maximum(err, np.abs(plan.positions[i] - measured[i]))
             done = i + 1
             if bad:
                 message = f'physics became unstable at t = {sample_t[i]:.3f} s: {self.warnings()}'
                 break
-            if feedback is not None:
+            # Feedback at most every FEEDBACK_PERIOD of wall time (and for the
+            # first and last command): publishing it for every command would
+            # cost more than the physics when running faster than real time.
+            now = time.monotonic()
+            if feedback is not None and (i == 0 or i == n - 1 or now - last_feedback >= FEEDBACK_PERIOD):
+                last_feedback = now
                 feedback(Progress(done / n, int(plan.repeat_index[i]), float(sample_t[i]), float(err.max())))
         track_pose = pose[:done].copy()
         if done:
