@@ -135,7 +135,8 @@ def marker_centroid(img, colour):
 
 
 def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
-    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 5.0})
+    camera = {'camera_height': 1.0, 'image_width': 320, 'image_height': 240}
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 5.0, **camera})
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     frames = ros.collect(Image, '/camera/image_raw', 2)
     status, _ = ros.execute(client, goal_of(gaits.turn('left'), repeats=1))
@@ -146,10 +147,10 @@ def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
     assert abs(yaw) > 0.2  # it turned: the check below is not of the start pose
     msg = ros.wait_for_message(Image, '/camera/image_raw', 30.0, qos=2,
                                predicate=lambda m: rclpy_time(m.header.stamp) > done.nanoseconds)
-    assert (msg.encoding, msg.height, msg.width) == ('rgb8', 480, 640)
-    img = np.frombuffer(bytes(msg.data), np.uint8).reshape(480, 640, 3)
+    assert (msg.encoding, msg.height, msg.width) == ('rgb8', 240, 320)
+    img = np.frombuffer(bytes(msg.data), np.uint8).reshape(240, 320, 3)
     # Where the discs are at that pose: the same model and camera, in this process.
-    model = SnapbotSim()
+    model = SnapbotSim(**camera)
     model.reset(x, y, yaw)
     cam = model.camera_model()
     for colour, p in model.marker_positions_3d().items():

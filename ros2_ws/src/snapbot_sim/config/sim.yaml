@@ -23,6 +23,6 @@ seed: 0
 
 # sim_node only
 camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
-joint_state_rate: 50.0  # Hz of /joint_states (wall clock)
-pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose (wall clock)
+joint_state_rate: 50.0  # Hz of /joint_states (wall clock); 0 disables
+pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose (wall clock); 0 disables
 frame_id: floor         # frame of the ground-truth pose

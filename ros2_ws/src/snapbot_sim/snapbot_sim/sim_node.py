@@ -40,8 +40,9 @@ class SimNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 2)
         self.create_service(Trigger, '/snapbot_sim/reset', self.on_reset, callback_group=timers)
         self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
-        self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
-        self.create_timer(1.0 / float(p['pose_rate']), self.publish_pose, timers)
+        for rate, callback in ((p['joint_state_rate'], self.publish_joints), (p['pose_rate'], self.publish_pose)):
+            if float(rate) > 0:
+                self.create_timer(1.0 / float(rate), callback, timers)
         self.frames: queue.Queue = queue.Queue(maxsize=1)
         self.renderer = None
         if float(p['camera_rate']) > 0:

@@ -313,6 +313,8 @@ class SnapbotSim:
                 d.ctrl[self._act] = self._target
                 mujoco.mj_step(m, d, k)
                 n -= k
+                # Positions of the state reached, not of the one stepped from.
+                mujoco.mj_kinematics(m, d)
                 for o in self._observers:
                     if d.time >= o.next_time - 1e-9:
                         o.next_time += o.period
@@ -370,14 +372,12 @@ class SnapbotSim:
     def camera_model(self) -> CameraModel:
         """Intrinsics and world pose of the ceiling camera (OpenCV conventions)."""
         with self.lock:
-            mujoco.mj_kinematics(self.model, self._render_data)
-            mujoco.mj_camlight(self.model, self._render_data)
             w, h = self.config.image_width, self.config.image_height
             f = 0.5 * h / math.tan(math.radians(self.model.cam_fovy[self._cam]) / 2)
             # MuJoCo camera axes: x right, y up, looking along -z; OpenCV: y down, z forward.
-            r_mj = self._render_data.cam_xmat[self._cam].reshape(3, 3)
+            r_mj = self.data.cam_xmat[self._cam].reshape(3, 3)
             rot = r_mj @ np.diag([1.0, -1.0, -1.0])
-            pos = self._render_data.cam_xpos[self._cam].copy()
+            pos = self.data.cam_xpos[self._cam].copy()
             return CameraModel(w, h, f, f, (w - 1) / 2, (h - 1) / 2, pos, rot)
 
     def snapshot(self) -> tuple[float, np.ndarray]:

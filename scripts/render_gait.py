@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Render a Snapbot trajectory like the paper's Figs. 7-8: a strip of
+snapshots and a short animation (GIF), from an oblique chase view and from
+the ceiling camera (bird's eye).
+
+    source scripts/env.sh
+    python scripts/render_gait.py --gait trot --out runs/gait          # built-in gaits
+    python scripts/render_gait.py --trajectory traj.npz --repeats 3   # arrays t (N,), q (N, 8)
+
+Writes OUT/strip_chase.png, OUT/strip_ceiling.png, OUT/anim.gif and prints
+the pose change. The trajectory goes through the same Plan validation as
+the action, so a goal the robot would refuse is refused here too.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import cv2
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+
+from snapbot_description import load_joint_table, make_plan
+from snapbot_sim import gaits
+from snapbot_sim.simulator import SnapbotSim
+
+
+def load_trajectory(args, table):
+    if args.trajectory:
+        data = np.load(args.trajectory)
+        return data['t'], data['q']
+    if args.gait == 'trot':
+        return gaits.trot(table=table)
+    return gaits.turn(args.gait.replace('turn_', ''), table=table)
+
+
+def label(img: np.ndarray, text: str) -> np.ndarray:
+    img = img.copy()
+    cv2.putText(img, text, (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 0), 2, cv2.LINE_AA)
+    return img
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--gait', choices=['trot', 'turn_left', 'turn_right'], default='trot')
+    ap.add_argument('--trajectory', help='.npz with t (N,) s and q (N, 8) rad in joint-table order')
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--snapshots', type=int, default=6, help='images in each strip')
+    ap.add_argument('--fps', type=float, default=10.0, help='animation frames per sim second')
+    ap.add_argument('--out', default='runs/render_gait')
+    args = ap.parse_args()
+
+    table = load_joint_table()
+    t, q = load_trajectory(args, table)
+    plan = make_plan(table.names, t, q, args.repeats, table)
+    sim = SnapbotSim(image_width=480, image_height=360, camera_height=1.0)
+    chase = mujoco.Renderer(sim.model, 360, 480)
+    view = mujoco.MjvCamera()
+    view.type = mujoco.mjtCamera.mjCAMERA_FREE
+    view.distance, view.elevation, view.azimuth = 0.75, -30.0, 135.0
+    torso = sim.model.body('torso').id
+
+    snap_times = set(np.round(np.linspace(0, plan.duration, args.snapshots) * args.fps).astype(int))
+    frames, chase_strip, ceiling_strip = [], [], []
+
+    def capture(s: SnapbotSim) -> None:
+        view.lookat[:] = s.data.xpos[torso]
+        chase.update_scene(s.data, camera=view)
+        a = chase.render()
+        b = s.render_camera()
+        frames.append(np.hstack([a, b]))
+        k = len(frames) - 1
+        if k in snap_times:
+            chase_strip.append(label(a, f't = {s.time:.1f} s'))
+            ceiling_strip.append(label(b, f't = {s.time:.1f} s'))
+
+    sim.add_observer(1.0 / args.fps, capture)
+    start = np.array(sim.body_pose())
+    result = sim.execute(plan)
+    end = sim.last_run.pose[-1]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    imageio.imwrite(out / 'strip_chase.png', np.hstack(chase_strip))
+    imageio.imwrite(out / 'strip_ceiling.png', np.hstack(ceiling_strip))
+    imageio.mimsave(out / 'anim.gif', frames[::2], duration=2.0 / args.fps, loop=0)
+    chase.close()
+    sim.close()
+    dx, dy = end[:2] - start[:2]
+    print(f'{len(plan)} commands, {plan.duration:.2f} s, success={result.success}, '
+          f'max tracking error {result.max_tracking_error:.3f} rad')
+    print(f'moved dx {dx * 100:+.1f} cm, dy {dy * 100:+.1f} cm, turned {math.degrees(end[2] - start[2]):+.1f} deg')
+    print(f'wrote {out}/strip_chase.png, strip_ceiling.png, anim.gif ({len(frames[::2])} frames)')
+
+
+if __name__ == '__main__':
+    main()
