@@ -9,7 +9,7 @@ reward and episode. Every run is saved as JSON under OUT/runs, so runs can be
 added later (other seeds, longer budgets) and ``--report`` redraws.
 
   python scripts/bench_gym.py --quick                  # a few minutes
-  nice -n 10 python scripts/bench_gym.py --seeds 0 1 2 # the full run (see docs/dlpg.md)
+  nice -n 10 python scripts/bench_gym.py               # the full run, 4 seeds (see docs/dlpg.md)
   python scripts/bench_gym.py --report [--quick]       # tables and plots from saved runs
 
 Prints, per task, the episodes each method needs for its seed-averaged
@@ -32,7 +32,7 @@ os.environ.setdefault('MPLBACKEND', 'Agg')
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = {'halfcheetah': 'HalfCheetah-v5', 'ant': 'Ant-v5'}
 METHODS = ('dlpg', 'reinforce', 'ppo')
-FULL_EPISODES = {'halfcheetah': 2000, 'ant': 2000}
+FULL_EPISODES = {'halfcheetah': 3000, 'ant': 3000}
 QUICK_EPISODES = {'halfcheetah': 300, 'ant': 300}
 
 
@@ -236,13 +236,14 @@ def main(argv=None) -> dict:
     ap.add_argument('--plots', type=Path, default=None, help='where the PNGs go (default: --out)')
     ap.add_argument('--report', action='store_true', help='only tabulate and plot saved runs')
     a = ap.parse_args(argv)
-    seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2])
+    seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2, 3])
     if a.out is None:
         a.out = ROOT / 'docs' / 'bench_gym' / ('quick' if a.quick else 'full')
     if not a.report:
-        for task in a.tasks:
-            n = a.episodes or (QUICK_EPISODES if a.quick else FULL_EPISODES)[task]
-            for seed in seeds:
+        # Seeds outermost: a run stopped early still holds whole seeds of every method.
+        for seed in seeds:
+            for task in a.tasks:
+                n = a.episodes or (QUICK_EPISODES if a.quick else FULL_EPISODES)[task]
                 for method in a.methods:
                     run_one(task, method, seed, n, a.out, a.rollouts_per_update)
     return report(a.out, a.plots)
