@@ -135,3 +135,19 @@ def test_config_loading(tmp_path):
         load_config(bad)
     with pytest.raises(ValueError):
         DLPGConfig(algorithm='ppo')
+
+
+def test_snapbot_defaults_from_the_joint_table():
+    from snapbot_description import load_joint_table
+    table = load_joint_table()
+    trainer = Trainer.from_joint_table(load_config(seed=3), table)
+    p = trainer.propose()
+    assert p.path.anchors.shape == (8, 9) and p.context in (0, 1, 2)
+    t, q = p.path.sample(rate=20.0, repeats=3)
+    assert len(t) == 121 and q.shape == (121, 8)
+    # p0 starts at the home pose; every anchor is inside the limits
+    prior = next(x for x in iter(trainer.propose, None) if x.source == 'prior')
+    np.testing.assert_allclose(prior.path.positions([0.0])[0], table.home, atol=1e-3)
+    assert np.all(table.within_limits(prior.path.anchors.T))
+    with pytest.raises(ValueError):
+        Trainer.from_joint_table(load_config(n_joints=6), table)

@@ -219,6 +219,13 @@ class Trainer:
         self.history: list[dict] = []  # one entry per update
         self.episodes: list[dict] = []  # (episode, context, reward, source) of every recorded episode
 
+    @classmethod
+    def from_joint_table(cls, config: DLPGConfig, table, rollout: Rollout | None = None) -> 'Trainer':
+        """Limits and home pose from a joint table (snapbot_description.load_joint_table())."""
+        if len(table.names) != config.n_joints:
+            raise ValueError(f'config has {config.n_joints} joints, the joint table {len(table.names)}')
+        return cls(config, rollout, lower=table.lower, upper=table.upper, home=table.home)
+
     # --- Algorithm 1, lines 4-8 ---
     @property
     def prior_probability(self) -> float:
