@@ -96,15 +96,21 @@ def test_every_bad_goal_is_refused_with_its_reason_and_nothing_moves(ros, sim_no
 def test_good_goal_walks_forward_and_reset_brings_it_home(ros, sim_node):
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     start = latest_pose(ros)
+    poses = ros.collect(PoseStamped, POSE, 500)
     feedback = []
     status, result = ros.execute(client, goal_of(gaits.trot()), feedback=feedback)
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert result.success and result.points_executed == 121
     assert list(result.joint_names) == list(TABLE.names)
     assert 0 < result.max_tracking_error == pytest.approx(max(result.joint_tracking_errors))
-    assert feedback and feedback[-1].progress == pytest.approx(1.0)
+    # Feedback and result travel separately, and the client drops feedback that
+    # comes after the result: the last one may be missing.
+    assert feedback and [f.progress for f in feedback] == sorted(f.progress for f in feedback)
     end = latest_pose(ros)
     assert end[0] - start[0] > 0.05
+    # The path came in sim time: 6 s at pose_rate 30 Hz, not a few wall-clock samples.
+    path = np.array([pose_of(m) for m in poses])
+    assert np.sum((path[:, 0] > start[0] + 0.01) & (path[:, 0] < end[0] - 0.01)) > 60
     reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
     response = ros.call(reset, Trigger.Request())
     assert response.success, response.message

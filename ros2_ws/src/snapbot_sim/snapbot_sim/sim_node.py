@@ -3,8 +3,8 @@
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose, /camera/image_raw (+ camera_info) and
 /snapbot_sim/reset. Parameters: config/sim.yaml. While a trajectory runs,
-camera frames are taken every 1/camera_rate s of sim time (so a fast episode
-still yields its frames); otherwise on the wall clock. Frames are rendered
+poses and camera frames come every 1/rate s of sim time (so a fast episode
+still yields its path and frames); otherwise on the wall clock. Frames are rendered
 in one thread of their own: the GL context is bound to the thread that made it.
 """
 import queue
@@ -40,9 +40,12 @@ class SimNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 2)
         self.create_service(Trigger, '/snapbot_sim/reset', self.on_reset, callback_group=timers)
         self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
-        for rate, callback in ((p['joint_state_rate'], self.publish_joints), (p['pose_rate'], self.publish_pose)):
-            if float(rate) > 0:
-                self.create_timer(1.0 / float(rate), callback, timers)
+        if float(p['joint_state_rate']) > 0:
+            self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
+        if float(p['pose_rate']) > 0:
+            # Sim time while running, so a fast episode still has a full path.
+            self.sim.add_observer(1.0 / float(p['pose_rate']), lambda _sim: self.publish_pose())
+            self.create_timer(1.0 / float(p['pose_rate']), self.idle_pose, timers)
         self.frames: queue.Queue = queue.Queue(maxsize=1)
         self.renderer = None
         if float(p['camera_rate']) > 0:
@@ -70,6 +73,10 @@ class SimNode(Node):
             self.frames.put(self.frame(), timeout=2.0)
         except queue.Full:
             self.get_logger().warning('renderer stalled: camera frame dropped')
+
+    def idle_pose(self):
+        if not self.sim.running:
+            self.publish_pose()
 
     def idle_frame(self):
         if not self.sim.running:
