@@ -221,7 +221,6 @@ class SnapbotSim:
         self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.table.names])
         self._act = np.array([m.actuator(n).id for n in self.table.names])
         self._root_q = m.jnt_qposadr[m.joint('root').id]
-        self._root_v = m.jnt_dofadr[m.joint('root').id]
         self._torso = m.body('torso').id
         self._markers = {c: m.geom(f'marker_{c}').id for c in MARKERS}
         self._feet = [m.geom(f'{leg}_foot').id for leg in ('fl', 'fr', 'rl', 'rr')]
@@ -274,8 +273,10 @@ class SnapbotSim:
             self._goal = self.quantize(q)
             self._target = self._goal.copy()
             d.ctrl[self._act] = self._target
-            for _ in range(int(round(self.config.settle_time / m.opt.timestep))):
-                mujoco.mj_step(m, d)
+            settle = int(round(self.config.settle_time / m.opt.timestep))
+            if settle > 0:
+                mujoco.mj_step(m, d, settle)
+            mujoco.mj_forward(m, d)
             d.time = 0.0
             for o in self._observers:
                 o.next_time = 0.0
@@ -305,7 +306,7 @@ class SnapbotSim:
                         diff, -self._max_step, self._max_step))
                     k = 1
                 else:
-                    # Goal reached: step in one call up to the next observer (3x faster).
+                    # Goal reached: one MuJoCo call up to the next observer (Python per step is slow).
                     self._target[:] = self._goal
                     k = n
                     for o in self._observers:
