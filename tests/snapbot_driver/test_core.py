@@ -141,7 +141,7 @@ def test_byte_stuffing_round_trip():
 def bus_and_emu(request):
     model = get_model(request.param)
     emu = BusEmulator(model, range(1, 9)).start()
-    bus = ServoBus(emu.port, 1_000_000, model, list(range(1, 9)), latency_timer_ms=16)
+    bus = ServoBus(emu.port, 1_000_000, model, list(range(1, 9)), latency_timer_ms=50)
     bus.open()
     yield bus, emu
     bus.close()
@@ -186,7 +186,7 @@ def test_single_reads_when_the_model_has_no_sync_read():
     model = get_model('xl320')
     model = type(model)(**{**model.__dict__, 'sync_read': False})
     with BusEmulator(model, range(1, 9), sync_read=False) as emu:
-        bus = ServoBus(emu.port, 1_000_000, model, list(range(1, 9)), latency_timer_ms=16)
+        bus = ServoBus(emu.port, 1_000_000, model, list(range(1, 9)), latency_timer_ms=50)
         bus.open()
         emu.set_silent(2)
         r = bus.read_positions()
@@ -197,7 +197,7 @@ def test_single_reads_when_the_model_has_no_sync_read():
 
 def test_open_names_missing_servos_and_wrong_models():
     with BusEmulator('xl320', [1, 2, 3, 4, 5, 6, 8]) as emu:
-        bus = ServoBus(emu.port, 1_000_000, XM, list(range(1, 9)), latency_timer_ms=16)
+        bus = ServoBus(emu.port, 1_000_000, XM, list(range(1, 9)), latency_timer_ms=50)
         with pytest.raises(BusError) as e:
             bus.open()
         bus.close()

@@ -137,16 +137,17 @@ def test_reported_tracking_error_matches_the_emulated_lag(rig):
     status, result = rig.run(t, q)
     assert result.success, result.message
     goals, reads = rig.emu.goals()[n_goals:], rig.emu.reads()[n_reads:]
-    # Ground truth from the wire: the last read before each next command (and
-    # the first after the last one) against the goal in force.
+    # Ground truth from the wire: the driver reads right after each command,
+    # which shows where the previous goal got the servos, and once more one
+    # period after the last command.
+    def error(goal, read):
+        return [abs(goal[i] - read[i]) * XL.rad_per_tick for i in rig.cal.ids]
     truth = np.zeros(8)
-    for k, (w, g) in enumerate(goals):
-        end = goals[k + 1][0] if k + 1 < len(goals) else np.inf
-        seen = [r for when, r in reads if w < when < end]
-        if not seen:
-            continue
-        r = seen[-1] if k + 1 < len(goals) else seen[0]
-        truth = np.maximum(truth, [abs(g[i] - r[i]) * XL.rad_per_tick for i in rig.cal.ids])
+    for k in range(1, len(goals)):
+        first_read = next(r for when, r in reads if when > goals[k][0])
+        truth = np.maximum(truth, error(goals[k - 1][1], first_read))
+    final_read = [r for when, r in reads if when > goals[-1][0]][1]  # [0] is the immediate one
+    truth = np.maximum(truth, error(goals[-1][1], final_read))
     errors = np.array(result.joint_tracking_errors)
     np.testing.assert_allclose(errors, truth, atol=XL.rad_per_tick + 1e-9)
     assert list(result.joint_names) == NAMES

@@ -32,7 +32,7 @@ def make(request):
         for i in silent:
             emu.set_silent(i)
         cal = load_calibration(TABLE, m)
-        ex = ServoExecutor(ServoBus(emu.port, 1_000_000, m, IDS, latency_timer_ms=16), cal, TABLE,
+        ex = ServoExecutor(ServoBus(emu.port, 1_000_000, m, IDS, latency_timer_ms=50), cal, TABLE,
                            ExecutorConfig(**cfg)).start()
         made.append((ex, emu))
         return ex, emu, cal

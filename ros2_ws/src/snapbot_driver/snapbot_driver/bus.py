@@ -5,10 +5,13 @@ byte, and reports faults per servo id: the SDK's GroupSyncRead fails as a
 whole when one servo is silent, so on a failed sync read the ids that did
 not answer are found with one READ each. Group objects are built once.
 The port is not thread-safe; the first thread that uses the bus owns it and
-any other thread is refused.
+any other thread is refused. The SDK busy-polls the port (pyserial timeout
+0) while it waits for a reply; reads here first block in select() until the
+reply starts, which takes the spin out of the wait.
 """
 from __future__ import annotations
 
+import select
 import threading
 from dataclasses import dataclass, field
 
@@ -98,6 +101,7 @@ class ServoBus:
         pending = list(self.ids)
         if self.model.sync_read:
             if self._sync_read.txPacket() == sdk.COMM_SUCCESS:
+                self._wait_readable()
                 # GroupSyncRead.rxPacket drops the error byte; read each reply
                 # with the SDK's readRx to keep it.
                 for k, i in enumerate(self.ids):
@@ -109,7 +113,10 @@ class ServoBus:
                 else:
                     pending = []
         for i in pending:  # no sync read, or find who is silent after a failed one
-            data, res, err = self._ph.readTxRx(self._port, i, self._pos.address, self._pos.size)
+            res = self._ph.readTx(self._port, i, self._pos.address, self._pos.size)
+            if res == sdk.COMM_SUCCESS:
+                self._wait_readable()
+                data, res, err = self._ph.readRx(self._port, i, self._pos.size)
             why = self._why(res, 0)
             if why:
                 out.faults[i] = why
@@ -165,6 +172,15 @@ class ServoBus:
         else:
             out.ticks[dxl_id] = int.from_bytes(bytes(data[:self._pos.size]), 'little',
                                                signed=self._pos.size == 4)
+
+    def _wait_readable(self) -> None:
+        """Block (no CPU) until the reply starts or the SDK's packet timeout
+        passes; the SDK then reads without spinning through the wait."""
+        left = (self._port.packet_timeout - self._port.getTimeSinceStart()) / 1000.0
+        try:
+            select.select([self._port.ser.fileno()], [], [], max(0.0, left))
+        except (AttributeError, OSError, ValueError):
+            pass  # not a file-descriptor port: the SDK's own polling still works
 
     def _why(self, res: int, err: int) -> str:
         if res != sdk.COMM_SUCCESS:

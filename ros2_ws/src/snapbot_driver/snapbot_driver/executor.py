@@ -75,6 +75,7 @@ class ServoExecutor:
         self._message = 'starting'
         self._torque = False
         self._failures = 0
+        self._start_torque = False           # torque on still owed from start-up
         self._jobs: queue.Queue = queue.Queue()
         self._busy = threading.Lock()        # one motion at a time
         self._cancel = threading.Event()
@@ -232,10 +233,12 @@ class ServoExecutor:
         state, _, _ = self.status()
         if state is State.UNKNOWN and res.ok:
             self._set_state(State.READY, 'ready')
-            if self.cfg.torque_on_start:
-                ok, msg = self._do_torque(True)
-                if not ok:
-                    log.error('torque on at start-up failed: %s', msg)
+            self._start_torque = self.cfg.torque_on_start
+        if self._start_torque and state is not State.FAULT and res.ok:
+            ok, msg = self._do_torque(True)
+            self._start_torque = not ok  # a transient failure: try again at the next read
+            if not ok:
+                log.error('torque on at start-up failed: %s', msg)
 
     def _read(self) -> ReadResult:
         """Read all positions, update the cache, count failures, trip FAULT."""
@@ -288,6 +291,7 @@ class ServoExecutor:
             log.error('hold failed: %s', e)
 
     def _do_torque(self, on: bool) -> tuple[bool, str]:
+        self._start_torque = False  # an explicit request overrides the start-up one
         if not self.bus.is_open:
             return False, 'bus not open'
         if on:
@@ -350,15 +354,9 @@ class ServoExecutor:
                     self._read()  # keep /joint_states fresh through slow plans
                 else:
                     time.sleep(left)
-            res = self._read()
-            if not res.ok:
-                self._hold()
-                return self._fail(f'servo fault at command {k - first} '
-                                  f'(t = {times[k] - times[first]:.3f} s): {_describe(res.faults)}',
-                                  False, err, time.monotonic() - t0, max(0, k - first))
-            q_meas, _ = self.joint_state()
-            if last_is_plan:
-                err = np.maximum(err, np.abs(last_goal - q_meas))
+            # Write first, at the deadline: a read's round trip (up to the USB
+            # latency timer) must not delay the command. The read right after
+            # it still sees where the previous goal got the servos.
             try:
                 self.bus.write_goals(dict(zip(self.cal.ids, self.cal.to_ticks(positions[k]).tolist())))
             except BusError as e:
@@ -366,6 +364,15 @@ class ServoExecutor:
                 return self._fail(f'write failed at command {k - first}: {e}', False, err,
                                   time.monotonic() - t0, max(0, k - first))
             self.command_log.append(time.monotonic())
+            res = self._read()
+            if not res.ok:
+                self._hold()
+                return self._fail(f'servo fault at command {k - first} '
+                                  f'(t = {times[k] - times[first]:.3f} s): {_describe(res.faults)}',
+                                  False, err, time.monotonic() - t0, max(0, k + 1 - first))
+            q_meas, _ = self.joint_state()
+            if last_is_plan:
+                err = np.maximum(err, np.abs(last_goal - q_meas))
             last_goal, last_is_plan = positions[k], k >= first
             if k >= first:
                 i = k - first
