@@ -21,8 +21,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            # 'reward_node = dlpg_learner.reward_node:main',
-            # 'learner_node = dlpg_learner.learner_node:main',
+            'reward_node = dlpg_learner.reward_node:main',
+            'learner_node = dlpg_learner.learner_node:main',
         ],
     },
 )

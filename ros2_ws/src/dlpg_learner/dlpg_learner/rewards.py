@@ -79,11 +79,19 @@ class RewardProfile:
         return Reward(r_fwd + r_rot + r_mov + r_track, r_fwd, r_rot, r_mov, r_track)
 
 
+def _profiles_path(path):
+    return Path(path) if path is not None else share_dir('dlpg_learner') / 'config' / 'reward_profiles.yaml'
+
+
+def load_contexts(path: str | Path | None = None) -> list[str]:
+    """Context names in one-hot order (the paper: [1,0,0] is turn left)."""
+    with open(_profiles_path(path)) as f:
+        return list(yaml.safe_load(f)['contexts'])
+
+
 def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProfile]:
     """All profiles of config/reward_profiles.yaml, by name."""
-    if path is None:
-        path = share_dir('dlpg_learner') / 'config' / 'reward_profiles.yaml'
-    with open(path) as f:
+    with open(_profiles_path(path)) as f:
         cfg = yaml.safe_load(f)
     contexts = list(cfg['contexts'])
     ticks_per_rad = cfg['servo_ticks'] / math.radians(cfg['servo_range_deg'])

@@ -1,0 +1,18 @@
+# learner_node parameters (dlpg_learner). Defaults: the paper's curriculum on
+# the simulation. Units: seconds, Hz.
+/**:
+  ros__parameters:
+    mode: train                # train: Algorithm 1; deploy: play the policy for /snapbot/command
+    run_dir: runs/sim          # checkpoint.pt, episodes.jsonl, updates.jsonl; resumed when present
+    dlpg_config: ''            # '' = dlpg_learner/config/dlpg.yaml (section 'dlpg')
+    # Curriculum (section IV-B-2): stage 1 rewards going forward, stage 2 the
+    # context; the same policy carries over. One stage = learning from scratch.
+    stage_profiles: [curriculum_1, curriculum_2]
+    stage_episodes: [600, 600]  # valid episodes per stage
+    repeats: 3                 # cycles of the 2 s trajectory per episode (6 s)
+    rate: 20.0                 # Hz of trajectory points (paper: 20 Hz)
+    # Rollout workers: namespaces of reward nodes ('' = /dlpg/run_episode,
+    # 'w1' = /w1/dlpg/run_episode); episodes go to all of them at once.
+    workers: ['']
+    episode_timeout: 120.0     # s for one episode, reset included
+    max_failures_in_a_row: 20  # then stop: something is broken, not unlucky

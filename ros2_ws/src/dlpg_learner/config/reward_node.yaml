@@ -1,0 +1,20 @@
+# reward_node parameters (dlpg_learner). SI units: m, s, rad.
+# Defaults run the simulation with the localizer in the loop.
+/**:
+  ros__parameters:
+    pose_topic: /snapbot/pose           # or /snapbot_sim/ground_truth_pose
+    action: /snapbot/execute_trajectory
+    # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
+    # robot is seen at rest inside `workspace` (the operator carries it back);
+    # 'none' starts where the last episode ended.
+    reset: sim
+    reset_service: /snapbot_sim/reset
+    workspace: [-0.4, 0.4, -0.3, 0.3]   # xmin, xmax, ymin, ymax of the floor frame, m
+    reset_timeout: 120.0                # s to wait for a reset
+    default_profile: curriculum_1       # used when a request names none
+    lead_in_time: 0.5                   # s, at least, to move to the first point
+    settle_time: 0.3                    # s after the motion before the end pose
+    pose_timeout: 5.0                   # s to wait for a fresh pose
+    min_poses: 5                        # fewer poses in an episode: invalid
+    max_pose_gap: 1.0                   # s without a pose: invalid (markers lost)
+    action_timeout_margin: 30.0         # s on top of the trajectory's duration

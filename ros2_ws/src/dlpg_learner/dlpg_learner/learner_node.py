@@ -1,0 +1,146 @@
+"""learner_node: DLPG (Algorithm 1) over the node graph, or the learned policy on command.
+
+train: propose episodes, send them to every worker's /dlpg/run_episode at
+once, record the rewards, update every N episodes, checkpoint after each
+episode (run.py); a failed episode is logged, not learned from. deploy: for
+each std_msgs/String on /snapbot/command (turn_left | go_straight |
+turn_right), run the policy's trajectory for it. Progress: /dlpg/status (JSON).
+Parameters: config/learner_node.yaml.
+"""
+import json
+import sys
+import threading
+
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from snapbot_description import load_joint_table
+from snapbot_description.params import node_defaults
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_interfaces.srv import RunEpisode
+from std_msgs.msg import String
+
+from dlpg_learner.rewards import load_contexts, load_reward_profiles
+from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.trainer import load_config
+
+
+class LearnerNode(Node):
+    def __init__(self):
+        super().__init__('learner')
+        defaults = node_defaults('dlpg_learner', 'learner_node.yaml')
+        p = self.p = {k: self.declare_parameter(k, v).value for k, v in defaults.items()}
+        if p['mode'] not in ('train', 'deploy'):
+            raise ValueError(f"mode must be 'train' or 'deploy', got {p['mode']!r}")
+        profiles = load_reward_profiles()
+        unknown = [n for n in p['stage_profiles'] if n not in profiles]
+        if unknown or len(p['stage_profiles']) != len(p['stage_episodes']):
+            raise ValueError(f'stage_profiles {p["stage_profiles"]} must name known profiles '
+                             f'({sorted(profiles)}), one per entry of stage_episodes')
+        stages = [Stage(n, int(k)) for n, k in zip(p['stage_profiles'], p['stage_episodes'])]
+        self.table = load_joint_table()
+        self.run = TrainingRun(p['run_dir'], load_config(p['dlpg_config'] or None), stages,
+                               load_contexts(), self.table, p['rate'])
+        self.lock = threading.Lock()
+        group = ReentrantCallbackGroup()
+        self.status_pub = self.create_publisher(String, '/dlpg/status', 10)
+        self.clients_ = [self.create_client(RunEpisode, f'/{w}/dlpg/run_episode' if w else '/dlpg/run_episode',
+                                            callback_group=group) for w in p['workers']]
+        self.create_timer(1.0, self.publish_status, callback_group=group)
+        self.get_logger().info(f"{p['mode']} in {p['run_dir']}"
+                               + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
+        if p['mode'] == 'deploy':
+            self.create_subscription(String, '/snapbot/command', self.on_command, 10, callback_group=group)
+        else:
+            self.failures, self.active = 0, len(self.clients_)
+            for c in self.clients_:
+                threading.Thread(target=self.worker, args=(c,), daemon=True).start()
+
+    # --- train -------------------------------------------------------------
+    def worker(self, client):
+        while rclpy.ok():
+            with self.lock:
+                if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
+                    break
+                ep = self.run.next_episode()
+            result = self.call(client, ep.context, ep.times, ep.positions, ep.profile)
+            with self.lock:
+                valid = result is not None and result.success and result.result.valid
+                reward = result.result.reward if valid else 0.0
+                message = 'no answer' if result is None else result.message
+                self.failures = 0 if valid else self.failures + 1
+                stats = self.run.record(ep, reward, valid, {'message': message} if not valid else
+                                        {'d_fwd': result.result.d_fwd, 'heading_change': result.result.heading_change})
+                if stats is not None:
+                    self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
+                                           f"max {stats['reward_max']:.1f}")
+            self.publish_status()
+        self.finish()
+
+    def finish(self):
+        """The last worker to stop ends the node (and so the training script)."""
+        with self.lock:
+            self.active -= 1
+            if self.active > 0:
+                return
+            if self.failures >= self.p['max_failures_in_a_row']:
+                self.get_logger().error(f'{self.failures} failed episodes in a row: stopping')
+            else:
+                self.get_logger().info(f'training complete: {self.run.status()}')
+        self.publish_status()
+        rclpy.try_shutdown()
+
+    # --- deploy ------------------------------------------------------------
+    def on_command(self, msg: String):
+        try:
+            t, q = self.run.deploy_trajectory(msg.data)
+        except ValueError as e:
+            self.get_logger().error(str(e))
+            return
+        if not self.lock.acquire(blocking=False):
+            self.get_logger().warning(f'busy: command {msg.data!r} dropped')
+            return
+        try:
+            result = self.call(self.clients_[0], msg.data, t, q, self.p['stage_profiles'][-1])
+            self.get_logger().info(f'{msg.data}: ' + ('no answer' if result is None else
+                                   f'reward {result.result.reward:.1f} {result.message}'))
+        finally:
+            self.lock.release()
+
+    # --- helpers -----------------------------------------------------------
+    def call(self, client, context, times, positions, profile):
+        """RunEpisode, or None when no reward node answers in time."""
+        if not client.wait_for_service(timeout_sec=self.p['episode_timeout']):
+            self.get_logger().warning(f'{client.srv_name} is not available')
+            return None
+        request = RunEpisode.Request(context=context, repeats=int(self.p['repeats']), reward_profile=profile,
+                                     trajectory=trajectory_msg(self.table.names, times, positions))
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _f: done.set())
+        if not done.wait(self.p['episode_timeout']):
+            client.remove_pending_request(future)
+            self.get_logger().warning(f'{client.srv_name}: no answer in {self.p["episode_timeout"]} s')
+            return None
+        return future.result()
+
+    def publish_status(self):
+        self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))
+
+
+def main():
+    rclpy.init(args=sys.argv)
+    node = LearnerNode()
+    executor = MultiThreadedExecutor(num_threads=4)
+    try:
+        rclpy.spin(node, executor=executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

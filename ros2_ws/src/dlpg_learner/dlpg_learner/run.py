@@ -1,0 +1,126 @@
+"""A training run on disk: the trainer's checkpoint, every episode in a log,
+and the curriculum's stages. ROS-free; the learner node drives it.
+
+    runs/NAME/checkpoint.pt    Trainer state after the last recorded episode
+    runs/NAME/episodes.jsonl   one line per episode, failed ones included
+    runs/NAME/updates.jsonl    one line per DLPG update
+
+A run that is stopped (Ctrl-C, a crash, a killed node) resumes from these
+files: the checkpoint is written atomically after every recorded episode.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dlpg_learner.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
+from snapbot_description import JointTable
+
+
+@dataclass(frozen=True)
+class Stage:
+    """Train with `profile` until `episodes` valid episodes have been recorded in it."""
+
+    profile: str
+    episodes: int
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One episode to run: what the reward node needs, and the proposal to record."""
+
+    proposal: Proposal
+    context: str
+    profile: str
+    times: np.ndarray      # (N,) s, one cycle, from 0 (first point = last point)
+    positions: np.ndarray  # (N, J) rad, joint-table order, within the limits
+
+
+class TrainingRun:
+    def __init__(self, run_dir: str | Path, config: DLPGConfig, stages: list[Stage],
+                 contexts: list[str], table: JointTable, rate: float = 20.0):
+        if config.n_joints != len(table) or config.n_contexts != len(contexts):
+            raise ValueError(f'config has {config.n_joints} joints and {config.n_contexts} contexts; '
+                             f'the robot has {len(table)} joints and {len(contexts)} contexts')
+        if not stages or any(s.episodes < 1 for s in stages):
+            raise ValueError('a run needs at least one stage of at least one episode')
+        self.dir = Path(run_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.stages, self.contexts, self.table, self.rate = list(stages), list(contexts), table, rate
+        self.checkpoint = self.dir / 'checkpoint.pt'
+        if self.checkpoint.exists():
+            self.trainer = Trainer.load(self.checkpoint)
+            self.resumed = True
+        else:
+            self.trainer = Trainer(config, lower=table.lower, upper=table.upper, home=table.home)
+            self.resumed = False
+
+    @property
+    def episodes_done(self) -> int:
+        """Valid episodes recorded (failed ones do not count towards a stage)."""
+        return self.trainer.n_episodes
+
+    def stage_index(self) -> int | None:
+        """The stage the next episode belongs to; None when the run is complete."""
+        end = 0
+        for i, s in enumerate(self.stages):
+            end += s.episodes
+            if self.episodes_done < end:
+                return i
+        return None
+
+    def done(self) -> bool:
+        return self.stage_index() is None
+
+    def trajectory(self, path) -> tuple[np.ndarray, np.ndarray]:
+        """One cycle of a GRP path at `rate`, clipped to the joint limits
+        (the mean between anchors may overshoot them slightly)."""
+        t, q = path.sample(self.rate, repeats=1)
+        return t, self.table.clip(q)
+
+    def next_episode(self) -> Episode:
+        i = self.stage_index()
+        if i is None:
+            raise RuntimeError('the run is complete')
+        p = self.trainer.propose()
+        t, q = self.trajectory(p.path)
+        return Episode(p, self.contexts[p.context], self.stages[i].profile, t, q)
+
+    def deploy_trajectory(self, context: str) -> tuple[np.ndarray, np.ndarray]:
+        """The policy's trajectory for a context, without exploration noise."""
+        if context not in self.contexts:
+            raise ValueError(f'unknown context {context!r}; expected one of {self.contexts}')
+        return self.trajectory(self.trainer.deploy_path(self.contexts.index(context)))
+
+    def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None) -> dict | None:
+        """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran."""
+        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid)))
+        line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
+                'profile': episode.profile, 'source': episode.proposal.source,
+                'reward': float(reward), 'valid': bool(valid),
+                'episodes_done': self.episodes_done, 'step': self.trainer.step, **(info or {})}
+        with open(self.dir / 'episodes.jsonl', 'a') as f:
+            f.write(json.dumps(line) + '\n')
+        if stats is not None:
+            with open(self.dir / 'updates.jsonl', 'a') as f:
+                f.write(json.dumps({k: v for k, v in stats.items()
+                                    if isinstance(v, (int, float, str))}) + '\n')
+        self.trainer.save(self.checkpoint)
+        return stats
+
+    def status(self) -> dict:
+        i = self.stage_index()
+        return {'episodes_done': self.episodes_done, 'updates': self.trainer.step,
+                'stage': i, 'profile': None if i is None else self.stages[i].profile,
+                'episodes_total': sum(s.episodes for s in self.stages), 'done': i is None}
+
+
+def read_episodes(run_dir: str | Path) -> list[dict]:
+    path = Path(run_dir) / 'episodes.jsonl'
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Start the episode side of the node graph and keep it running until Ctrl-C:
+#   scripts/start_graph.sh sim     sim_node + localizer_node + reward_node (default)
+#   scripts/start_graph.sh robot   driver_node + localizer_node + reward_node
+# Options:
+#   --ground-truth  sim only: score episodes on the sim's ground-truth pose, no
+#                   camera and no localizer; the sim runs as fast as it can.
+#                   Without it the sim renders the camera for the localizer and
+#                   runs in real time, since the localizer rejects motion faster
+#                   than a robot can move (by image stamps).
+#   --logs DIR      node logs (default runs/logs)
+# Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+target=sim ground_truth=0 logs="$ROOT/runs/logs"
+while (($#)); do
+  case $1 in
+    sim|robot) target=$1 ;;
+    --ground-truth) ground_truth=1 ;;
+    --logs) logs=$2; shift ;;
+    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR]" >&2; exit 2 ;;
+  esac
+  shift
+done
+mkdir -p "$logs"
+source "$ROOT/scripts/env.sh"
+pids=()
+stop() {
+  trap - INT TERM EXIT
+  # TERM, not INT: a non-interactive shell starts background jobs with SIGINT
+  # ignored. rclpy shuts down cleanly on either.
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for pid in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$pid" 2>/dev/null || true
+  done
+}
+trap stop INT TERM EXIT
+start() {  # name package executable [args...]
+  local name=$1; shift
+  "$ROOT/scripts/run_node.sh" "$@" >"$logs/$name.log" 2>&1 &
+  pids+=($!)
+  echo "started $name (pid $!, log $logs/$name.log)"
+}
+reward_args=()
+if [[ $target == sim ]]; then
+  if [[ $ground_truth == 1 ]]; then
+    start sim snapbot_sim sim_node --ros-args -p camera_rate:=0.0
+  else
+    start sim snapbot_sim sim_node --ros-args -p realtime:=true
+  fi
+  reward_args=(--ros-args -p reset:=sim)
+else
+  [[ $ground_truth == 1 ]] && { echo "--ground-truth needs the sim" >&2; exit 2; }
+  start driver snapbot_driver driver_node
+  reward_args=(--ros-args -p reset:=workspace)
+fi
+if [[ $ground_truth == 1 ]]; then
+  reward_args+=(-p pose_topic:=/snapbot_sim/ground_truth_pose)
+else
+  start localizer snapbot_localizer localizer_node
+fi
+start reward dlpg_learner reward_node "${reward_args[@]}"
+echo "graph up ($target); Ctrl-C stops it"
+wait -n "${pids[@]}" || true
+echo "a node exited; stopping the graph (logs in $logs)" >&2

@@ -1,0 +1,69 @@
+"""The reward node's ROS-free core: lead-in, pose track, episode score."""
+import math
+
+import numpy as np
+import pytest
+
+from dlpg_learner.episode import PoseTrack, lead_in, score_episode
+from dlpg_learner.rewards import reward_profile
+from snapbot_description import load_joint_table, make_plan
+
+TABLE = load_joint_table()
+PROFILE = reward_profile('curriculum_1')
+
+
+def test_lead_in_ends_at_the_target_within_half_the_speed_limit():
+    current = np.zeros(8)
+    target = TABLE.upper * 0.9
+    t, q = lead_in(current, target, TABLE.velocity, rate=20.0)
+    np.testing.assert_allclose(q[-1], target)
+    speed = np.abs(np.diff(np.vstack([current, q]), axis=0)) / 0.05
+    assert np.all(speed <= 0.5 * TABLE.velocity * 1.05)
+    make_plan(TABLE.names, t, q, 1, TABLE)  # a goal the executors accept
+
+
+def test_lead_in_of_a_long_move_takes_longer():
+    short = lead_in(np.zeros(8), np.full(8, 0.05), TABLE.velocity, min_duration=0.0)[0][-1]
+    far = lead_in(np.zeros(8), np.full(8, 0.6), TABLE.velocity, min_duration=0.0)[0][-1]
+    assert far > short
+
+
+def walk(n=60, dx=0.002, dyaw=0.0, dt=0.1):
+    track = PoseTrack()
+    for i in range(n):
+        track.add(i * dt, i * dx, 0.0, i * dyaw)
+    return track.array()
+
+
+def test_a_good_episode_is_valid_and_scored():
+    s = score_episode(PROFILE, 'go_straight', walk(), tracking_error=0.01, executed=True)
+    assert s.valid and s.message == ''
+    assert s.measurement.d_fwd == pytest.approx(0.118)
+    assert s.reward.r_fwd == pytest.approx(10 * 118.0)
+    np.testing.assert_allclose(s.start, [0, 0, 0])
+
+
+def test_a_turn_left_is_scored_with_the_left_context():
+    s = score_episode(PROFILE, 'turn_left', walk(dx=0.0, dyaw=math.radians(1)), 0.0, True)
+    assert s.measurement.heading_change == pytest.approx(math.radians(59))
+    assert s.reward.r_rot == pytest.approx(2.0 * 59)
+
+
+def test_lost_markers_make_the_episode_invalid_but_still_reported():
+    track = walk()
+    gap = np.vstack([track[:10], track[40:]])   # 3 s without a pose
+    s = score_episode(PROFILE, 'go_straight', gap, 0.0, True, max_pose_gap=1.0)
+    assert not s.valid and 'markers lost' in s.message
+    few = score_episode(PROFILE, 'go_straight', track[:2], 0.0, True, min_poses=5)
+    assert not few.valid and 'fewer than 5' in few.message
+
+
+def test_a_failed_trajectory_is_invalid_with_the_executor_reason():
+    s = score_episode(PROFILE, 'go_straight', walk(), 0.0, False, 'servo 3 silent')
+    assert not s.valid and 'servo 3 silent' in s.message
+
+
+def test_no_pose_at_all_gives_an_invalid_zero_episode():
+    s = score_episode(PROFILE, 'turn_right', np.zeros((0, 4)), 0.0, True)
+    assert not s.valid
+    assert s.reward.total == 0.0
