@@ -12,6 +12,7 @@ import sys
 import threading
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -95,13 +96,18 @@ class SimNode(Node):
             img = self.sim.render_camera(qpos)
             header = Header(stamp=stamp, frame_id='ceiling_camera')
             h, w = img.shape[:2]
-            self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
-                                         step=3 * w, data=img.tobytes()))
             c = self.cam
-            self.info_pub.publish(CameraInfo(
-                header=header, height=h, width=w, distortion_model='plumb_bob', d=[0.0] * 5,
-                k=c.K.ravel().tolist(), r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
-                p=[c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]))
+            try:
+                self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
+                                             step=3 * w, data=img.tobytes()))
+                self.info_pub.publish(CameraInfo(
+                    header=header, height=h, width=w, distortion_model='plumb_bob', d=[0.0] * 5,
+                    k=c.K.ravel().tolist(), r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+                    p=[c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]))
+            except RCLError:
+                if self.context.ok():
+                    raise
+                break  # shut down while this frame was drawn
         self.sim.close()
 
     def on_reset(self, _request, response):
