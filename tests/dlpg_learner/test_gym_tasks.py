@@ -35,7 +35,7 @@ def test_pd_at_every_substep_tracks_the_gait_and_reward_terms_add_up(env_id, per
     task = GymTask(TaskConfig(env_id))
     res = task.rollout(sine_path(task, period))
     assert res.info['steps'] == 100                         # 5 s at 20 Hz, no fall
-    assert res.info['tracking_error'] < 0.1                  # rad, mean over joints and sub-steps
+    assert res.info['tracking_error'] < 0.15                 # rad, mean over joints and sub-steps (soft gains)
     terms = [k for k in ('forward', 'ctrl', 'heading', 'contact', 'survive') if k in res.info]
     assert res.reward == pytest.approx(sum(res.info[k] for k in terms))
     assert res.info['forward'] <= 100.0 + 1e-9               # min(x_d / dt, 1) per step
@@ -46,6 +46,15 @@ def test_pd_at_every_substep_tracks_the_gait_and_reward_terms_add_up(env_id, per
     still = task.rollout(GRPSpace(task.n_joints, 20, period, True, 0.03).path(
         np.zeros((task.n_joints, 19)), 0.5 * (task.lower + task.upper), 0.5 * (task.upper - task.lower)))
     assert abs(still.info['forward']) < 15.0
+
+
+@pytest.mark.parametrize('env_id, period', [('HalfCheetah-v5', 1 / 3), ('Ant-v5', 0.5)])
+def test_stiff_pd_tracks_only_when_run_at_every_substep(env_id, period):
+    errors = {}
+    for sub in (True, False):
+        task = GymTask(TaskConfig(env_id, kp=10.0, kd=0.15, substep_control=sub))
+        errors[sub] = task.rollout(sine_path(task, period)).info['tracking_error']
+    assert errors[True] < 0.08 and errors[False] > 2.0 * errors[True]
 
 
 def test_ppo_env_uses_the_paper_reward_and_5_s_episodes():

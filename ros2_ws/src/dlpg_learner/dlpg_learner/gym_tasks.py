@@ -32,9 +32,10 @@ import numpy as np
 from dlpg_learner.grp import GRPath
 from dlpg_learner.trainer import RolloutResult
 
-#: PD gains in control units (ctrl in [-1, 1] is scaled by each actuator's gear):
-#: chosen with a 1/3 s (HalfCheetah) and 1/2 s (Ant) sine, see docs/dlpg.md.
-DEFAULT_GAINS = {'HalfCheetah-v5': (5.0, 0.15), 'Ant-v5': (5.0, 0.3)}
+#: PD gains in control units (ctrl in [-1, 1] is scaled by each actuator's gear).
+#: Picked by DLPG's reward after 1000 episodes on seed 100 (not a benchmark seed):
+#: stiffer gains track better but pay more of the 0.1 sum(a^2) cost (docs/dlpg.md).
+DEFAULT_GAINS = {'HalfCheetah-v5': (2.0, 0.05), 'Ant-v5': (1.0, 0.1)}
 
 
 @dataclass
@@ -49,6 +50,8 @@ class TaskConfig:
     """Proportional gain in control units per rad (None: DEFAULT_GAINS)."""
     kd: float | None = None
     """Derivative gain in control units per rad/s (None: DEFAULT_GAINS)."""
+    substep_control: bool = True
+    """PD at every physics sub-step; False holds each 20 Hz step's torque (for comparison only)."""
 
 
 def _yaw(quat_wxyz: np.ndarray) -> float:
@@ -144,7 +147,12 @@ class GymTask:
             for j in range(self.frame_skip):
                 i = k * self.frame_skip + j
                 e = q_des[i] - d.qpos[self.qadr]
-                u = np.clip(self.kp * e + self.kd * (qd_des[i] - d.qvel[self.dadr]), self.ctrl_lo, self.ctrl_hi)
+                if j == 0 or self.cfg.substep_control:
+                    # aim at the end of this sub-step (held: the end of the 20 Hz step)
+                    i_aim = i if self.cfg.substep_control else k * self.frame_skip + self.frame_skip - 1
+                    e_aim = q_des[i_aim] - d.qpos[self.qadr]
+                    u = np.clip(self.kp * e_aim + self.kd * (qd_des[i_aim] - d.qvel[self.dadr]),
+                                self.ctrl_lo, self.ctrl_hi)
                 ctrl[self.actuator_of] = u
                 d.ctrl[:] = ctrl
                 mujoco.mj_step(m, d)
