@@ -136,14 +136,15 @@ def main():
         r['cpu_ratio'] = r['cpu_percent'] / max(base['cpu_percent'], 1e-6)
     results['idle']['cpu_ratio'] = results['idle']['cpu_percent'] / max(base['cpu_percent'], 1e-6)
 
-    print(f'{"scenario":10} {"cmds":>5} {"period":>8} {"jit med":>8} {"jit p99":>8} {"CPU %":>7}'
-          f' {"p99 x":>7} {"CPU x":>7}')
+    print(f'{"scenario":10} {"cmds":>5} {"period ms":>9} {"jitter median ms":>16} {"jitter p99 ms":>13}'
+          f' {"CPU %":>6} {"median x":>8} {"p99 x":>6} {"CPU x":>6}')
     for name, r in results.items():
-        print(f'{name:10} {r.get("commands", ""):>5} '
-              + (f'{r["period_median_ms"]:7.2f}m {r["jitter_median_ms"]:7.3f}m {r["jitter_p99_ms"]:7.3f}m '
-                 if 'commands' in r else ' ' * 27)
-              + f'{r["cpu_percent"]:7.2f} {r.get("jitter_p99_ratio", float("nan")):7.2f}'
-              f' {r.get("cpu_ratio", float("nan")):7.1f}')
+        timing = (f'{r["commands"]:>5} {r["period_median_ms"]:9.2f} {r["jitter_median_ms"]:16.3f} '
+                  f'{r["jitter_p99_ms"]:13.3f}' if 'commands' in r else ' ' * 46)
+        ratios = ''.join(f' {r[k]:{w}.{d}f}' if k in r else ' ' * (w + 1)
+                         for k, w, d in (('jitter_median_ratio', 8, 2), ('jitter_p99_ratio', 6, 2),
+                                         ('cpu_ratio', 6, 1)))
+        print(f'{name:10} {timing} {r["cpu_percent"]:6.2f}{ratios}')
     print(f'emulator process during the driver run: {results["driver"]["emulator_cpu_percent"]:.1f} % CPU')
     if args.json:
         with open(args.json, 'w') as f:

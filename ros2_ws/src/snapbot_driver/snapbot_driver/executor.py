@@ -270,7 +270,7 @@ class ServoExecutor:
             if self.cfg.torque_off_on_fault:
                 self._torque = False
         if self.cfg.torque_off_on_fault:
-            faults = self.bus.set_torque(False)
+            faults = self._torque_off()
             if faults:
                 log.error('torque off failed: %s', _describe(faults))
 
@@ -310,11 +310,16 @@ class ServoExecutor:
             self._set_state(State.READY, 'ready')
         return True, f'torque {"on" if on else "off"}'
 
+    def _torque_off(self) -> dict[int, str]:
+        """Torque off everywhere, once more for servos whose answer was lost."""
+        faults = self.bus.set_torque(False)
+        return self.bus.set_torque(False, sorted(faults)) if faults else {}
+
     def _do_shutdown(self) -> None:
         try:
             if self.bus.is_open:
                 if self.cfg.torque_off_on_shutdown:
-                    faults = self.bus.set_torque(False)
+                    faults = self._torque_off()
                     if faults:
                         log.error('torque off at shutdown failed: %s', _describe(faults))
                 else:
