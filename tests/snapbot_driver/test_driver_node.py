@@ -236,3 +236,9 @@ def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(rig):
         if i != 4:
             s = rig.emu.state(i)
             assert s.torque and s.goal == hold[i] and abs(s.present - hold[i]) <= 1
+
+
+def test_shutdown_turns_torque_off(rig):
+    code = rig.node.stop()          # SIGINT, as ros2 run / the launcher would
+    assert code == 0, rig.node.output()
+    assert not any(rig.emu.state(i).torque for i in IDS if i != 4)   # 4 is still silent

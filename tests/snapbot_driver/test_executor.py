@@ -161,3 +161,21 @@ def test_configuration_is_refused_before_bus_io():
         executor_from_params({'ids': [1, 1, 2, 3, 4, 5, 6, 7], 'port': '/nonexistent'}, TABLE)
     with pytest.raises(ConfigError, match='state_rate'):
         executor_from_params({'state_rate': 5.0, 'port': '/nonexistent'}, TABLE)
+
+
+def test_torque_off_request_stops_a_running_plan(make):
+    import threading
+    ex, emu, _ = make(speed=1.0)
+    ready(ex)
+    box = {}
+    t = threading.Thread(target=lambda: box.update(r=ex.execute(plan_ramp(to=0.7, n=60),
+                                                                 lambda _: None, lambda: False)))
+    t.start()
+    time.sleep(0.5)
+    ok, msg = ex.set_torque(False)
+    t.join(5)
+    assert ok, msg
+    r = box['r']
+    assert not r.success and not r.canceled and 'torque off requested' in r.message
+    assert 0 < r.points_executed < 60
+    wait(lambda: not any(emu.state(i).torque for i in IDS), what='torque off')

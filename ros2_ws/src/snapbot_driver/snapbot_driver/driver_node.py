@@ -68,7 +68,9 @@ def main():
     node, code = None, 0
     try:
         node = DriverNode()
-        rclpy.spin(node, executor=MultiThreadedExecutor())
+        # Enough threads that a running goal and a blocking go_home still
+        # leave /joint_states, cancel and the services served.
+        rclpy.spin(node, executor=MultiThreadedExecutor(num_threads=4))
     except ConfigError as e:  # refused before any bus I/O
         print(f'driver_node: configuration refused: {e}', file=sys.stderr)
         code = 2

@@ -79,6 +79,7 @@ class ServoExecutor:
         self._jobs: queue.Queue = queue.Queue()
         self._busy = threading.Lock()        # one motion at a time
         self._cancel = threading.Event()
+        self._cancel_why = 'canceled'        # what stopped the plan: the client, torque off, shutdown
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.command_log: deque[float] = deque(maxlen=100_000)  # time of each goal write
@@ -91,7 +92,7 @@ class ServoExecutor:
 
     def shutdown(self, timeout: float = 5.0) -> None:
         if self._thread and self._thread.is_alive():
-            self._cancel.set()
+            self._interrupt('stopped: the driver is shutting down')
             self._submit(self._do_shutdown, wait=False)
             self._thread.join(timeout)
 
@@ -125,8 +126,8 @@ class ServoExecutor:
                 except TimeoutError:
                     if not self._thread.is_alive():
                         return self._fail('the servo bus thread has stopped')
-                if should_cancel():
-                    self._cancel.set()
+                if should_cancel() and not self._cancel.is_set():
+                    self._interrupt('canceled')
                 while not progress.empty():
                     feedback(progress.get())
             while not progress.empty():
@@ -136,13 +137,22 @@ class ServoExecutor:
             self._busy.release()
 
     def set_torque(self, on: bool) -> tuple[bool, str]:
+        """Torque off also stops a running plan first (an operator's stop)."""
         if on and not self._busy.acquire(blocking=False):
             return False, 'a motion is running'
         try:
+            if not on:
+                self._interrupt('stopped: torque off requested')
             return self._submit(lambda: self._do_torque(on))
+        except RuntimeError as e:
+            return False, str(e)
         finally:
             if on:
                 self._busy.release()
+
+    def _interrupt(self, why: str) -> None:
+        self._cancel_why = why
+        self._cancel.set()
 
     def go_home(self) -> tuple[bool, str]:
         """Move slowly (home_speed) from where the joints are to the home pose."""
@@ -188,7 +198,14 @@ class ServoExecutor:
     def _submit(self, fn, wait: bool = True):
         fut: Future = Future()
         self._jobs.put((fn, fut))
-        return fut.result() if wait else fut
+        if not wait:
+            return fut
+        while True:
+            try:
+                return fut.result(timeout=0.1)
+            except TimeoutError:
+                if not (self._thread and self._thread.is_alive()):
+                    raise RuntimeError('the servo bus thread has stopped') from None
 
     def _worker(self) -> None:
         # Until the bus opens (every servo answers PING with the right model)
@@ -350,7 +367,8 @@ class ServoExecutor:
             while True:  # sleep until the command's time; never spin
                 if self._cancel.is_set():
                     self._hold()
-                    return self._fail('canceled', True, err, time.monotonic() - t0, max(0, k - first))
+                    why = self._cancel_why
+                    return self._fail(why, why == 'canceled', err, time.monotonic() - t0, max(0, k - first))
                 left = target - time.monotonic()
                 if left <= 0:
                     break
