@@ -242,3 +242,4 @@ def test_shutdown_turns_torque_off(rig):
     code = rig.node.stop()          # SIGINT, as ros2 run / the launcher would
     assert code == 0, rig.node.output()
     assert not any(rig.emu.state(i).torque for i in IDS if i != 4)   # 4 is still silent
+

@@ -1,0 +1,33 @@
+"""driver_node on the XM430-W210 control table (4-byte goals, 4096 ticks a
+turn) against the emulator, and a hardware error reported by servo id.
+Its own file: the driver of test_driver_node.py must be gone first."""
+import pytest
+from snapbot_interfaces.action import ExecuteTrajectory
+
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_driver.emulator import BusEmulator
+from snapbot_driver.servo_models import get_model, load_calibration
+
+from .test_driver_node import IDS, NAMES, SERVO_SPEED, TABLE, sine_trajectory, ticks
+
+pytestmark = pytest.mark.integration
+
+
+def test_xm430_bus_end_to_end_and_a_hardware_error_by_id(ros, procs):
+    xm = get_model('xm430_w210')
+    with BusEmulator(xm, IDS, speed_rad_s=SERVO_SPEED) as emu:
+        procs.launch('snapbot_driver', 'driver_node', params={'port': emu.port, 'servo_model': 'xm430_w210'})
+        action = ros.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
+        ros.spin_until(lambda: all(emu.state(i).torque for i in IDS), 30.0, 'torque on')
+        t, q = sine_trajectory(duration=0.5)
+        n0 = len(emu.goals())
+        goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(NAMES, t, q), repeats=1)
+        status, result = ros.execute(action, goal)
+        assert result.success, result.message
+        cal = load_calibration(TABLE, xm)
+        assert [g for _, g in emu.goals()[n0:]] == ticks(cal, q)          # 4-byte goals, 4096 a turn
+        emu.set_hardware_error(6, 0x20)
+        status, result = ros.execute(action, goal)
+        assert not result.success
+        assert 'servo 6' in result.message and 'hardware error 0x20 (overload)' in result.message
+        ros.spin_until(lambda: not any(emu.state(i).torque for i in IDS), 10.0, 'torque off on fault')
