@@ -179,3 +179,13 @@ def test_torque_off_request_stops_a_running_plan(make):
     assert not r.success and not r.canceled and 'torque off requested' in r.message
     assert 0 < r.points_executed < 60
     wait(lambda: not any(emu.state(i).torque for i in IDS), what='torque off')
+
+
+def test_a_missing_port_leaves_the_driver_waiting_not_dead():
+    ex = executor_from_params({'port': '/dev/snapbot-no-such-port'}, TABLE).start()
+    try:
+        wait(lambda: 'cannot open /dev/snapbot-no-such-port' in ex.status()[1], what='open failure')
+        assert ex.status()[0] is State.UNKNOWN and ex._thread.is_alive()
+        assert ex.set_torque(True) == (False, 'bus not open')
+    finally:
+        ex.shutdown()

@@ -71,7 +71,11 @@ class ServoBus:
     def open(self) -> None:
         """Open the port and ping every servo; raise BusError naming the missing ones."""
         self._own()
-        if not self._port.openPort():
+        try:
+            opened = self._port.openPort()
+        except (OSError, ValueError) as e:  # serial.SerialException is an OSError
+            raise BusError(f'cannot open {self._port.getPortName()}: {e}', {}) from None
+        if not opened:
             raise BusError(f'cannot open {self._port.getPortName()}', {})
         if not self._port.setBaudRate(self.baudrate):
             self._port.closePort()
@@ -91,7 +95,7 @@ class ServoBus:
     def close(self) -> None:
         if self.is_open:
             self._port.closePort()
-            self.is_open = False
+        self.is_open = False
 
     # -- positions -------------------------------------------------------------------
     def read_positions(self) -> ReadResult:
