@@ -1,6 +1,7 @@
-"""driver_node on the XM430-W210 control table (4-byte goals, 4096 ticks a
-turn) against the emulator, and a hardware error reported by servo id.
-Its own file: the driver of test_driver_node.py must be gone first."""
+"""driver_node started fresh per test: on the XM430-W210 control table
+(4-byte goals, 4096 ticks a turn) with a hardware error reported by servo
+id, and with a configuration it must refuse. Its own file: the shared driver
+of test_driver_node.py must be gone first."""
 import pytest
 from snapbot_interfaces.action import ExecuteTrajectory
 
@@ -31,3 +32,13 @@ def test_xm430_bus_end_to_end_and_a_hardware_error_by_id(ros, procs):
         assert not result.success
         assert 'servo 6' in result.message and 'hardware error 0x20 (overload)' in result.message
         ros.spin_until(lambda: not any(emu.state(i).torque for i in IDS), 10.0, 'torque off on fault')
+
+
+def test_bad_configuration_stops_the_node_before_bus_io(procs, tmp_path):
+    with BusEmulator('xl320', IDS) as emu:
+        node = procs.launch('snapbot_driver', 'driver_node', params={
+            'port': emu.port, 'ids': [1, 2, 3, 3, 5, 6, 7, 8]})
+        assert node.proc.wait(30) == 2
+        node.returncode = 2                    # an expected exit, not a crash, for the harness
+        assert 'servo ids must be unique; repeated: [3]' in node.output()
+        assert emu.instructions == []          # the port was never written
