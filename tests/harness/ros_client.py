@@ -90,10 +90,18 @@ class RosClient:
         return self.get_result(handle, timeout)
 
     # -- topics ------------------------------------------------------------------
-    def collect(self, msg_type, topic: str, qos: QoSProfile | int = 10) -> list:
-        """Subscribe and return the list that received messages are appended to."""
+    def collect(self, msg_type, topic: str, qos: QoSProfile | int = 10, publishers: int = 0,
+                timeout: float = 30.0) -> list:
+        """Subscribe and return the list that received messages are appended to.
+
+        With ``publishers``, wait until that many publishers are matched: a
+        message published before its subscriber is matched is never delivered.
+        """
         box: list = []
-        self.node.create_subscription(msg_type, topic, box.append, qos)
+        sub = self.node.create_subscription(msg_type, topic, box.append, qos)
+        if publishers:
+            self.spin_until(lambda: sub.get_publisher_count() >= publishers, timeout,
+                            f'{publishers} publisher(s) on {topic}')
         return box
 
     def wait_for_message(self, msg_type, topic: str, timeout: float = 30.0,

@@ -9,6 +9,7 @@
     camera_rate: 30.0         # Hz, polling a camera_device
     frame_id: floor
     publish_debug_image: false  # /snapbot_localizer/debug_image, circles and pose drawn
+    image_reliability: reliable # or best_effort, for a camera driver that only offers that
 
     # --- detector (OpenCV HSV: H 0..179, S and V 0..255) ---------------
     # Hue and saturation carry the colour; the low V floor keeps markers in a

@@ -20,7 +20,7 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from snapbot_localizer.calibration import Calibration
@@ -53,6 +53,7 @@ class LocalizerNode(Node):
         self.declare_parameter('camera_device', '', loose)  # -p camera_device:=0 parses as an int
         self.declare_parameter('camera_rate', 30.0, loose)
         self.declare_parameter('publish_debug_image', False)
+        self.declare_parameter('image_reliability', 'reliable')
         p = {n: self.get_parameter(n).value for n in defaults}
         cal_file = self.get_parameter('calibration_file').value or default_calibration()
         self.localizer = Localizer(Calibration.load(cal_file), LocalizerSettings.from_dict(p))
@@ -72,8 +73,19 @@ class LocalizerNode(Node):
             self.create_timer(1.0 / float(self.get_parameter('camera_rate').value), self.on_device)
         else:
             self.cap = None
-            self.create_subscription(Image, '/camera/image_raw', self.on_image, qos_profile_sensor_data)
+            self.create_subscription(Image, '/camera/image_raw', self.on_image, self.image_qos())
         self.get_logger().info(f'calibration {cal_file}; images from {device or "/camera/image_raw"}')
+
+    def image_qos(self) -> QoSProfile:
+        """Reliable by default: a best-effort 640x480 frame travels as many UDP
+        fragments, and on a loaded host about a third of the sim's frames were
+        lost that way. 'best_effort' for a camera driver that only offers it."""
+        mode = self.get_parameter('image_reliability').value
+        if mode not in ('reliable', 'best_effort'):
+            raise ValueError(f"image_reliability must be 'reliable' or 'best_effort', got {mode!r}")
+        if mode == 'best_effort':
+            return qos_profile_sensor_data
+        return QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 
     def on_image(self, msg: Image) -> None:
         try:

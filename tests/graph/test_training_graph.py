@@ -1,0 +1,181 @@
+"""The whole node graph in separate processes over real DDS: the reward node
+scores episodes on the sim, the learner trains through it, survives a killed
+reward node, resumes from disk after being killed, and plays the policy on
+/snapbot/command."""
+import json
+import math
+import signal
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from snapbot_interfaces.msg import EpisodeResult
+from snapbot_interfaces.srv import RunEpisode
+from std_msgs.msg import Float64, String
+
+from dlpg_learner.run import read_episodes
+from snapbot_description import load_joint_table
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_sim.gaits import trot, turn
+
+pytestmark = pytest.mark.integration
+TABLE = load_joint_table()
+GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
+
+
+def start_episode_side(procs, camera=False):
+    """sim + reward node; with camera, the localizer scores from rendered images."""
+    if camera:
+        procs.launch('snapbot_sim', 'sim_node', params={'realtime': True, 'camera_rate': 10.0})
+        procs.launch('snapbot_localizer', 'localizer_node')
+        return procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim'})
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+    return procs.launch('dlpg_learner', 'reward_node',
+                        params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+
+
+def small_dlpg(tmp_path, per_update=3):
+    path = tmp_path / 'dlpg.yaml'
+    path.write_text(f'dlpg:\n  hidden: [32, 32]\n  latent_dim: 4\n  rollouts_per_update: {per_update}\n'
+                    f'  n_iters: 5\n  batch_size: 8\n')
+    return str(path)
+
+
+def learner(procs, run_dir, config, stages, episodes, **params):
+    return procs.launch('dlpg_learner', 'learner_node', name='learner', params={
+        'run_dir': str(run_dir), 'dlpg_config': config, 'stage_profiles': stages,
+        'stage_episodes': episodes, **params})
+
+
+def request(context, times, positions, profile='curriculum_1', repeats=3):
+    return RunEpisode.Request(context=context, trajectory=trajectory_msg(TABLE.names, times, positions),
+                              repeats=repeats, reward_profile=profile)
+
+
+def yaw(msg):
+    q = msg.pose.orientation
+    return 2 * math.atan2(q.z, q.w)
+
+
+def test_reward_node_scores_a_trot_and_a_turn_and_publishes_them(ros, procs):
+    start_episode_side(procs)
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    rewards = ros.collect(Float64, '/dlpg/reward', publishers=1)
+    episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
+    fwd = ros.call(client, request('go_straight', *trot()), timeout=120)
+    left = ros.call(client, request('turn_left', *turn('left')), timeout=120)
+    assert fwd.success and left.success, (fwd.message, left.message)
+    assert fwd.result.d_fwd > 0.05            # the hand-written trot walks forward
+    assert fwd.result.r_fwd == pytest.approx(10 * 1000 * fwd.result.d_fwd)
+    assert left.result.heading_change > math.radians(20)
+    for r in (fwd.result, left.result):
+        assert r.reward == pytest.approx(r.r_fwd + r.r_rot + r.r_mov + r.r_track)
+        assert r.valid and r.reward_profile == 'curriculum_1'
+    ros.spin_until(lambda: len(rewards) >= 2 and len(episodes) >= 2, 10, 'reward topics')
+    assert [m.data for m in rewards] == pytest.approx([fwd.result.reward, left.result.reward])
+    assert episodes[1].context == 'turn_left'
+
+
+@pytest.mark.parametrize('change, reason', [
+    (dict(context='moonwalk'), "unknown context 'moonwalk'"),
+    (dict(profile='curriculum_3'), "unknown reward profile 'curriculum_3'"),
+    (dict(nan=True), 'position is nan'),
+    (dict(repeats=0), 'repeats'),
+])
+def test_reward_node_refuses_bad_requests_and_the_robot_does_not_move(ros, procs, change, reason):
+    start_episode_side(procs)
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    t, q = trot()
+    if change.get('nan'):
+        q[5, 2] = np.nan
+    req = request(change.get('context', 'go_straight'), t, q, change.get('profile', 'scratch'),
+                  change.get('repeats', 3))
+    before = ros.wait_for_message(PoseStamped, GROUND_TRUTH)
+    resp = ros.call(client, req, timeout=60)
+    assert not resp.success and reason in resp.message
+    assert not resp.result.valid
+    after = ros.wait_for_message(PoseStamped, GROUND_TRUTH,
+                                 predicate=lambda m: m.header.stamp.sec > before.header.stamp.sec)
+    assert after.pose.position.x == pytest.approx(before.pose.position.x, abs=1e-6)
+    assert yaw(after) == pytest.approx(yaw(before), abs=1e-6)
+
+
+def test_reward_node_with_the_camera_and_localizer_in_the_loop(ros, procs):
+    start_episode_side(procs, camera=True)
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    truth = ros.collect(PoseStamped, GROUND_TRUTH, publishers=1)
+    resp = ros.call(client, request('go_straight', *trot(), repeats=1), timeout=120)
+    ros.spin_for(0.5)
+    assert resp.success, resp.message
+    # The localizer's start and end poses agree with the sim's ground truth.
+    end_truth = truth[-1].pose.position
+    assert resp.result.end_pose.pose.position.x == pytest.approx(end_truth.x, abs=0.01)
+    assert resp.result.end_pose.pose.position.y == pytest.approx(end_truth.y, abs=0.01)
+    assert resp.result.d_fwd > 0.02
+
+
+def test_learner_trains_through_the_graph_with_the_curriculum(ros, procs, tmp_path):
+    start_episode_side(procs)
+    rewards = ros.collect(Float64, '/dlpg/reward', publishers=1)
+    run = tmp_path / 'run'
+    node = learner(procs, run, small_dlpg(tmp_path), ['curriculum_1', 'curriculum_2'], [4, 2])
+    ros.spin_until(lambda: not node.alive(), 300, 'the learner to finish its run')
+    assert node.proc.returncode == 0, node.output()
+    log = read_episodes(run)
+    assert [e['profile'] for e in log if e['valid']] == ['curriculum_1'] * 4 + ['curriculum_2'] * 2
+    assert (run / 'checkpoint.pt').exists()
+    updates = [json.loads(line) for line in (run / 'updates.jsonl').read_text().splitlines()]
+    assert [u['step'] for u in updates] == [1, 2]
+    ros.spin_until(lambda: len(rewards) >= len(log), 10, 'one /dlpg/reward per episode')
+    assert sorted(m.data for m in rewards) == pytest.approx(sorted(e['reward'] for e in log))
+
+
+def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ros, procs, tmp_path):
+    start_episode_side(procs)
+    run = tmp_path / 'run'
+    config = small_dlpg(tmp_path, per_update=4)
+    args = (run, config, ['curriculum_1'], [40])
+    first = learner(procs, *args, episode_timeout=4.0)
+    ros.spin_until(lambda: len(read_episodes(run)) >= 3, 120, 'three episodes')
+
+    reward = next(p for p in procs.procs if p.name == 'reward_node')
+    reward.signal(signal.SIGKILL)              # the reward node dies mid-run
+    reward.proc.wait(10)
+    procs.procs.remove(reward)
+    ros.spin_until(lambda: any(not e['valid'] for e in read_episodes(run)), 60, 'a failed episode')
+    procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    n_failed = sum(not e['valid'] for e in read_episodes(run))
+    ros.spin_until(lambda: sum(e['valid'] for e in read_episodes(run)[-3:]) == 3, 120,
+                   'training to go on with the new reward node')
+
+    first.signal(signal.SIGKILL)               # the learner dies
+    first.proc.wait(10)
+    procs.procs.remove(first)
+    done_before = max(e['episodes_done'] for e in read_episodes(run))
+    second = learner(procs, *args)
+    ros.spin_until(lambda: 'resumed at' in second.output(), 60, 'the learner to resume')
+    resumed_at = int(second.output().split('resumed at ')[1].split()[0])
+    # The log line is written just before the checkpoint: at most one behind.
+    assert done_before - 1 <= resumed_at <= done_before
+    ros.spin_until(lambda: max(e['episodes_done'] for e in read_episodes(run)) >= done_before + 3, 120,
+                   'episodes after the resume')
+    log = read_episodes(run)
+    assert sum(not e['valid'] for e in log) >= n_failed      # failed episodes are kept
+    assert all(e['message'] for e in log if not e['valid'])
+    done = [e['episodes_done'] for e in log if e['valid']]
+    assert done == sorted(done)                                # no episode counted twice
+
+
+def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
+    start_episode_side(procs)
+    episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
+    learner(procs, tmp_path / 'run', small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')
+    ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    pub = ros.publisher(String, '/snapbot/command')
+    ros.wait_for_subscribers(pub)
+    pub.publish(String(data='moonwalk'))      # refused: nothing runs
+    pub.publish(String(data='turn_left'))
+    ros.spin_until(lambda: episodes, 120, 'an episode for the command')
+    ros.spin_for(1.0)
+    assert [e.context for e in episodes] == ['turn_left']
+    assert episodes[0].reward_profile == 'curriculum_2'
