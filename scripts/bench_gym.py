@@ -152,6 +152,9 @@ def report(out: Path, docs: Path | None = None) -> dict:
             k = (r['method'], r['seed'])
             if k not in best or r['episodes'] > best[k]['episodes']:
                 best[k] = r
+        gains = {tuple(r['gains']) for r in best.values() if 'gains' in r}
+        if len(gains) > 1:
+            lines.append(f'WARNING {task}: runs with different PD gains {sorted(gains)}')
         cv = curves(list(best.values()))
         # final reward: mean of the last 10 % of blocks (at least 1), averaged over seeds
         finals = {m: float(c['y'].mean(0)[-max(1, len(c['x']) // 10):].mean()) for m, c in cv.items()}
@@ -183,6 +186,7 @@ def report(out: Path, docs: Path | None = None) -> dict:
                 else:
                     v['ratio_' + key] = round(e / d, 2)
         summary[task] = {'best_final': best_final, 'threshold': threshold, 'start': start,
+                         'pd_gains': sorted(gains),
                          'threshold_range': threshold_range, 'methods': res}
         lines.append(f'{TASKS[task]}: best final reward {best_final:.1f}; 95 % threshold {threshold:.1f} '
                      f'(range reading, from the start {start:.1f}: {threshold_range:.1f})')
