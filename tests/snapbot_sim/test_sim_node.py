@@ -96,7 +96,7 @@ def test_every_bad_goal_is_refused_with_its_reason_and_nothing_moves(ros, sim_no
 def test_good_goal_walks_forward_and_reset_brings_it_home(ros, sim_node):
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     start = latest_pose(ros)
-    poses = ros.collect(PoseStamped, POSE, 500)
+    poses = ros.collect(PoseStamped, POSE, 500, publishers=1)
     feedback = []
     status, result = ros.execute(client, goal_of(gaits.trot()), feedback=feedback)
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message

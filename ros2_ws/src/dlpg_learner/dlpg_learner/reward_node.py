@@ -59,7 +59,8 @@ class RewardNode(Node):
         self.track, self.joints = PoseTrack(), None
         self.episodes, self.busy = 0, threading.Lock()
         group = ReentrantCallbackGroup()
-        self.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 50, callback_group=group)
+        # Deep: the fast sim sends a whole episode's path in a burst.
+        self.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000, callback_group=group)
         self.create_subscription(JointState, '/joint_states', self.on_joints, 10, callback_group=group)
         self.action = ActionClient(self, ExecuteTrajectory, self.p['action'], callback_group=group)
         self.reset_client = self.create_client(Trigger, self.p['reset_service'], callback_group=group)

@@ -36,7 +36,8 @@ class SimNode(Node):
         self.cam = self.sim.camera_model()
         timers = MutuallyExclusiveCallbackGroup()
         self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
-        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot_sim/ground_truth_pose', 10)
+        # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
+        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot_sim/ground_truth_pose', 1000)
         self.image_pub = self.create_publisher(Image, '/camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 2)
         self.create_service(Trigger, '/snapbot_sim/reset', self.on_reset, callback_group=timers)
