@@ -100,7 +100,8 @@ def test_contexts_decode_to_their_own_targets():
     np.testing.assert_allclose(mu.mean(1).reshape(3, 100).mean(1), targets, atol=0.1)
 
 
-def test_reinforce_update_raises_likelihood_of_high_reward_samples():
+@pytest.mark.parametrize('likelihood', ['gaussian', 'laplace'])
+def test_reinforce_update_raises_likelihood_of_high_reward_samples(likelihood):
     torch.manual_seed(0)
     policy = MeanPolicy(D, 1, hidden=(32, 32))
     opt = torch.optim.Adam(policy.parameters(), lr=1e-3)
@@ -114,6 +115,6 @@ def test_reinforce_update_raises_likelihood_of_high_reward_samples():
         return (laplace_log_prob(torch.as_tensor(a, dtype=torch.float32), mu).mean()
                 - laplace_log_prob(torch.as_tensor(b, dtype=torch.float32), mu).mean()).item()
     g0 = gap()
-    reinforce_update(policy, opt, tau, np.zeros(len(tau), int), reward, n_iters=20)
+    reinforce_update(policy, opt, tau, np.zeros(len(tau), int), reward, n_iters=20, likelihood=likelihood)
     assert gap() > g0 + 1.0
     np.testing.assert_allclose(advantages(np.full(4, 2.0)), 0.0)

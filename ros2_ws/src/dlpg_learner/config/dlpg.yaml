@@ -44,5 +44,6 @@ dlpg:
   weight_temperature: 0.5
   top_fraction: 0.333
   weights_per_context: true
-  reinforce_iters: 20
+  reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
+  reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
   seed: 0

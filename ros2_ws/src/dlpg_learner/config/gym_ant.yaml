@@ -24,7 +24,8 @@ dlpg:
   kl_weight: 0.3
   weight_transform: exp
   weight_temperature: 0.5
-  reinforce_iters: 20
+  reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
+  reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
 task:
   env_id: Ant-v5
   episode_seconds: 5.0

@@ -102,8 +102,11 @@ class DLPGConfig:
     """Fraction of D_train kept by the 'rank' transform."""
     weights_per_context: bool = True
     """Transform rewards within each context: contexts' rewards differ in scale."""
-    reinforce_iters: int = 20
-    """Gradient steps per update of the REINFORCE baseline (full batch)."""
+    reinforce_iters: int = 5
+    """Gradient steps per update of the REINFORCE baseline (full batch); 20 drifted."""
+    reinforce_likelihood: str = 'laplace'
+    """REINFORCE's log p(tau | c): 'laplace' with b = laplace_b (DLPG's, the paper's identical
+    configuration) or 'gaussian' with the band's current std (the sampling distribution)."""
 
     seed: int = 0
     """Seeds every random number of the run (here, and nowhere else)."""
@@ -112,6 +115,8 @@ class DLPGConfig:
         self.hidden = tuple(int(h) for h in self.hidden)
         if self.algorithm not in ('dlpg', 'reinforce'):
             raise ValueError(f"algorithm must be 'dlpg' or 'reinforce', got {self.algorithm!r}")
+        if self.reinforce_likelihood not in ('gaussian', 'laplace'):
+            raise ValueError("reinforce_likelihood must be 'gaussian' or 'laplace'")
         if self.weight_transform not in TRANSFORMS:
             raise ValueError(f'weight_transform must be one of {TRANSFORMS}')
         if self.n_joints < 1 or self.n_contexts < 1 or self.rollouts_per_update < 1:
@@ -319,7 +324,8 @@ class Trainer:
                                 generator=self.gen)
         else:
             stats = reinforce_update(self.policy, self.optimizer, tau, ctx, rew, n_iters=c.reinforce_iters,
-                                     b=c.laplace_b, generator=self.gen)
+                                     b=c.laplace_b, likelihood=c.reinforce_likelihood,
+                                     sigma=self.noise_std, generator=self.gen)
         batch = np.array([d['reward'] for d in self.d_step])
         stats.update(step=self.step + 1, episodes=self.n_episodes, reward_mean=float(batch.mean()),
                      reward_max=float(batch.max()), noise_std=self.noise_std,
