@@ -22,7 +22,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))  # the process harness of the tests
 
 from harness.domain import isolate_ros_environment  # noqa: E402
-
 from snapbot_description import load_joint_table, make_plan  # noqa: E402
 from snapbot_sim import gaits  # noqa: E402
 from snapbot_sim.simulator import SnapbotSim  # noqa: E402
@@ -50,12 +49,12 @@ def raw(episodes: int, camera_rate: float) -> float:
 
 def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
     import rclpy
-    from harness.processes import ProcessGroup
-    from harness.ros_client import RosClient
     from sensor_msgs.msg import Image
     from snapbot_interfaces.action import ExecuteTrajectory
     from std_srvs.srv import Trigger
 
+    from harness.processes import ProcessGroup
+    from harness.ros_client import RosClient
     from snapbot_description.trajectory_server import trajectory_msg
 
     table = load_joint_table()

@@ -4,7 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from dlpg_learner.rewards import EpisodeMeasurement, load_reward_profiles, measure, reward_profile
+from dlpg_learner.rewards import (
+    EpisodeMeasurement,
+    load_reward_profiles,
+    measure,
+    reward_profile,
+)
 
 PROFILES = load_reward_profiles()
 

@@ -4,14 +4,13 @@ It runs the real shared action server and goal validation; only the robot is
 replaced, by joints that are exactly where they were commanded. Used to test
 the action's contract without MuJoCo or a servo bus.
 """
-import sys
 import time
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+
 from snapbot_description import ExecutionResult, Progress, load_joint_table
+from snapbot_description.node_main import run_node
 from snapbot_description.trajectory_server import TrajectoryActionServer
 
 
@@ -45,16 +44,7 @@ class IdealTrajectoryNode(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = IdealTrajectoryNode()
-    executor = MultiThreadedExecutor()
-    try:
-        rclpy.spin(node, executor=executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(IdealTrajectoryNode, threads=2)
 
 
 if __name__ == '__main__':

@@ -4,13 +4,12 @@ It answers like the reward node will (typed EpisodeResult, failure with a
 reason for an unknown context or profile) so the service contract can be
 tested across processes before the real reward node exists.
 """
-import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
+
+from snapbot_description.node_main import run_node
 
 CONTEXTS = ('turn_left', 'go_straight', 'turn_right')
 PROFILES = ('scratch', 'curriculum_1', 'curriculum_2')
@@ -45,15 +44,7 @@ class RunEpisodeDouble(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = RunEpisodeDouble()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(RunEpisodeDouble)
 
 
 if __name__ == '__main__':

@@ -11,7 +11,12 @@ from snapbot_driver import protocol as p
 from snapbot_driver.bus import BusError, ServoBus
 from snapbot_driver.emulator import BusEmulator
 from snapbot_driver.servo_models import (
-    ConfigError, calibration_from_dict, get_model, load_calibration, load_models)
+    ConfigError,
+    calibration_from_dict,
+    get_model,
+    load_calibration,
+    load_models,
+)
 
 TABLE = load_joint_table()
 XL, XM = get_model('xl320'), get_model('xm430_w210')

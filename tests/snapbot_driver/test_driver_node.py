@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import yaml
 from action_msgs.msg import GoalStatus
-from harness import ProcessGroup, RosClient
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from std_srvs.srv import SetBool, Trigger
 
+from harness import ProcessGroup, RosClient
 from snapbot_description import load_joint_table, make_plan
 from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_driver import protocol as p

@@ -8,7 +8,12 @@ from snapbot_description import load_joint_table, make_plan
 from snapbot_driver import protocol as p
 from snapbot_driver.bus import ServoBus
 from snapbot_driver.emulator import BusEmulator
-from snapbot_driver.executor import ExecutorConfig, ServoExecutor, State, executor_from_params
+from snapbot_driver.executor import (
+    ExecutorConfig,
+    ServoExecutor,
+    State,
+    executor_from_params,
+)
 from snapbot_driver.servo_models import ConfigError, get_model, load_calibration
 
 TABLE = load_joint_table()

@@ -5,7 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from snapbot_description import MAX_REPEATS, TrajectoryError, load_joint_table, make_plan
+from snapbot_description import (
+    MAX_REPEATS,
+    TrajectoryError,
+    load_joint_table,
+    make_plan,
+)
 
 TABLE = load_joint_table()
 NAMES = list(TABLE.names)

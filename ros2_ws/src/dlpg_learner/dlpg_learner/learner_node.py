@@ -8,22 +8,21 @@ turn_right), run the policy's trajectory for it. Progress: /dlpg/status (JSON).
 Parameters: config/learner_node.yaml.
 """
 import json
-import sys
 import threading
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from snapbot_description import load_joint_table
-from snapbot_description.params import node_defaults
-from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
 from dlpg_learner.run import Stage, TrainingRun
 from dlpg_learner.trainer import load_config
+from snapbot_description import load_joint_table
+from snapbot_description.node_main import run_node
+from snapbot_description.params import node_defaults
+from snapbot_description.trajectory_server import trajectory_msg
 
 
 class LearnerNode(Node):
@@ -130,16 +129,7 @@ class LearnerNode(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = LearnerNode()
-    executor = MultiThreadedExecutor(num_threads=4)
-    try:
-        rclpy.spin(node, executor=executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(LearnerNode, threads=4)
 
 
 if __name__ == '__main__':

@@ -7,21 +7,15 @@ reward_profiles.yaml), publish /dlpg/reward and /dlpg/episode, and answer.
 Parameters: config/reward_node.yaml. The episode logic is in episode.py.
 """
 import math
-import sys
 import threading
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_description.params import node_defaults
-from snapbot_description.trajectory_server import plan_from_msg, trajectory_msg
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
@@ -30,7 +24,10 @@ from std_srvs.srv import Trigger
 
 from dlpg_learner.episode import PoseTrack, lead_in, score_episode
 from dlpg_learner.rewards import load_reward_profiles
-
+from snapbot_description import TrajectoryError, load_joint_table
+from snapbot_description.node_main import run_node
+from snapbot_description.params import node_defaults
+from snapbot_description.trajectory_server import plan_from_msg, trajectory_msg
 
 
 class EpisodeFailed(Exception):
@@ -207,16 +204,7 @@ class RewardNode(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = RewardNode()
-    executor = MultiThreadedExecutor(num_threads=4)
-    try:
-        rclpy.spin(node, executor=executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(RewardNode, threads=4)
 
 
 if __name__ == '__main__':

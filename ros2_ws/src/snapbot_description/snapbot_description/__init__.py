@@ -9,8 +9,8 @@ from snapbot_description.trajectory import (
     ExecutionResult,
     Plan,
     Progress,
-    TrajectoryExecutor,
     TrajectoryError,
+    TrajectoryExecutor,
     make_plan,
     validate_trajectory,
 )

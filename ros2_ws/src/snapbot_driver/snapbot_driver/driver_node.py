@@ -4,18 +4,16 @@ Only wiring: parameters (defaults in config/driver.yaml), the shared action
 server, /joint_states, and two services, ~/set_torque (std_srvs/SetBool) and
 ~/go_home (std_srvs/Trigger, slow move to the joint table's home pose).
 """
-import sys
 
 import numpy as np
-import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from snapbot_description import load_joint_table
+from snapbot_description.node_main import run_node
 from snapbot_description.trajectory_server import TrajectoryActionServer
 from snapbot_driver.executor import default_params, executor_from_params
 from snapbot_driver.servo_models import ConfigError
@@ -64,23 +62,7 @@ class DriverNode(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node, code = None, 0
-    try:
-        node = DriverNode()
-        # Enough threads that a running goal and a blocking go_home still
-        # leave /joint_states, cancel and the services served.
-        rclpy.spin(node, executor=MultiThreadedExecutor(num_threads=4))
-    except ConfigError as e:  # refused before any bus I/O
-        print(f'driver_node: configuration refused: {e}', file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+    run_node(DriverNode, threads=4, config_errors=(ConfigError,))
 
 
 if __name__ == '__main__':

@@ -31,7 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from snapbot_description.joints import JointTable
-from snapbot_description.trajectory import ExecutionResult, Plan, Progress, TrajectoryError, make_plan
+from snapbot_description.trajectory import (
+    ExecutionResult,
+    Plan,
+    Progress,
+    TrajectoryError,
+    make_plan,
+)
 from snapbot_driver.bus import BusError, ReadResult
 from snapbot_driver.servo_models import Calibration
 

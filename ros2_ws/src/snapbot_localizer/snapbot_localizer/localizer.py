@@ -25,7 +25,6 @@ import yaml
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import DetectorConfig, HsvRange, Marker, MarkerDetector
 
-
 _DET = DetectorConfig()
 
 

@@ -8,22 +8,25 @@ still yields its path and frames); otherwise on the wall clock. Frames are rende
 in one thread of their own: the GL context is bound to the thread that made it.
 """
 import queue
-import sys
 import threading
 
-import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from snapbot_description.trajectory_server import TrajectoryActionServer
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from snapbot_sim.simulator import SnapbotSim, config_from_dict, load_sim_yaml, yaw_quaternion
+from snapbot_description.node_main import run_node
+from snapbot_description.trajectory_server import TrajectoryActionServer
+from snapbot_sim.simulator import (
+    SnapbotSim,
+    config_from_dict,
+    load_sim_yaml,
+    yaw_quaternion,
+)
 
 
 class SimNode(Node):
@@ -135,17 +138,7 @@ class SimNode(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = SimNode()
-    executor = MultiThreadedExecutor(num_threads=4)
-    try:
-        rclpy.spin(node, executor=executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(SimNode, threads=4)
 
 
 if __name__ == '__main__':
