@@ -9,6 +9,7 @@ Parameters: config/learner_node.yaml.
 """
 import json
 import threading
+import time
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -69,12 +70,14 @@ class LearnerNode(Node):
                 reward = result.result.reward if valid else 0.0
                 message = 'no answer' if result is None else result.message
                 self.failures = 0 if valid else self.failures + 1
+                backoff = min(5.0, 0.1 * 2 ** self.failures) if not valid else 0.0
                 stats = self.run.record(ep, reward, valid, {'message': message} if not valid else
                                         {'d_fwd': result.result.d_fwd, 'heading_change': result.result.heading_change})
                 if stats is not None:
                     self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
                                            f"max {stats['reward_max']:.1f}")
             self.publish_status()
+            time.sleep(backoff)  # a broken graph is not hammered with requests
         self.finish()
 
     def finish(self):

@@ -75,7 +75,9 @@ class RewardNode(Node):
 
     # --- the service ------------------------------------------------------
     def run_episode(self, request, response):
-        if not self.busy.acquire(blocking=False):
+        # Episodes queue up: one robot, one episode at a time (a restarted
+        # learner may ask while its predecessor's last episode still runs).
+        if not self.busy.acquire(timeout=self.p['reset_timeout']):
             response.success, response.message = False, 'an episode is already running'
             return response
         try:
