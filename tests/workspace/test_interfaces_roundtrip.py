@@ -111,3 +111,15 @@ def test_second_goal_is_refused_while_one_runs_and_cancel_stops_the_first(ros, t
     status, result = ros.get_result(first)
     assert status == GoalStatus.STATUS_CANCELED
     assert 0 < result.points_executed < 20 * 20
+
+
+def test_topic_echo_prints_what_a_node_publishes(ros, procs):
+    """scripts/topic_echo.sh stands in for `ros2 topic echo` on the wheels."""
+    from std_msgs.msg import Float64
+    script = Path(__file__).resolve().parents[2] / 'scripts' / 'topic_echo.py'
+    echo = procs.run([sys.executable, str(script), '/dlpg/reward', '--count', '1'], 'topic_echo')
+    pub = ros.publisher(Float64, '/dlpg/reward')
+    ros.spin_until(lambda: pub.get_subscription_count() >= 1, 60, 'topic_echo to subscribe')
+    ros.spin_until(lambda: (pub.publish(Float64(data=123.5)), not echo.alive())[1], 30, 'topic_echo to exit')
+    assert echo.proc.returncode == 0
+    assert 'data: 123.5' in echo.output()
