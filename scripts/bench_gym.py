@@ -40,6 +40,7 @@ def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
                           rollouts_per_update: int | None = None) -> dict:
     """DLPG or REINFORCE-GRP through the Trainer, with the gym rollout plugged in."""
     import torch
+
     from dlpg_learner.gym_tasks import GymTask, TaskConfig
     from dlpg_learner.trainer import Trainer, config_dir, load_config
     torch.set_num_threads(1)
@@ -60,6 +61,7 @@ def run_ppo(task: str, seed: int, episodes: int, block: int) -> dict:
     """SB3 PPO, the paper's layer sizes (obs*5, geometric mean with the output), defaults otherwise."""
     import torch
     from stable_baselines3 import PPO
+
     from dlpg_learner.gym_tasks import make_ppo_env
     torch.set_num_threads(1)
     import gymnasium as gym
@@ -185,6 +187,19 @@ def report(out: Path, docs: Path | None = None) -> dict:
                     v['ratio_' + key] = f'>{v["budget"] / d:.2f}'   # not reached: a lower bound
                 else:
                     v['ratio_' + key] = round(e / d, 2)
+        # Matched level: 95 % of each baseline's own final reward (reached by the baseline
+        # within its budget by construction); how many episodes DLPG needs for the same level.
+        if 'dlpg' in cv:
+            dm = cv['dlpg']['y'].mean(0)
+            for m, v in res.items():
+                if m == 'dlpg':
+                    continue
+                fm = v['final']
+                level = fm - 0.05 * abs(fm)
+                e_m = episodes_to(cv[m]['x'], cv[m]['y'].mean(0), level)
+                e_d = episodes_to(cv['dlpg']['x'], dm, level)
+                v['matched_level'] = {'level': level, 'episodes': e_m, 'dlpg_episodes': e_d,
+                                      'ratio': round(e_m / e_d, 2) if e_m and e_d else None}
         summary[task] = {'best_final': best_final, 'threshold': threshold, 'start': start,
                          'pd_gains': sorted(gains),
                          'threshold_range': threshold_range, 'methods': res}
@@ -197,6 +212,10 @@ def report(out: Path, docs: Path | None = None) -> dict:
                          f'episodes to 95 %: {fmt(v["episodes_to_95"])} (per seed {v["per_seed_episodes_to_95"]}), '
                          f'x DLPG: {v["ratio_episodes_to_95"]}; range reading: {fmt(v["episodes_to_95_range"])}, '
                          f'x DLPG: {v["ratio_episodes_to_95_range"]}')
+            if 'matched_level' in v:
+                ml = v['matched_level']
+                lines.append(f'  {"":10s} 95 % of its own final ({ml["level"]:.1f}): {m} {ml["episodes"]}, '
+                             f'DLPG {ml["dlpg_episodes"]} episodes, ratio {ml["ratio"]}')
         _plot(task, cv, threshold, (docs or out) / f'dlpg_bench_{task}.png')
     text = '\n'.join(lines)
     print(text, flush=True)
