@@ -42,7 +42,14 @@ class RosClient:
             if value:
                 return value
             if self._procs is not None:
-                self._procs.check_alive()
+                try:
+                    self._procs.check_alive()
+                except RuntimeError:
+                    # The condition may be that very exit (a node that finishes).
+                    value = condition()
+                    if value:
+                        return value
+                    raise
             if time.monotonic() > deadline:
                 raise WaitTimeout(f'timed out after {timeout:.1f} s waiting for {what}')
             self.executor.spin_once(timeout_sec=0.05)
