@@ -9,19 +9,29 @@
 #                   runs in real time, since the localizer rejects motion faster
 #                   than a robot can move (by image stamps).
 #   --logs DIR      node logs (default runs/logs)
+#   --camera-device DEV   robot: the ceiling camera the localizer opens (default 0)
+#   --calibration FILE    robot: the localizer's floor calibration, written by
+#                   `scripts/run_node.sh snapbot_localizer calibrate` (required)
 # Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-target=sim ground_truth=0 logs="$ROOT/runs/logs"
+target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration=""
 while (($#)); do
   case $1 in
     sim|robot) target=$1 ;;
     --ground-truth) ground_truth=1 ;;
     --logs) logs=$2; shift ;;
-    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR]" >&2; exit 2 ;;
+    --camera-device) camera_device=$2; shift ;;
+    --calibration) calibration=$(realpath "$2"); shift ;;
+    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR] [--camera-device DEV] [--calibration FILE]" >&2
+       exit 2 ;;
   esac
   shift
 done
+if [[ $target == robot && -z $calibration ]]; then
+  echo "robot: --calibration FILE is required (the sim's calibration would put every pose off)" >&2
+  exit 2
+fi
 mkdir -p "$logs"
 source "$ROOT/scripts/env.sh"
 pids=()
@@ -57,6 +67,9 @@ else
 fi
 if [[ $ground_truth == 1 ]]; then
   reward_args+=(-p pose_topic:=/snapbot_sim/ground_truth_pose)
+elif [[ $target == robot ]]; then
+  start localizer snapbot_localizer localizer_node --ros-args \
+    -p camera_device:="$camera_device" -p calibration_file:="$calibration"
 else
   start localizer snapbot_localizer localizer_node
 fi
