@@ -179,3 +179,17 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     ros.spin_for(1.0)
     assert [e.context for e in episodes] == ['turn_left']
     assert episodes[0].reward_profile == 'curriculum_2'
+
+
+@pytest.mark.parametrize('workspace, runs', [([-0.4, 0.4, -0.3, 0.3], True), ([1.0, 2.0, 1.0, 2.0], False)])
+def test_robot_reset_waits_for_the_robot_inside_the_workspace(ros, procs, workspace, runs):
+    """The robot's reset hook (no sim service): an episode starts only once the
+    robot is seen at rest inside the camera's workspace."""
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+    procs.launch('dlpg_learner', 'reward_node', params={
+        'reset': 'workspace', 'workspace': workspace, 'reset_timeout': 4.0, 'pose_topic': GROUND_TRUTH})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    resp = ros.call(client, request('go_straight', *trot(), repeats=1), timeout=60)
+    assert resp.success == runs, resp.message
+    if not runs:
+        assert 'not seen at rest inside the workspace' in resp.message

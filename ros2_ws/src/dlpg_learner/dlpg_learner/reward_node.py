@@ -138,14 +138,23 @@ class RewardNode(Node):
             if not res.success:
                 raise EpisodeFailed(f'reset refused: {res.message}')
         elif mode == 'workspace':
+            # The operator carries the robot back: wait until it is seen inside
+            # the workspace and at rest (two poses 1 s apart within 5 mm).
             x0, x1, y0, y1 = self.p['workspace']
-            deadline = time.time() + self.p['reset_timeout']
+            deadline, last = time.time() + self.p['reset_timeout'], None
+            self.get_logger().info('waiting for the robot inside the workspace')
             while time.time() < deadline:
-                s, x, y, _ = self.fresh_pose(time.time(), deadline - time.time())
-                if x0 <= x <= x1 and y0 <= y <= y1:
+                try:
+                    _, x, y, _ = self.fresh_pose(time.time(), max(0.1, deadline - time.time()))
+                except EpisodeFailed:
+                    break
+                inside = x0 <= x <= x1 and y0 <= y <= y1
+                if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
                     return
-                time.sleep(0.5)
-            raise EpisodeFailed('the robot did not come back into the workspace')
+                last = (x, y) if inside else None
+                time.sleep(1.0)
+            raise EpisodeFailed(f"the robot was not seen at rest inside the workspace "
+                                f"{self.p['workspace']} within {self.p['reset_timeout']} s")
 
     def lead_in_goal(self, first) -> ExecuteTrajectory.Goal:
         deadline = time.time() + self.p['pose_timeout']
@@ -173,13 +182,14 @@ class RewardNode(Node):
 
     def fresh_pose(self, after: float, timeout: float | None = None):
         """The first pose stamped after `after` (wall-clock s)."""
-        deadline = time.time() + (self.p['pose_timeout'] if timeout is None else timeout)
+        start = time.time()
+        deadline = start + (self.p['pose_timeout'] if timeout is None else timeout)
         while time.time() < deadline:
             latest = self.track.latest()
             if latest is not None and latest[0] > after:
                 return latest
             time.sleep(0.01)
-        raise EpisodeFailed(f"no pose on {self.p['pose_topic']} for {self.p['pose_timeout']} s")
+        raise EpisodeFailed(f"no pose on {self.p['pose_topic']} for {deadline - start:.1f} s")
 
     def wait(self, future, timeout: float, what: str):
         done = threading.Event()
