@@ -5,6 +5,8 @@ reward node, resumes from disk after being killed, and plays the policy on
 import json
 import math
 import signal
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ from snapbot_sim.gaits import trot, turn
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
+SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 
 
 def start_episode_side(procs, camera=False):
@@ -174,8 +177,9 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     pub = ros.publisher(String, '/snapbot/command')
     ros.wait_for_subscribers(pub)
     pub.publish(String(data='moonwalk'))      # refused: nothing runs
-    pub.publish(String(data='turn_left'))
+    send = procs.run([sys.executable, str(SCRIPTS / 'send_command.py'), 'turn_left'], 'send_command')
     ros.spin_until(lambda: episodes, 120, 'an episode for the command')
+    assert send.proc.wait(30) == 0
     ros.spin_for(1.0)
     assert [e.context for e in episodes] == ['turn_left']
     assert episodes[0].reward_profile == 'curriculum_2'
