@@ -12,7 +12,6 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -27,7 +26,7 @@ from dlpg_learner.rewards import load_reward_profiles
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_description.node_main import run_node
 from snapbot_description.params import node_defaults
-from snapbot_description.trajectory_server import plan_from_msg, trajectory_msg
+from snapbot_description.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
 
 class EpisodeFailed(Exception):
@@ -59,7 +58,7 @@ class RewardNode(Node):
         # Deep: the fast sim sends a whole episode's path in a burst.
         self.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000, callback_group=group)
         self.create_subscription(JointState, '/joint_states', self.on_joints, 10, callback_group=group)
-        self.action = ActionClient(self, ExecuteTrajectory, self.p['action'], callback_group=group)
+        self.action = SafeActionClient(self, ExecuteTrajectory, self.p['action'], callback_group=group)
         self.reset_client = self.create_client(Trigger, self.p['reset_service'], callback_group=group)
         self.reward_pub = self.create_publisher(Float64, '/dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, '/dlpg/episode', 10)
@@ -162,7 +161,9 @@ class RewardNode(Node):
             time.sleep(0.02)
         if self.joints is None:
             raise EpisodeFailed('no /joint_states: is the driver or the sim running?')
-        t, q = lead_in(self.joints, first, self.table.velocity, self.p['lead_in_time'])
+        # From where the joints are, clipped: a joint pressed a hair past its
+        # limit must not make the executor refuse the whole lead-in.
+        t, q = lead_in(self.table.clip(self.joints), first, self.table.velocity, self.p['lead_in_time'])
         return ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, t, q), repeats=1)
 
     def execute(self, goal, what: str, raise_on_failure: bool = True):

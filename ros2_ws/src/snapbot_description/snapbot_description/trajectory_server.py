@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 
 from builtin_interfaces.msg import Duration
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from snapbot_interfaces.action import ExecuteTrajectory
@@ -115,3 +115,34 @@ class TrajectoryActionServer:
             self._node.get_logger().error(f'trajectory failed: {result.message}')
             goal_handle.abort()
         return result_msg(result, self._table)
+
+
+class SafeActionClient(ActionClient):
+    """ActionClient without rclpy's lost-response race (ros2/rclpy#1123).
+
+    Sending from a thread other than the executor's can let the server's
+    response be taken before the request's sequence number is registered;
+    the client then logs "Ignoring unexpected goal response" and the future
+    never completes (the goal may still run). Registering and taking under
+    one lock closes the window, as the upstream fix does.
+    """
+
+    def __init__(self, *args, **kwargs):
+        self._race_lock = threading.RLock()
+        super().__init__(*args, **kwargs)
+
+    def take_data(self):
+        with self._race_lock:
+            return super().take_data()
+
+    def send_goal_async(self, *args, **kwargs):
+        with self._race_lock:
+            return super().send_goal_async(*args, **kwargs)
+
+    def _cancel_goal_async(self, *args, **kwargs):
+        with self._race_lock:
+            return super()._cancel_goal_async(*args, **kwargs)
+
+    def _get_result_async(self, *args, **kwargs):
+        with self._race_lock:
+            return super()._get_result_async(*args, **kwargs)
