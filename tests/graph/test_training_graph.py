@@ -177,7 +177,8 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     pub = ros.publisher(String, '/snapbot/command')
     ros.wait_for_subscribers(pub)
     pub.publish(String(data='moonwalk'))      # refused: nothing runs
-    send = procs.run([sys.executable, str(SCRIPTS / 'send_command.py'), 'turn_left'], 'send_command')
+    send = procs.run([sys.executable, str(SCRIPTS / 'send_command.py'), 'turn_left'], 'send_command',
+                     expect_exit=True)
     ros.spin_until(lambda: episodes, 120, 'an episode for the command')
     assert send.proc.wait(30) == 0
     ros.spin_for(1.0)

@@ -31,8 +31,10 @@ def ros_args(params: dict | None = None, remap: dict | None = None,
 class NodeProcess:
     """One started process; output goes to a log file for failure reports."""
 
-    def __init__(self, name: str, cmd: list[str], log_dir: Path, env: dict | None = None):
+    def __init__(self, name: str, cmd: list[str], log_dir: Path, env: dict | None = None,
+                 expect_exit: bool = False):
         self.name = name
+        self.expect_exit = expect_exit  # a one-shot command: exit code 0 is no failure
         self.cmd = cmd
         self.log_path = log_dir / f'{name}.log'
         self._log = open(self.log_path, 'wb')
@@ -93,9 +95,10 @@ class ProcessGroup:
         return self.run([str(exe), *(args or []), *ros_args(params, remap)],
                         name or executable, env)
 
-    def run(self, cmd: list[str], name: str, env: dict | None = None) -> NodeProcess:
+    def run(self, cmd: list[str], name: str, env: dict | None = None,
+            expect_exit: bool = False) -> NodeProcess:
         unique = name if all(p.name != name for p in self.procs) else f'{name}-{len(self.procs)}'
-        p = NodeProcess(unique, cmd, self.log_dir, env)
+        p = NodeProcess(unique, cmd, self.log_dir, env, expect_exit)
         self.procs.append(p)
         return p
 
@@ -104,6 +107,8 @@ class ProcessGroup:
         for p in self.procs:
             if not p.alive() and p.returncode is None:
                 p.returncode = p.proc.poll()
+                if p.expect_exit and p.returncode == 0:
+                    continue
                 raise RuntimeError(
                     f'{p.name} (pid {p.pid}) exited with {p.returncode}:\n{p.output()}')
 

@@ -58,6 +58,18 @@ def test_a_dead_node_is_reported_with_its_output(tmp_path):
     group.stop_all()
 
 
+def test_a_one_shot_command_may_exit_cleanly_but_not_fail(tmp_path):
+    group = ProcessGroup(tmp_path)
+    ok = group.run([sys.executable, '-c', 'pass'], 'one_shot', expect_exit=True)
+    ok.proc.wait(20)
+    group.check_alive()                       # exit 0 was expected
+    bad = group.run([sys.executable, '-c', 'raise SystemExit(1)'], 'one_shot', expect_exit=True)
+    bad.proc.wait(20)
+    with pytest.raises(RuntimeError, match='exited with 1'):
+        group.check_alive()
+    group.stop_all()
+
+
 def test_domain_ids_are_not_shared_between_claims():
     here = int(os.environ['ROS_DOMAIN_ID'])
     other = claim_domain_id()
