@@ -2,8 +2,16 @@
 import numpy as np
 import pytest
 
-from dlpg_learner.grp import (GRPSpace, anchor_times, grp_cov, grp_mean, grp_mean_dt,
-                              leverage_for_std, leveraged_kernel, se_kernel)
+from dlpg_learner.grp import (
+    GRPSpace,
+    anchor_times,
+    grp_cov,
+    grp_mean,
+    grp_mean_dt,
+    leverage_for_std,
+    leveraged_kernel,
+    se_kernel,
+)
 
 
 @pytest.mark.parametrize('period', [None, 1.0])

@@ -4,7 +4,13 @@ import pytest
 import torch
 
 from dlpg_learner.grp import GRPSpace
-from dlpg_learner.trainer import DLPGConfig, RolloutResult, Trainer, config_dir, load_config
+from dlpg_learner.trainer import (
+    DLPGConfig,
+    RolloutResult,
+    Trainer,
+    config_dir,
+    load_config,
+)
 
 torch.set_num_threads(1)
 
