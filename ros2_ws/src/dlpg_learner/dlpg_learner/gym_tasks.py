@@ -146,18 +146,16 @@ class GymTask:
             a_sq = 0.0
             for j in range(self.frame_skip):
                 i = k * self.frame_skip + j
-                e = q_des[i] - d.qpos[self.qadr]
-                if j == 0 or self.cfg.substep_control:
-                    # aim at the end of this sub-step (held: the end of the 20 Hz step)
-                    i_aim = i if self.cfg.substep_control else k * self.frame_skip + self.frame_skip - 1
-                    e_aim = q_des[i_aim] - d.qpos[self.qadr]
-                    u = np.clip(self.kp * e_aim + self.kd * (qd_des[i_aim] - d.qvel[self.dadr]),
-                                self.ctrl_lo, self.ctrl_hi)
+                q, qd = d.qpos[self.qadr], d.qvel[self.dadr]
+                err += float(np.abs(q_des[i] - q).mean())
+                if self.cfg.substep_control or j == 0:
+                    # aim at the end of this sub-step (held: at the end of the 20 Hz step)
+                    a = i if self.cfg.substep_control else (k + 1) * self.frame_skip - 1
+                    u = np.clip(self.kp * (q_des[a] - q) + self.kd * (qd_des[a] - qd), self.ctrl_lo, self.ctrl_hi)
                 ctrl[self.actuator_of] = u
                 d.ctrl[:] = ctrl
                 mujoco.mj_step(m, d)
                 a_sq += float(u @ u)
-                err += float(np.abs(e).mean())
             mujoco.mj_rnePostConstraint(m, d)
             r, terms = self.reward.step(x_before, d, a_sq / self.frame_skip)
             total += r
@@ -191,7 +189,7 @@ class PaperRewardWrapper(gym.Wrapper):
         x_before = float(d.qpos[0])
         obs, _, terminated, truncated, info = self.env.step(action)
         a = np.clip(np.asarray(action, float), -1.0, 1.0)
-        reward, terms = self.reward_fn.step(x_before, d, float(a @ a))
+        reward, _ = self.reward_fn.step(x_before, d, float(a @ a))
         self._t += 1
         truncated = truncated or self._t >= self.max_steps
         return obs, reward, terminated, truncated, info
