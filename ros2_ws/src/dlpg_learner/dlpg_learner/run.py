@@ -56,7 +56,7 @@ class TrainingRun:
             self.trainer = Trainer.load(self.checkpoint)
             self.resumed = True
         else:
-            self.trainer = Trainer(config, lower=table.lower, upper=table.upper, home=table.home)
+            self.trainer = Trainer.from_joint_table(config, table)
             self.resumed = False
 
     @property
