@@ -394,6 +394,10 @@ class ServoExecutor:
                                   time.monotonic() - t0, max(0, k - first))
             self.command_log.append(time.monotonic())
             res = self._read()
+            if not res.ok and not any('hardware error' in r for r in res.faults.values()):
+                # One retry: a lone lost or garbled reply (noise on the bus, a
+                # late reply on a loaded host) is not a silent servo.
+                res = self._read()
             if not res.ok:
                 self._hold()
                 return self._fail(f'servo fault at command {k - first} '
