@@ -15,7 +15,9 @@ from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64, String
 
-from dlpg_learner.run import read_episodes
+from dlpg_learner.rewards import load_contexts
+from dlpg_learner.run import Stage, TrainingRun, read_episodes
+from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
 from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot, turn
@@ -170,9 +172,16 @@ def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ro
 
 
 def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
+    run = tmp_path / 'run'
+    untrained = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')
+    assert untrained.proc.wait(60) == 2          # no checkpoint: nothing to deploy
+    assert 'no checkpoint' in untrained.output()
+    procs.procs.remove(untrained)
+    TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
+                TABLE).trainer.save(run / 'checkpoint.pt')
     start_episode_side(procs)
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
-    learner(procs, tmp_path / 'run', small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')
+    learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')
     ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     pub = ros.publisher(String, '/snapbot/command')
     ros.wait_for_subscribers(pub)

@@ -42,6 +42,8 @@ class LearnerNode(Node):
         self.table = load_joint_table()
         self.run = TrainingRun(p['run_dir'], load_config(p['dlpg_config'] or None), stages,
                                load_contexts(), self.table, p['rate'])
+        if p['mode'] == 'deploy' and not self.run.resumed:
+            raise ValueError(f"deploy: no checkpoint in {p['run_dir']} (train first, or point run_dir at a run)")
         self.lock = threading.Lock()
         group = ReentrantCallbackGroup()
         self.status_pub = self.create_publisher(String, '/dlpg/status', 10)
