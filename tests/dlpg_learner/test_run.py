@@ -95,3 +95,15 @@ def test_deploy_trajectory_refuses_an_unknown_context(tmp_path):
 def test_a_config_that_does_not_fit_the_robot_is_refused(tmp_path):
     with pytest.raises(ValueError, match='joints'):
         TrainingRun(tmp_path, small_config(n_joints=6), [Stage('scratch', 1)], CONTEXTS, TABLE)
+
+
+def test_episodes_in_flight_count_towards_the_budget(tmp_path):
+    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 2)], CONTEXTS, TABLE)
+    a, b = run.next_episode(), run.next_episode()     # two workers busy
+    assert not run.can_propose() and not run.done()
+    run.record(a, fake_reward(a), valid=False)          # one fails: room for a retry
+    assert run.can_propose()
+    c = run.next_episode()
+    run.record(b, fake_reward(b), True)
+    run.record(c, fake_reward(c), True)
+    assert run.done() and run.episodes_done == 2

@@ -207,3 +207,22 @@ def test_robot_reset_waits_for_the_robot_inside_the_workspace(ros, procs, worksp
     assert resp.success == runs, resp.message
     if not runs:
         assert 'not seen at rest inside the workspace' in resp.message
+
+
+def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path):
+    """Rollout workers: sim + reward node pairs under namespaces (relative names)."""
+    rewards = {}
+    for ns in ('w1', 'w2'):
+        procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0}, remap={'__ns': f'/{ns}'},
+                     name=f'sim_{ns}')
+        procs.launch('dlpg_learner', 'reward_node', name=f'reward_{ns}', remap={'__ns': f'/{ns}'},
+                     params={'reset': 'sim', 'pose_topic': 'snapbot_sim/ground_truth_pose'})
+        rewards[ns] = ros.collect(Float64, f'/{ns}/dlpg/reward', publishers=1, timeout=60)
+    run = tmp_path / 'run'
+    node = learner(procs, run, small_dlpg(tmp_path), ['curriculum_1'], [8], workers=['w1', 'w2'])
+    ros.spin_until(lambda: not node.alive(), 300, 'the learner to finish with two workers')
+    assert node.proc.returncode == 0, node.output()
+    assert sum(e['valid'] for e in read_episodes(run)) == 8
+    ros.spin_for(0.5)
+    assert rewards['w1'] and rewards['w2'], 'both workers ran episodes'
+    assert len(rewards['w1']) + len(rewards['w2']) >= 8

@@ -2,13 +2,15 @@
 # Defaults run the simulation with the localizer in the loop.
 /**:
   ros__parameters:
-    pose_topic: /snapbot/pose           # or /snapbot_sim/ground_truth_pose
-    action: /snapbot/execute_trajectory
+    # Names are relative: a reward node started in a namespace (a rollout
+    # worker, `-r __ns:=/w1`) talks to the sim or robot of that namespace.
+    pose_topic: snapbot/pose            # or snapbot_sim/ground_truth_pose
+    action: snapbot/execute_trajectory
     # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
     # robot is seen at rest inside `workspace` (the operator carries it back);
     # 'none' starts where the last episode ended.
     reset: sim
-    reset_service: /snapbot_sim/reset
+    reset_service: snapbot_sim/reset
     workspace: [-0.4, 0.4, -0.3, 0.3]   # xmin, xmax, ymin, ymax of the floor frame, m
     reset_timeout: 120.0                # s to wait for a reset
     default_profile: curriculum_1       # used when a request names none

@@ -46,14 +46,14 @@ class LearnerNode(Node):
             raise ValueError(f"deploy: no checkpoint in {p['run_dir']} (train first, or point run_dir at a run)")
         self.lock = threading.Lock()
         group = ReentrantCallbackGroup()
-        self.status_pub = self.create_publisher(String, '/dlpg/status', 10)
-        self.clients_ = [self.create_client(RunEpisode, f'/{w}/dlpg/run_episode' if w else '/dlpg/run_episode',
+        self.status_pub = self.create_publisher(String, 'dlpg/status', 10)
+        self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
         self.create_timer(1.0, self.publish_status, callback_group=group)
         self.get_logger().info(f"{p['mode']} in {p['run_dir']}"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         if p['mode'] == 'deploy':
-            self.create_subscription(String, '/snapbot/command', self.on_command, 10, callback_group=group)
+            self.create_subscription(String, 'snapbot/command', self.on_command, 10, callback_group=group)
         else:
             self.failures, self.active = 0, len(self.clients_)
             for c in self.clients_:
@@ -65,7 +65,10 @@ class LearnerNode(Node):
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
-                ep = self.run.next_episode()
+                ep = self.run.next_episode() if self.run.can_propose() else None
+            if ep is None:  # the last episodes are in flight elsewhere; one may still fail
+                time.sleep(0.1)
+                continue
             result = self.call(client, ep.context, ep.times, ep.positions, ep.profile)
             with self.lock:
                 valid = result is not None and result.success and result.result.valid

@@ -57,12 +57,12 @@ class RewardNode(Node):
         group = ReentrantCallbackGroup()
         # Deep: the fast sim sends a whole episode's path in a burst.
         self.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000, callback_group=group)
-        self.create_subscription(JointState, '/joint_states', self.on_joints, 10, callback_group=group)
+        self.create_subscription(JointState, 'joint_states', self.on_joints, 10, callback_group=group)
         self.action = SafeActionClient(self, ExecuteTrajectory, self.p['action'], callback_group=group)
         self.reset_client = self.create_client(Trigger, self.p['reset_service'], callback_group=group)
-        self.reward_pub = self.create_publisher(Float64, '/dlpg/reward', 10)
-        self.episode_pub = self.create_publisher(EpisodeResult, '/dlpg/episode', 10)
-        self.create_service(RunEpisode, '/dlpg/run_episode', self.run_episode, callback_group=group)
+        self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
+        self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
+        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode, callback_group=group)
 
     def on_pose(self, msg: PoseStamped):
         self.track.add(stamp_s(msg.header.stamp), msg.pose.position.x, msg.pose.position.y,

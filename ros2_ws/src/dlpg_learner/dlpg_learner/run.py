@@ -52,6 +52,7 @@ class TrainingRun:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.stages, self.contexts, self.table, self.rate = list(stages), list(contexts), table, rate
         self.checkpoint = self.dir / 'checkpoint.pt'
+        self.in_flight = 0   # proposed, not yet recorded
         if self.checkpoint.exists():
             self.trainer = Trainer.load(self.checkpoint)
             self.resumed = True
@@ -64,17 +65,22 @@ class TrainingRun:
         """Valid episodes recorded (failed ones do not count towards a stage)."""
         return self.trainer.n_episodes
 
-    def stage_index(self) -> int | None:
-        """The stage the next episode belongs to; None when the run is complete."""
+    def stage_index(self, ahead: int = 0) -> int | None:
+        """The stage of the episode after `ahead` more; None past the end of the run."""
         end = 0
         for i, s in enumerate(self.stages):
             end += s.episodes
-            if self.episodes_done < end:
+            if self.episodes_done + ahead < end:
                 return i
         return None
 
     def done(self) -> bool:
         return self.stage_index() is None
+
+    def can_propose(self) -> bool:
+        """Room for another episode, counting those in flight (several workers):
+        a run ends at its budget, not one episode per worker past it."""
+        return self.stage_index(self.in_flight) is not None
 
     def trajectory(self, path) -> tuple[np.ndarray, np.ndarray]:
         """One cycle of a GRP path at `rate`, clipped to the joint limits
@@ -83,9 +89,10 @@ class TrainingRun:
         return t, self.table.clip(q)
 
     def next_episode(self) -> Episode:
-        i = self.stage_index()
+        i = self.stage_index(self.in_flight)
         if i is None:
             raise RuntimeError('the run is complete')
+        self.in_flight += 1
         p = self.trainer.propose()
         t, q = self.trajectory(p.path)
         return Episode(p, self.contexts[p.context], self.stages[i].profile, t, q)
@@ -98,6 +105,7 @@ class TrainingRun:
 
     def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None) -> dict | None:
         """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran."""
+        self.in_flight = max(0, self.in_flight - 1)
         stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid)))
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,

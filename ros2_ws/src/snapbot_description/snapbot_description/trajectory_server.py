@@ -61,7 +61,7 @@ class TrajectoryActionServer:
     """ExecuteTrajectory on top of any TrajectoryExecutor."""
 
     def __init__(self, node: Node, executor: TrajectoryExecutor, table: JointTable,
-                 action_name: str = '/snapbot/execute_trajectory', callback_group=None):
+                 action_name: str = 'snapbot/execute_trajectory', callback_group=None):
         self._node = node
         self._executor = executor
         self._table = table

@@ -28,7 +28,7 @@ class DriverNode(Node):
         self.servos = executor_from_params(params, self.table).start()
         group = ReentrantCallbackGroup()
         self.server = TrajectoryActionServer(self, self.servos, self.table, callback_group=group)
-        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
         self.create_timer(1.0 / params['state_rate'], self.publish_joint_state)
         self.create_service(SetBool, '~/set_torque', self.on_set_torque, callback_group=group)
         self.create_service(Trigger, '~/go_home', self.on_go_home, callback_group=group)

@@ -58,9 +58,9 @@ class LocalizerNode(Node):
         cal_file = self.get_parameter('calibration_file').value or default_calibration()
         self.localizer = Localizer(Calibration.load(cal_file), LocalizerSettings.from_dict(p))
         self.frame_id = self.get_parameter('frame_id').value
-        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot/pose', 10)
+        self.pose_pub = self.create_publisher(PoseStamped, 'snapbot/pose', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.debug_pub = (self.create_publisher(Image, '/snapbot_localizer/debug_image', 1)
+        self.debug_pub = (self.create_publisher(Image, 'snapbot_localizer/debug_image', 1)
                           if self.get_parameter('publish_debug_image').value else None)
         self.counts = {'frames': 0, 'poses': 0}
         self.last_reason = ''
@@ -73,7 +73,7 @@ class LocalizerNode(Node):
             self.create_timer(1.0 / float(self.get_parameter('camera_rate').value), self.on_device)
         else:
             self.cap = None
-            self.create_subscription(Image, '/camera/image_raw', self.on_image, self.image_qos())
+            self.create_subscription(Image, 'camera/image_raw', self.on_image, self.image_qos())
         self.get_logger().info(f'calibration {cal_file}; images from {device or "/camera/image_raw"}')
 
     def image_qos(self) -> QoSProfile:

@@ -38,12 +38,12 @@ class SimNode(Node):
         self.sim = SnapbotSim(config_from_dict(p))
         self.cam = self.sim.camera_model()
         timers = MutuallyExclusiveCallbackGroup()
-        self.joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
-        self.pose_pub = self.create_publisher(PoseStamped, '/snapbot_sim/ground_truth_pose', 1000)
-        self.image_pub = self.create_publisher(Image, '/camera/image_raw', 2)
-        self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 2)
-        self.create_service(Trigger, '/snapbot_sim/reset', self.on_reset, callback_group=timers)
+        self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
+        self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
+        self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
+        self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
         if float(p['joint_state_rate']) > 0:
             self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
