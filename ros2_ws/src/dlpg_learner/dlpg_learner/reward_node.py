@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.action import ExecuteTrajectory
@@ -54,15 +54,28 @@ class RewardNode(Node):
             raise ValueError(f"unknown default_profile {self.p['default_profile']!r}")
         self.track, self.joints = PoseTrack(), None
         self.episodes, self.busy = 0, threading.Lock()
-        group = ReentrantCallbackGroup()
+        # The service callback blocks for a whole episode. What it waits on
+        # (poses, joints, the action, the reset) lives on a second node with
+        # its own single-threaded executor and thread: a multi-threaded
+        # executor spun at a full core beside the blocked callback and
+        # delivered fresh poses late.
+        self.io = Node('reward_io', context=self.context)
         # Deep: the fast sim sends a whole episode's path in a burst.
-        self.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000, callback_group=group)
-        self.create_subscription(JointState, 'joint_states', self.on_joints, 10, callback_group=group)
-        self.action = SafeActionClient(self, ExecuteTrajectory, self.p['action'], callback_group=group)
-        self.reset_client = self.create_client(Trigger, self.p['reset_service'], callback_group=group)
+        self.io.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000)
+        self.io.create_subscription(JointState, 'joint_states', self.on_joints, 10)
+        self.action = SafeActionClient(self.io, ExecuteTrajectory, self.p['action'])
+        self.reset_client = self.io.create_client(Trigger, self.p['reset_service'])
+        self.io_executor = SingleThreadedExecutor(context=self.context)
+        self.io_executor.add_node(self.io)
+        self.io_thread = threading.Thread(target=self.io_executor.spin, name='reward_io', daemon=True)
+        self.io_thread.start()
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
-        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode, callback_group=group)
+        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode)
+
+    def shutdown(self):
+        self.io_executor.shutdown(timeout_sec=2.0)
+        self.io.destroy_node()
 
     def on_pose(self, msg: PoseStamped):
         self.track.add(stamp_s(msg.header.stamp), msg.pose.position.x, msg.pose.position.y,
@@ -217,7 +230,7 @@ class RewardNode(Node):
 
 
 def main():
-    run_node(RewardNode, threads=4)
+    run_node(RewardNode)
 
 
 if __name__ == '__main__':
