@@ -226,3 +226,18 @@ def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path)
     ros.spin_for(0.5)
     assert rewards['w1'] and rewards['w2'], 'both workers ran episodes'
     assert len(rewards['w1']) + len(rewards['w2']) >= 8
+
+
+def test_reward_node_stops_promptly_on_sigterm_mid_episode(ros, procs):
+    """A shutdown must not wait out the episode in progress (start_graph.sh stops nodes so)."""
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'realtime': True})
+    reward = procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    t, q = trot()
+    # 100 cycles in real time: 200 s, far longer than the test waits.
+    future = client.call_async(request('go_straight', t, q, repeats=100))
+    poses = ros.collect(PoseStamped, GROUND_TRUTH)
+    ros.spin_until(lambda: len(poses) > 60, 30, 'the episode to be under way')
+    reward.signal(signal.SIGTERM)
+    ros.spin_until(lambda: not reward.alive(), 10, 'the reward node to exit on SIGTERM')
+    assert not future.done() or not future.result().success

@@ -198,7 +198,7 @@ class RewardNode(Node):
         """The first pose stamped after `after` (wall-clock s)."""
         start = time.time()
         deadline = start + (self.p['pose_timeout'] if timeout is None else timeout)
-        while time.time() < deadline:
+        while time.time() < deadline and self.context.ok():
             latest = self.track.latest()
             if latest is not None and latest[0] > after:
                 return latest
@@ -208,8 +208,12 @@ class RewardNode(Node):
     def wait(self, future, timeout: float, what: str):
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
-        if not done.wait(timeout):
-            raise EpisodeFailed(f'timed out after {timeout:.0f} s waiting for the {what}')
+        deadline = time.time() + timeout
+        while not done.wait(0.1):  # in steps: a shutdown must not wait out an episode
+            if not self.context.ok():
+                raise EpisodeFailed(f'shutting down while waiting for the {what}')
+            if time.time() > deadline:
+                raise EpisodeFailed(f'timed out after {timeout:.0f} s waiting for the {what}')
         return future.result()
 
     def result_msg(self, context, profile, score, result) -> EpisodeResult:
