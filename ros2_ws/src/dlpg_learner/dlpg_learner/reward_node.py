@@ -24,6 +24,7 @@ from std_srvs.srv import Trigger
 from dlpg_learner.episode import PoseTrack, lead_in, score_episode
 from dlpg_learner.rewards import load_reward_profiles
 from snapbot_description import TrajectoryError, load_joint_table
+from snapbot_description.floor_pose import floor_pose, floor_pose_msg
 from snapbot_description.node_main import run_node
 from snapbot_description.params import node_defaults
 from snapbot_description.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
@@ -31,10 +32,6 @@ from snapbot_description.trajectory_server import SafeActionClient, plan_from_ms
 
 class EpisodeFailed(Exception):
     pass
-
-
-def yaw_of(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def stamp_s(stamp) -> float:
@@ -78,8 +75,7 @@ class RewardNode(Node):
         self.io.destroy_node()
 
     def on_pose(self, msg: PoseStamped):
-        self.track.add(stamp_s(msg.header.stamp), msg.pose.position.x, msg.pose.position.y,
-                       yaw_of(msg.pose.orientation))
+        self.track.add(stamp_s(msg.header.stamp), *floor_pose(msg))
 
     def on_joints(self, msg: JointState):
         if list(msg.name) == list(self.table.names):
@@ -217,19 +213,13 @@ class RewardNode(Node):
         return future.result()
 
     def result_msg(self, context, profile, score, result) -> EpisodeResult:
-        def pose(p):
-            msg = PoseStamped()
-            msg.header.frame_id = 'floor'
-            msg.pose.position.x, msg.pose.position.y = float(p[0]), float(p[1])
-            msg.pose.orientation.z, msg.pose.orientation.w = math.sin(p[2] / 2), math.cos(p[2] / 2)
-            return msg
         r, m = score.reward, score.measurement
         return EpisodeResult(
             episode_id=self.episodes, context=context, reward_profile=profile,
             reward=r.total, r_fwd=r.r_fwd, r_rot=r.r_rot, r_mov=r.r_mov, r_track=r.r_track,
             d_fwd=m.d_fwd, d_total=m.d_total, heading_change=m.heading_change,
             tracking_error=m.tracking_error, duration=float(result.duration),
-            start_pose=pose(score.start), end_pose=pose(score.end),
+            start_pose=floor_pose_msg(*score.start), end_pose=floor_pose_msg(*score.end),
             valid=score.valid, message=score.message)
 
 

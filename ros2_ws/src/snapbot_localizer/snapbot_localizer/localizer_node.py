@@ -23,6 +23,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
+from snapbot_description.floor_pose import floor_pose_msg
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
@@ -107,11 +108,7 @@ class LocalizerNode(Node):
         self.counts['frames'] += 1
         if est.ok:
             self.counts['poses'] += 1
-            msg = PoseStamped()
-            msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
-            msg.pose.position.x, msg.pose.position.y = est.x, est.y
-            msg.pose.orientation.z, msg.pose.orientation.w = math.sin(est.yaw / 2), math.cos(est.yaw / 2)
-            self.pose_pub.publish(msg)
+            self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, self.frame_id, stamp))
         if est.reason != self.last_reason:
             self.report(est.reason, ok=est.ok)
         if self.debug_pub is not None:

@@ -19,13 +19,13 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
+from snapbot_description.floor_pose import floor_pose_msg
 from snapbot_description.node_main import run_node
 from snapbot_description.trajectory_server import TrajectoryActionServer
 from snapbot_sim.simulator import (
     SnapbotSim,
     config_from_dict,
     load_sim_yaml,
-    yaw_quaternion,
 )
 
 
@@ -67,11 +67,8 @@ class SimNode(Node):
             position=q.tolist(), velocity=dq.tolist()))
 
     def publish_pose(self):
-        x, y, yaw = self.sim.body_pose()
-        msg = PoseStamped(header=self.header(self.frame_id))
-        msg.pose.position.x, msg.pose.position.y = x, y
-        msg.pose.orientation.z, msg.pose.orientation.w = yaw_quaternion(yaw)
-        self.pose_pub.publish(msg)
+        self.pose_pub.publish(floor_pose_msg(*self.sim.body_pose(), self.frame_id,
+                                             self.get_clock().now().to_msg()))
 
     def sim_frame(self, sim):
         try:  # waits for the renderer: frames in sim time are not dropped

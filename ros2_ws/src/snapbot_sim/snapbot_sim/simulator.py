@@ -151,11 +151,6 @@ class _Observer:
     next_time: float = 0.0
 
 
-def yaw_quaternion(yaw: float) -> tuple[float, float]:
-    """(z, w) of the unit quaternion of a rotation by yaw about +z (x = y = 0)."""
-    return math.sin(yaw / 2), math.cos(yaw / 2)
-
-
 def load_sim_yaml(path: str | Path | None = None) -> dict:
     """config/sim.yaml (or another file) as a dict: SimConfig fields and node parameters."""
     import yaml

@@ -1,0 +1,24 @@
+"""Poses on the floor plane as geometry_msgs/PoseStamped (the graph's convention:
+z = 0, yaw as a quaternion about z, REP 103), written and read in one place."""
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PoseStamped
+
+
+def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return msg
+
+
+def floor_pose(msg: PoseStamped) -> tuple[float, float, float]:
+    """(x, y, yaw) of a PoseStamped; yaw from the full quaternion."""
+    q = msg.pose.orientation
+    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return msg.pose.position.x, msg.pose.position.y, yaw
