@@ -34,6 +34,7 @@ from dlpg_learner.grp import GRPath, GRPSpace
 from dlpg_learner.policy import LatentPolicy, MeanPolicy, one_hot
 from dlpg_learner.reinforce import reinforce_update
 from dlpg_learner.weights import TRANSFORMS, reward_weights
+from snapbot_description import share_dir
 
 
 @dataclass
@@ -134,12 +135,8 @@ class DLPGConfig:
 
 
 def config_dir() -> Path:
-    """dlpg_learner/config: the source tree (symlink installs resolve to it) or the share dir."""
-    src = Path(__file__).resolve().parents[1] / 'config'
-    if src.is_dir():
-        return src
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('dlpg_learner')) / 'config'
+    """dlpg_learner/config (installed or in the source tree)."""
+    return share_dir('dlpg_learner') / 'config'
 
 
 def load_config(path: str | Path | None = None, section: str = 'dlpg', **overrides) -> DLPGConfig:
