@@ -120,3 +120,27 @@ def test_goals_are_quantised_to_servo_ticks(sim):
 def test_sim_yaml_defaults_are_the_simconfig_defaults():
     from snapbot_sim.simulator import SimConfig, config_from_dict, load_sim_yaml
     assert config_from_dict(load_sim_yaml()) == SimConfig()
+
+
+def _set_body(sim, x=0.0, y=0.0, roll=0.0):
+    """Place the torso by hand (no physics): for what the camera could see."""
+    q = sim._root_q
+    sim.data.qpos[q:q + 7] = [x, y, 0.3, math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0]
+    mujoco.mj_forward(sim.model, sim.data)
+
+
+@pytest.mark.parametrize('x, y, roll_deg, seen', [
+    (0.0, 0.0, 0.0, True), (0.5, 0.3, 0.0, True),
+    (1.0, 0.0, 0.0, False), (0.0, -0.8, 0.0, False),   # outside the image
+    (0.0, 0.0, 50.0, True), (0.0, 0.0, 80.0, False),   # the limit is 70 deg
+    (0.0, 0.0, 180.0, False)])                          # on its back
+def test_markers_visible_only_where_the_camera_could_see_them(sim, x, y, roll_deg, seen):
+    _set_body(sim, x, y, math.radians(roll_deg))
+    try:
+        assert sim.tilt() == pytest.approx(math.radians(roll_deg), abs=1e-6)
+        assert sim.markers_visible() is seen
+        if seen:  # and the camera really shows both discs
+            img = sim.render_camera()
+            assert marker_centroid(img, 'yellow') is not None and marker_centroid(img, 'blue') is not None
+    finally:
+        sim.reset()

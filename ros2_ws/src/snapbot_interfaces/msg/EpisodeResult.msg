@@ -27,8 +27,20 @@ float64 duration
 geometry_msgs/PoseStamped start_pose
 geometry_msgs/PoseStamped end_pose
 
-# False when the measurement cannot be trusted (markers lost, execution
-# failed); such an episode is kept on disk but never used for an update.
+# How the episode ended: 'valid' (scored with its profile), 'invalid' (it could
+# not be run or measured: refused, a fault, markers lost while upright; not
+# learned from) or 'fall' (the robot tipped over; scored with the profile's
+# fall penalty so that the learner learns away from it).
+string outcome
+# Largest tilt of the torso's up axis from the vertical seen in the episode
+# (rad): from the sim's physics, or estimated from the markers' foreshortening.
+float64 max_tilt
+# True when the robot walked out of the camera's view before the end: scored
+# on the poses seen until then.
+bool truncated
+
+# True when the episode may be learned from (outcome 'valid' or 'fall');
+# invalid episodes are kept on disk but never used for an update.
 bool valid
 # Why it is invalid; empty when valid.
 string message

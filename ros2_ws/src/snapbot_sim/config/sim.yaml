@@ -19,6 +19,7 @@ rate_limit: true        # goals move at most at the joint table's velocity
 realtime: false         # pace trajectories to the wall clock (else as fast as possible)
 settle_time: 0.5        # s of physics after a reset
 reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
+marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
 seed: 0
 
 # sim_node only

@@ -88,6 +88,10 @@ class SimConfig:
     """s of physics after reset() so the robot rests on its feet."""
     reset_noise: float = 0.0
     """Std of uniform noise (rad) on the joints and yaw at reset, drawn from seed."""
+    marker_view_limit: float = 70.0
+    """Degrees: a disc whose face turns further than this from the camera is not
+    seen (an ellipse that thin defeats the Hough detector). A fallen robot's
+    markers face away, so what the sim reports as seen goes quiet like the camera."""
     seed: int = 0
 
 
@@ -142,6 +146,8 @@ class RunTrack:
     measured: np.ndarray   # (N, J) rad
     pose: np.ndarray       # (N, 3) x m, y m, yaw rad (unwrapped)
     start_pose: np.ndarray  # (3,) pose when the run began
+    tilt: np.ndarray       # (N,) rad, torso up axis from the vertical (SnapbotSim.tilt)
+    visible: np.ndarray    # (N,) bool, the camera could see both markers (markers_visible)
 
 
 @dataclass
@@ -229,6 +235,7 @@ class SnapbotSim:
         self._render_thread: int | None = None
         self._running = False
         self.reset()
+        self._camera = self.camera_model()  # fixed in the world: computed once
 
     # -- set-up ---------------------------------------------------------
     def _check_joints(self) -> None:
@@ -360,6 +367,30 @@ class SnapbotSim:
                 out[c] = self.data.geom_xpos[g] + axis * self.model.geom_size[g, 1]
             return out
 
+    def tilt(self) -> float:
+        """Angle between the torso's up axis and the world's, rad: 0 upright, pi on its back."""
+        with self.lock:
+            return float(math.acos(max(-1.0, min(1.0, self.data.xmat[self._torso, 8]))))
+
+    def markers_visible(self) -> bool:
+        """Whether the ceiling camera could see both discs now: each centre inside
+        the image by a disc radius, each face turned towards the camera within
+        ``marker_view_limit``. The truth the localizer can at best report."""
+        cam = self._camera
+        limit = math.cos(math.radians(self.config.marker_view_limit))
+        with self.lock:
+            for c, g in self._markers.items():
+                centre = self.data.geom_xpos[g]
+                normal = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
+                to_cam = cam.position - centre
+                if normal @ to_cam < limit * np.linalg.norm(to_cam):
+                    return False
+                u, v = cam.project(centre)
+                r = cam.fx * self.model.geom_size[g, 0] / max(1e-6, cam.position[2] - centre[2])
+                if not (r <= u <= cam.width - 1 - r and r <= v <= cam.height - 1 - r):
+                    return False
+        return True
+
     @property
     def marker_radius(self) -> float:
         return float(self.model.geom_size[self._markers['yellow'], 0])
@@ -434,6 +465,7 @@ class SnapbotSim:
         sample_t = np.append(plan.times[1:], plan.times[-1] + hold)
         measured = np.zeros((n, len(self.table)))
         pose = np.zeros((n, 3))
+        tilt, visible = np.zeros(n), np.zeros(n, dtype=bool)
         err = np.zeros(len(self.table))
         t0_wall = time.monotonic()
         with self.lock:
@@ -456,6 +488,7 @@ class SnapbotSim:
                 self.step(max(steps, 0))
                 measured[i] = self.data.qpos[self._qadr]
                 pose[i] = self.body_pose()
+                tilt[i], visible[i] = self.tilt(), self.markers_visible()
                 bad = int(self.data.warning.number.sum()) > warn0
             err = np.maximum(err, np.abs(plan.positions[i] - measured[i]))
             done = i + 1
@@ -473,7 +506,8 @@ class SnapbotSim:
         if done:
             track_pose[:, 2] = np.unwrap(np.concatenate([[start[2]], track_pose[:, 2]]))[1:]
         self.last_run = RunTrack(sample_t[:done].copy(), np.array(plan.positions[:done]),
-                                 measured[:done], track_pose, start)
+                                 measured[:done], track_pose, start, tilt[:done].copy(),
+                                 visible[:done].copy())
         return ExecutionResult(success=not canceled and not message, message=message,
                                max_tracking_error=float(err.max()), joint_tracking_errors=err,
                                duration=float(self.data.time - t0), points_executed=done,
