@@ -63,7 +63,8 @@ if [[ $target == sim ]]; then
 else
   [[ $ground_truth == 1 ]] && { echo "--ground-truth needs the sim" >&2; exit 2; }
   start driver snapbot_driver driver_node
-  reward_args=(--ros-args -p reset:=workspace)
+  # No tilt source on the robot: falls are judged from the markers (docs/graph.md).
+  reward_args=(--ros-args -p reset:=workspace -p "tilt_topic:=''")
 fi
 if [[ $ground_truth == 1 ]]; then
   reward_args+=(-p pose_topic:=/snapbot_sim/ground_truth_pose)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from dlpg_learner.episode import PoseTrack, lead_in, score_episode
+from dlpg_learner.episode import EpisodeLimits, PoseTrack, lead_in, score_episode
 from dlpg_learner.rewards import reward_profile
 from snapbot_description import load_joint_table, make_plan
 
@@ -49,13 +49,56 @@ def test_a_turn_left_is_scored_with_the_left_context():
     assert s.reward.r_rot == pytest.approx(2.0 * 59)
 
 
-def test_lost_markers_make_the_episode_invalid_but_still_reported():
+def upright(track, tilt=0.1):
+    return np.c_[track[:, 0], np.full(len(track), tilt)]
+
+
+def test_lost_markers_while_upright_make_the_episode_invalid_but_still_reported():
     track = walk()
     gap = np.vstack([track[:10], track[40:]])   # 3 s without a pose
-    s = score_episode(PROFILE, 'go_straight', gap, 0.0, True, max_pose_gap=1.0)
-    assert not s.valid and 'markers lost' in s.message
+    s = score_episode(PROFILE, 'go_straight', gap, 0.0, True, max_pose_gap=1.0, tilts=upright(track))
+    assert s.outcome == 'invalid' and not s.valid and 'markers lost' in s.message
     few = score_episode(PROFILE, 'go_straight', track[:2], 0.0, True, min_poses=5)
     assert not few.valid and 'fewer than 5' in few.message
+
+
+def test_a_tilt_past_the_limit_is_a_fall_scored_with_the_fall_reward():
+    track = walk()
+    tilts = upright(track)
+    tilts[30:, 1] = math.radians(170)           # on its back, markers still "seen"
+    s = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=tilts)
+    assert s.outcome == 'fall' and s.valid      # learned from, not dropped
+    assert s.reward.total == PROFILE.fall_reward < 0
+    assert s.reward.r_fwd == pytest.approx(10 * 118.0)   # what it would have earned, for the record
+    assert 'tilted 170 deg' in s.message
+    below = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=upright(track, math.radians(55)))
+    assert below.outcome == 'valid'
+
+
+def test_markers_lost_mid_view_without_a_tilt_source_are_a_fall():
+    track = walk()                               # ends at x = 0.118 m, mid-view
+    limits = EpisodeLimits(view=(-0.7, 0.7, -0.5, 0.5))
+    s = score_episode(PROFILE, 'go_straight', track[:20], 0.0, True, end_time=track[-1, 0], limits=limits)
+    assert s.outcome == 'fall' and 'mid-view' in s.message
+
+
+def test_walking_out_of_view_is_scored_on_the_poses_seen():
+    track = walk(n=60, dx=0.015)                 # 0.89 m in 6 s
+    limits = EpisodeLimits(view=(-0.7, 0.7, -0.5, 0.5), view_margin=0.08)
+    seen = track[track[:, 1] <= 0.65]            # the camera lost it near the edge
+    for tilts in (None, upright(track)):         # the camera path, and the sim's with its tilt
+        s = score_episode(PROFILE, 'go_straight', seen, 0.0, True, tilts=tilts, end_time=track[-1, 0],
+                          limits=limits)
+        assert s.outcome == 'valid' and s.truncated and 'out of view' in s.message
+        assert s.measurement.d_fwd == pytest.approx(seen[-1, 1])
+        assert s.reward.r_fwd == pytest.approx(10 * 1000 * seen[-1, 1])
+
+
+def test_a_fault_during_a_fall_is_reported_as_the_fault():
+    track = walk()
+    s = score_episode(PROFILE, 'go_straight', track, 0.0, False, 'servo 3 silent',
+                      tilts=upright(track, math.radians(120)))
+    assert s.outcome == 'invalid' and 'servo 3 silent' in s.message
 
 
 def test_a_failed_trajectory_is_invalid_with_the_executor_reason():

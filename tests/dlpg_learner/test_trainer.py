@@ -157,3 +157,28 @@ def test_snapbot_defaults_from_the_joint_table():
     assert np.all(table.within_limits(prior.path.anchors.T))
     with pytest.raises(ValueError):
         Trainer.from_joint_table(load_config(n_joints=6), table)
+
+
+def test_each_stage_restarts_the_exploration_schedule_and_survives_a_checkpoint(tmp_path):
+    t = Trainer(small_config(noise_std=0.2, noise_decay=0.5, noise_min=0.05, prior_prob=0.5))
+    t.step = 6
+    assert t.noise_std == 0.05 and t.prior_probability < 0.03   # stage 1 has decayed
+    t.begin_stage(1, noise_std=0.3, prior_prob=0.4)
+    assert t.noise_std == pytest.approx(0.3) and t.prior_probability == pytest.approx(0.4)
+    t.step = 7
+    assert t.noise_std == pytest.approx(0.15)
+    t.save(tmp_path / 'c.pt')
+    back = Trainer.load(tmp_path / 'c.pt')
+    assert back.stage == t.stage and back.noise_std == pytest.approx(0.15)
+
+
+def test_rewards_of_two_profiles_are_never_weighted_against_each_other():
+    t = Trainer(small_config(weight_transform='exp'))
+    rewards = np.array([1.0, 2.0, 3.0, 1000.0, 2000.0, 3000.0])
+    contexts = np.zeros(6, dtype=int)
+    w = t.training_weights(rewards, contexts, ['c1'] * 3 + ['c2'] * 3)
+    # each profile's group is weighted on its own: same ranks, same weights
+    np.testing.assert_allclose(w[:3], w[3:])
+    assert w[:3].mean() == pytest.approx(1.0)
+    mixed = t.training_weights(rewards, contexts)
+    assert mixed[:3].max() < 0.05   # one pool: the smaller profile's episodes would count for nothing

@@ -9,6 +9,11 @@
     # context; the same policy carries over. One stage = learning from scratch.
     stage_profiles: [curriculum_1, curriculum_2]
     stage_episodes: [600, 600]  # valid episodes per stage
+    # Exploration restarts at each stage (the band's std at the anchors,
+    # normalised; p0's probability), then decays per update as in dlpg.yaml.
+    # Without the restart stage 2 starts at the floor (0.05) and cannot find turns.
+    stage_noise_std: [0.2, 0.2]
+    stage_prior_prob: [0.5, 0.5]
     repeats: 3                 # cycles of the 2 s trajectory per episode (6 s)
     rate: 20.0                 # Hz of trajectory points (paper: 20 Hz)
     # Rollout workers: namespaces of reward nodes ('' = /dlpg/run_episode,

@@ -5,6 +5,9 @@
     # Names are relative: a reward node started in a namespace (a rollout
     # worker, `-r __ns:=/w1`) talks to the sim or robot of that namespace.
     pose_topic: snapbot/pose            # or snapbot_sim/ground_truth_pose
+    # The torso's tilt from the vertical (std_msgs/Float64, rad): the sim's
+    # physics. '' = none (the robot): falls are then judged from the markers.
+    tilt_topic: snapbot_sim/tilt
     action: snapbot/execute_trajectory
     # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
     # robot is seen at rest inside `workspace` (the operator carries it back);
@@ -18,5 +21,13 @@
     settle_time: 0.3                    # s after the motion before the end pose
     pose_timeout: 5.0                   # s to wait for a fresh pose
     min_poses: 5                        # fewer poses in an episode: invalid
-    max_pose_gap: 1.0                   # s without a pose: invalid (markers lost)
+    max_pose_gap: 1.0                   # s without a pose: markers lost
+    # Outcomes (docs/graph.md): tilting past fall_tilt is a fall; markers lost
+    # within view_margin of the edge of `view` (the floor the camera sees, at
+    # marker height; the sim's default camera: about 1.48 m x 1.10 m) mean the
+    # robot walked out (scored on the poses seen); lost elsewhere mid-view is a
+    # fall without a tilt source and invalid with one that says upright.
+    fall_tilt: 1.0472                   # rad (60 deg)
+    view: [-0.74, 0.74, -0.55, 0.55]    # xmin, xmax, ymin, ymax of the floor frame, m
+    view_margin: 0.08                   # m
     action_timeout_margin: 30.0         # s on top of the trajectory's duration

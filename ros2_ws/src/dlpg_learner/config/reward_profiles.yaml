@@ -15,18 +15,28 @@ mov_gain: 0.01
 track_gain: -10.0
 track_threshold: 100.0
 
+# Falls (an extension of Table I, which the paper did not need on a robot
+# that an operator caught): an episode in which the robot tipped past the
+# reward node's fall_tilt, or lost its markers mid-view, scores `fall_reward`
+# instead of its terms. It is a fixed value below what upright episodes
+# earn in practice (about a 200 mm walk backwards, or a 100 degree turn the
+# wrong way), so the learner learns away from falls; the update weights
+# depend on reward ranks within a context, so its size distorts nothing else.
 profiles:
   scratch:
     alpha: {turn_left: 0.05, go_straight: 1.0, turn_right: 0.05}
     d_offset: 0.0
     beta: {turn_left: 10.0, go_straight: -1.0, turn_right: -10.0}
+    fall_reward: -1000.0
   curriculum_1:
     alpha: {turn_left: 1.0, go_straight: 10.0, turn_right: 1.0}
     d_offset: 0.0
     beta: {turn_left: 2.0, go_straight: -1.0, turn_right: -2.0}
+    fall_reward: -2000.0
   curriculum_2:
     alpha: {turn_left: 0.1, go_straight: 2.0, turn_right: 0.1}
     d_offset: 0.0
     # Table I prints beta_R = +10 here, which would pay the turn-right context
     # for turning left (CCW); every other row has beta_R = -beta_L. Shipped: -10.
     beta: {turn_left: 10.0, go_straight: -1.0, turn_right: -10.0}
+    fall_reward: -1000.0

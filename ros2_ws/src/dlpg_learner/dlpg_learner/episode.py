@@ -1,20 +1,41 @@
-"""One episode as the reward node runs it, ROS-free: the lead-in to the
-trajectory's first point, the pose track, and the score with its validity.
+"""One episode, ROS-free: reset, lead-in, play, measure, score.
 
-An episode is valid for learning only when the measurement can be trusted:
-the trajectory ran to the end, and the robot was seen often enough (poses
-present from start to end, no gap longer than ``max_pose_gap``). An invalid
-episode is still reported and kept on disk, never learned from.
+``EpisodeRunner`` runs an episode against anything that offers the few
+things an episode needs (``EpisodeIO``): a clock, a reset hook, the joints,
+an executor, and pose and tilt tracks fed as measurements arrive. The reward
+node gives it ROS (the node's clock, so ``use_sim_time`` works); the
+evaluator gives it the simulator in-process. Both score the same way.
+
+An episode ends in one of three outcomes (docs/graph.md):
+
+- ``valid``: scored with its profile and learned from;
+- ``fall``: the torso tipped past ``fall_tilt``, or the markers were lost
+  mid-view while no tilt source said the robot was upright; scored with the
+  profile's ``fall_reward`` and learned from, so the learner learns away;
+- ``invalid``: it could not be run or measured (a refused or failed
+  trajectory, markers lost while upright, too few poses); kept on disk,
+  never learned from.
+
+A robot that walks out of the camera's view is not lost: the episode is
+``truncated`` and scored on the poses seen until it left (a lower bound of
+what it did, since it had to walk at least to the edge).
 """
 from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from dlpg_learner.rewards import EpisodeMeasurement, Reward, RewardProfile, measure
+
+OUTCOMES = ('valid', 'invalid', 'fall')
+
+
+class EpisodeFailed(Exception):
+    """The episode could not be run at all (refused, no reset, no answer)."""
 
 
 def lead_in(current: np.ndarray, target: np.ndarray, max_speed: np.ndarray,
@@ -35,71 +56,258 @@ def lead_in(current: np.ndarray, target: np.ndarray, max_speed: np.ndarray,
     return t, current + s[:, None] * (target - current)
 
 
-class PoseTrack:
-    """Poses (stamp s, x m, y m, yaw rad) as they arrive, thread-safe."""
+class Track:
+    """Stamped rows as they arrive (stamp s, values...), thread-safe.
 
-    def __init__(self):
+    Poses are (stamp, x m, y m, yaw rad); tilts (stamp, tilt rad)."""
+
+    def __init__(self, width: int = 4):
+        self.width = width
         self._lock = threading.Lock()
-        self._poses: list[tuple[float, float, float, float]] = []
+        self._rows: list[tuple[float, ...]] = []
 
-    def add(self, stamp: float, x: float, y: float, yaw: float) -> None:
+    def add(self, stamp: float, *values: float) -> None:
+        if len(values) != self.width - 1:
+            raise ValueError(f'a row has {self.width - 1} values after the stamp, got {len(values)}')
         with self._lock:
-            self._poses.append((float(stamp), float(x), float(y), float(yaw)))
+            self._rows.append((float(stamp), *map(float, values)))
 
     def clear(self) -> None:
         with self._lock:
-            self._poses.clear()
+            self._rows.clear()
 
-    def latest(self) -> tuple[float, float, float, float] | None:
+    def latest(self) -> tuple[float, ...] | None:
         with self._lock:
-            return self._poses[-1] if self._poses else None
+            return self._rows[-1] if self._rows else None
 
     def __len__(self) -> int:
         with self._lock:
-            return len(self._poses)
+            return len(self._rows)
 
-    def array(self) -> np.ndarray:
-        """(N, 4) of stamp, x, y, yaw."""
+    def array(self, since: float = -math.inf) -> np.ndarray:
+        """(N, width) of the rows stamped at or after ``since``."""
         with self._lock:
-            return np.array(self._poses, dtype=float).reshape(-1, 4)
+            a = np.array(self._rows, dtype=float).reshape(-1, self.width)
+        return a[a[:, 0] >= since]
+
+
+PoseTrack = Track
+
+
+@dataclass(frozen=True)
+class EpisodeLimits:
+    """What makes an episode valid, a fall, or truncated (reward_node.yaml)."""
+
+    min_poses: int = 5
+    """Fewer poses in an episode (and not a fall): invalid."""
+    max_pose_gap: float = 1.0
+    """s without a pose: the markers were lost."""
+    fall_tilt: float = math.radians(60.0)
+    """rad: the torso's up axis tipping further from the vertical is a fall."""
+    view: tuple[float, float, float, float] | None = None
+    """xmin, xmax, ymin, ymax (m) of the floor the camera sees; None: unknown."""
+    view_margin: float = 0.08
+    """m: markers lost within this of the view's edge mean the robot walked out."""
 
 
 @dataclass(frozen=True)
 class Score:
     reward: Reward
     measurement: EpisodeMeasurement
-    valid: bool
+    outcome: str          # one of OUTCOMES
     message: str
-    start: np.ndarray   # (x, y, yaw)
+    start: np.ndarray     # (x, y, yaw)
     end: np.ndarray
+    max_tilt: float = math.nan   # rad; nan without a tilt source
+    truncated: bool = False
+
+    @property
+    def valid(self) -> bool:
+        """May be learned from: a fall is a (bad) result, not a lost episode."""
+        return self.outcome != 'invalid'
+
+
+def _near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:
+    if limits.view is None:
+        return False
+    x0, x1, y0, y1 = limits.view
+    m = limits.view_margin
+    return not (x0 + m <= x <= x1 - m and y0 + m <= y <= y1 - m)
 
 
 def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
                   tracking_error: float, executed: bool, exec_message: str = '',
-                  min_poses: int = 5, max_pose_gap: float = 1.0) -> Score:
-    """Reward of one episode from its pose track (N, 4: stamp, x, y, yaw).
+                  min_poses: int = 5, max_pose_gap: float = 1.0, *,
+                  tilts: np.ndarray | None = None, end_time: float | None = None,
+                  limits: EpisodeLimits | None = None) -> Score:
+    """Score one episode from its pose track (N, 4: stamp, x, y, yaw).
 
-    Whatever goes wrong, a Score comes back (zero reward when nothing could
-    be measured) with ``valid`` False and the reason.
+    ``tilts`` (M, 2: stamp, rad) come from the sim's physics or the camera's
+    foreshortening; ``end_time`` is when the robot was last asked to be seen
+    (the settle after the motion), so that markers lost before the end count.
+    Whatever goes wrong, a Score comes back with its outcome and reason.
     """
+    limits = limits or EpisodeLimits(min_poses, max_pose_gap)
     track = np.asarray(track, float).reshape(-1, 4)
+    tilts = np.zeros((0, 2)) if tilts is None else np.asarray(tilts, float).reshape(-1, 2)
+    max_tilt = float(tilts[:, 1].max()) if len(tilts) else math.nan
+    if not math.isfinite(tracking_error):
+        tracking_error, te_problem = 0.0, 'tracking error not measured'
+    else:
+        te_problem = ''
+
+    # Were the markers lost, and where?
+    lost, where = '', None
+    if len(track) > 1 and np.max(np.diff(track[:, 0])) > limits.max_pose_gap:
+        i = int(np.argmax(np.diff(track[:, 0])))
+        lost, where = f'no pose for {track[i + 1, 0] - track[i, 0]:.2f} s', i
+    elif len(track) and end_time is not None and end_time - track[-1, 0] > limits.max_pose_gap:
+        lost, where = f'no pose for the last {end_time - track[-1, 0]:.2f} s', len(track) - 1
+    truncated = bool(lost) and _near_edge(track[where, 1], track[where, 2], limits)
+    seen = track[:where + 1] if truncated else track
+
     problems = []
     if not executed:
         problems.append(f'trajectory failed: {exec_message}')
-    if len(track) < min_poses:
-        problems.append(f'robot seen in {len(track)} poses, fewer than {min_poses} (markers lost?)')
-    elif len(track) > 1:
-        gap = float(np.max(np.diff(track[:, 0])))
-        if gap > max_pose_gap:
-            problems.append(f'no pose for {gap:.2f} s (more than {max_pose_gap} s): markers lost')
-    if not math.isfinite(tracking_error):
-        problems.append('tracking error not measured')
-        tracking_error = 0.0
-    if len(track) >= 2:
-        m = measure(track[:, 1:], tracking_error)
-        start, end = track[0, 1:], track[-1, 1:]
+    if te_problem:
+        problems.append(te_problem)
+    if max_tilt > limits.fall_tilt:
+        outcome, why = 'fall', f'tilted {math.degrees(max_tilt):.0f} deg (limit {math.degrees(limits.fall_tilt):.0f})'
+    elif lost and not truncated and not len(tilts) and executed:
+        outcome, why = 'fall', f'{lost} mid-view: markers lost while moving, taken as a fall'
+    else:
+        outcome, why = 'valid', ''
+        if lost and not truncated:
+            problems.append(f'{lost} while upright: markers lost')
+        if len(seen) < limits.min_poses:
+            problems.append(f'robot seen in {len(seen)} poses, fewer than {limits.min_poses} (markers lost?)')
+        if problems:
+            outcome = 'invalid'
+    if outcome == 'fall' and not executed:
+        outcome = 'invalid'  # a servo fault mid-fall: the fault is what is reported
+        why = ''
+
+    if len(seen) >= 2:
+        m = measure(seen[:, 1:], tracking_error)
+        start, end = seen[0, 1:], seen[-1, 1:]
     else:
         m = EpisodeMeasurement(0.0, 0.0, 0.0, tracking_error)
-        start = end = track[0, 1:] if len(track) else np.zeros(3)
+        start = end = seen[0, 1:] if len(seen) else np.zeros(3)
     r = profile(context, m)
-    return Score(r, m, not problems, '; '.join(problems), start, end)
+    if outcome == 'fall':
+        # The terms stay what the poses seen would have earned, for the record.
+        r = Reward(profile.fall_reward, r.r_fwd, r.r_rot, r.r_mov, r.r_track)
+    notes = ([why] if why else []) + problems + (['walked out of view: scored on the poses seen']
+                                                 if truncated else [])
+    return Score(r, m, outcome, '; '.join(notes), start, end, max_tilt, truncated)
+
+
+# --- running an episode ------------------------------------------------------
+
+@dataclass(frozen=True)
+class Executed:
+    """What an executor reports for one goal."""
+
+    ok: bool
+    message: str = ''
+    max_tracking_error: float = math.nan   # rad
+    duration: float = 0.0                  # s
+
+
+class EpisodeIO(Protocol):
+    """What an episode needs from the robot, the sim or the ROS graph.
+
+    Every time is in one clock: the one the poses are stamped with (ROS time
+    on the graph, sim time in-process). ``poses`` and ``tilts`` are Tracks
+    that the IO feeds as measurements arrive; ``has_tilt`` says whether a
+    tilt source exists at all (the sim's physics) or falls are judged from
+    the markers alone (the camera on the robot)."""
+
+    poses: Track
+    tilts: Track
+    has_tilt: bool
+
+    def now(self) -> float: ...
+    def sleep(self, seconds: float) -> None: ...
+    def ok(self) -> bool: ...
+    def reset(self) -> None: ...
+    def joints(self, timeout: float) -> np.ndarray: ...
+    def execute(self, times: np.ndarray, positions: np.ndarray, repeats: int, what: str) -> Executed: ...
+
+
+@dataclass(frozen=True)
+class EpisodeSettings:
+    """The reward node's timing (reward_node.yaml), s."""
+
+    lead_in_time: float = 0.5
+    settle_time: float = 0.3
+    pose_timeout: float = 5.0
+    limits: EpisodeLimits = field(default_factory=EpisodeLimits)
+
+
+def episode_settings(p: dict) -> EpisodeSettings:
+    """EpisodeSettings from the reward node's parameters (config/reward_node.yaml)."""
+    view = tuple(float(v) for v in p['view']) if p.get('view') else None
+    if view is not None and (len(view) != 4 or view[0] >= view[1] or view[2] >= view[3]):
+        raise ValueError(f'view must be [xmin, xmax, ymin, ymax] with min < max, got {p["view"]}')
+    limits = EpisodeLimits(int(p['min_poses']), float(p['max_pose_gap']), float(p['fall_tilt']),
+                           view, float(p['view_margin']))
+    if limits.min_poses < 2 or limits.max_pose_gap <= 0 or not 0 < limits.fall_tilt <= math.pi:
+        raise ValueError('min_poses must be >= 2, max_pose_gap > 0 and fall_tilt in (0, pi] rad')
+    return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits)
+
+
+@dataclass(frozen=True)
+class EpisodeRun:
+    score: Score
+    executed: Executed
+
+
+class EpisodeRunner:
+    """Reset, lead-in to the first point, play, settle, score (one episode)."""
+
+    def __init__(self, io: EpisodeIO, table, settings: EpisodeSettings | None = None):
+        self.io, self.table = io, table
+        self.s = settings or EpisodeSettings()
+
+    def run(self, profile: RewardProfile, context: str, times: np.ndarray, positions: np.ndarray,
+            repeats: int, skip_reset: bool = False) -> EpisodeRun:
+        """Raises EpisodeFailed when nothing could be run; otherwise a scored run."""
+        io, s = self.io, self.s
+        if not skip_reset:
+            io.reset()
+        q0 = io.joints(s.pose_timeout)
+        # From where the joints are, clipped: a joint pressed a hair past its
+        # limit must not make the executor refuse the whole lead-in.
+        t, q = lead_in(self.table.clip(q0), positions[0], self.table.velocity, s.lead_in_time)
+        lead = io.execute(t, q, 1, 'lead-in')
+        if not lead.ok:
+            raise EpisodeFailed(f'lead-in failed: {lead.message}')
+        start = self.fresh_pose(io.now())
+        t_start = start[0]
+        executed = io.execute(times, positions, repeats, 'episode')
+        io.sleep(s.settle_time)
+        end_time = io.now()
+        try:
+            self.fresh_pose(end_time - 1e-9, s.limits.max_pose_gap)
+        except EpisodeFailed:
+            pass  # the score says why (lost markers, a fall, out of view)
+        poses = io.poses.array(since=t_start)
+        tilts = io.tilts.array(since=t_start) if io.has_tilt else None
+        score = score_episode(profile, context, poses, executed.max_tracking_error, executed.ok,
+                              executed.message, tilts=tilts, end_time=end_time, limits=s.limits)
+        return EpisodeRun(score, executed)
+
+    def fresh_pose(self, after: float, timeout: float | None = None) -> tuple[float, ...]:
+        """The first pose stamped after ``after`` (the IO's clock)."""
+        io = self.io
+        timeout = self.s.pose_timeout if timeout is None else timeout
+        deadline = io.now() + timeout
+        while io.ok():
+            latest = io.poses.latest()
+            if latest is not None and latest[0] > after:
+                return latest
+            if io.now() >= deadline:
+                break
+            io.sleep(0.01)
+        raise EpisodeFailed(f'no pose for {timeout:.1f} s')

@@ -1,10 +1,10 @@
 """reward_node: runs one episode per /dlpg/run_episode call and scores it.
 
-Reset (sim service, or wait for the robot in the workspace), move to the
-trajectory's first point, play it through /snapbot/execute_trajectory while
-recording poses, then score it with the named profile (config/
-reward_profiles.yaml), publish /dlpg/reward and /dlpg/episode, and answer.
-Parameters: config/reward_node.yaml. The episode logic is in episode.py.
+The episode itself (reset, lead-in, play, settle, score with its outcome:
+valid, invalid or fall) is episode.EpisodeRunner; this node gives it the
+graph: the node's clock (ROS time, so ``use_sim_time`` works), the pose and
+tilt topics, /joint_states, the ExecuteTrajectory action and the reset hook.
+It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml.
 """
 import math
 import threading
@@ -21,7 +21,7 @@ from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from dlpg_learner.episode import PoseTrack, lead_in, score_episode
+from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, Executed, Track, episode_settings
 from dlpg_learner.rewards import load_reward_profiles
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_description.floor_pose import floor_pose, floor_pose_msg
@@ -29,13 +29,134 @@ from snapbot_description.node_main import run_node
 from snapbot_description.params import node_defaults
 from snapbot_description.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
-
-class EpisodeFailed(Exception):
-    pass
+#: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
+CLOCK_STALL = 10.0
 
 
 def stamp_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class GraphIO:
+    """EpisodeIO over the graph, on a node of its own with its own executor thread.
+
+    The service callback blocks for a whole episode; what it waits on
+    (poses, tilts, joints, the action, the reset, /clock) is served by this
+    node's single-threaded executor, so it arrives on time (a multi-threaded
+    executor spun at a full core beside the blocked callback)."""
+
+    def __init__(self, parent: Node, p: dict, table):
+        self.p, self.table = p, table
+        self.node = Node('reward_io', context=parent.context,
+                         parameter_overrides=[parent.get_parameter('use_sim_time')])
+        self.clock = self.node.get_clock()
+        self.poses, self.tilts = Track(4), Track(2)
+        self.has_tilt = bool(p['tilt_topic'])
+        self._joints = None
+        # Deep: the fast sim sends a whole episode's path in a burst.
+        self.node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
+        if self.has_tilt:
+            self.node.create_subscription(Float64, p['tilt_topic'], self.on_tilt, 1000)
+        self.node.create_subscription(JointState, 'joint_states', self.on_joints, 10)
+        self.action = SafeActionClient(self.node, ExecuteTrajectory, p['action'])
+        self.reset_client = self.node.create_client(Trigger, p['reset_service'])
+        self.executor = SingleThreadedExecutor(context=parent.context)
+        self.executor.add_node(self.node)
+        threading.Thread(target=self.executor.spin, name='reward_io', daemon=True).start()
+
+    def shutdown(self):
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+
+    def on_pose(self, msg: PoseStamped):
+        self.poses.add(stamp_s(msg.header.stamp), *floor_pose(msg))
+
+    def on_tilt(self, msg: Float64):
+        # Float64 has no stamp: the tilt is taken as of its arrival, in ROS time.
+        self.tilts.add(self.now(), msg.data)
+
+    def on_joints(self, msg: JointState):
+        if list(msg.name) == list(self.table.names):
+            self._joints = np.array(msg.position)
+
+    # --- EpisodeIO ---------------------------------------------------------
+    def now(self) -> float:
+        return self.clock.now().nanoseconds * 1e-9
+
+    def ok(self) -> bool:
+        return self.node.context.ok()
+
+    def sleep(self, seconds: float) -> None:
+        self.until(lambda: False, seconds, None)
+
+    def until(self, condition, timeout: float, what: str | None):
+        """Poll `condition` until true or `timeout` s of ROS time; None = just wait."""
+        deadline = self.now() + timeout
+        last, moved = self.now(), time.monotonic()
+        while True:
+            if not self.ok():
+                raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
+            if condition():
+                return
+            now = self.now()
+            if now >= deadline:
+                if what is None:
+                    return
+                raise EpisodeFailed(f'timed out after {timeout:.1f} s waiting for {what}')
+            if now != last:
+                last, moved = now, time.monotonic()
+            elif time.monotonic() - moved > CLOCK_STALL:
+                raise EpisodeFailed(f'the ROS clock stood still for {CLOCK_STALL:.0f} s (is /clock published?)')
+            time.sleep(0.002 if now < deadline - 0.01 else 0.0005)
+
+    def wait(self, future, timeout: float, what: str):
+        self.until(future.done, timeout, what)
+        return future.result()
+
+    def joints(self, timeout: float) -> np.ndarray:
+        self.until(lambda: self._joints is not None, timeout, '/joint_states (is the driver or the sim running?)')
+        return self._joints
+
+    def execute(self, times, positions, repeats: int, what: str) -> Executed:
+        if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
+            raise EpisodeFailed(f"action server {self.p['action']} is not available")
+        goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, times, positions),
+                                      repeats=int(repeats))
+        handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'the {what} goal')
+        if not handle.accepted:
+            raise EpisodeFailed(f'{what} goal not accepted')
+        duration = repeats * float(times[-1])
+        res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
+                        f'the {what} result').result
+        return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration))
+
+    def reset(self) -> None:
+        mode = self.p['reset']
+        if mode == 'sim':
+            if not self.reset_client.wait_for_service(timeout_sec=self.p['pose_timeout']):
+                raise EpisodeFailed(f"reset service {self.p['reset_service']} is not available")
+            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset')
+            if not res.success:
+                raise EpisodeFailed(f'reset refused: {res.message}')
+        elif mode == 'workspace':
+            self.wait_in_workspace()
+
+    def wait_in_workspace(self) -> None:
+        """The operator carries the robot back: wait until it is seen inside
+        the workspace and at rest (two poses 1 s apart within 5 mm)."""
+        x0, x1, y0, y1 = self.p['workspace']
+        deadline, last = self.now() + self.p['reset_timeout'], None
+        while self.now() < deadline:
+            self.until(lambda: (self.poses.latest() or (-math.inf,))[0] > self.now() - 0.5,
+                       max(0.1, deadline - self.now()), 'the robot in view')
+            _, x, y, _ = self.poses.latest()
+            inside = x0 <= x <= x1 and y0 <= y <= y1
+            if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
+                return
+            last = (x, y) if inside else None
+            self.sleep(1.0)
+        raise EpisodeFailed(f"the robot was not seen at rest inside the workspace "
+                            f"{self.p['workspace']} within {self.p['reset_timeout']} s")
 
 
 class RewardNode(Node):
@@ -49,39 +170,16 @@ class RewardNode(Node):
         self.profiles = load_reward_profiles()
         if self.p['default_profile'] not in self.profiles:
             raise ValueError(f"unknown default_profile {self.p['default_profile']!r}")
-        self.track, self.joints = PoseTrack(), None
+        self.io = GraphIO(self, self.p, self.table)
+        self.runner = EpisodeRunner(self.io, self.table, episode_settings(self.p))
         self.episodes, self.busy = 0, threading.Lock()
-        # The service callback blocks for a whole episode. What it waits on
-        # (poses, joints, the action, the reset) lives on a second node with
-        # its own single-threaded executor and thread: a multi-threaded
-        # executor spun at a full core beside the blocked callback and
-        # delivered fresh poses late.
-        self.io = Node('reward_io', context=self.context)
-        # Deep: the fast sim sends a whole episode's path in a burst.
-        self.io.create_subscription(PoseStamped, self.p['pose_topic'], self.on_pose, 1000)
-        self.io.create_subscription(JointState, 'joint_states', self.on_joints, 10)
-        self.action = SafeActionClient(self.io, ExecuteTrajectory, self.p['action'])
-        self.reset_client = self.io.create_client(Trigger, self.p['reset_service'])
-        self.io_executor = SingleThreadedExecutor(context=self.context)
-        self.io_executor.add_node(self.io)
-        self.io_thread = threading.Thread(target=self.io_executor.spin, name='reward_io', daemon=True)
-        self.io_thread.start()
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
         self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode)
 
     def shutdown(self):
-        self.io_executor.shutdown(timeout_sec=2.0)
-        self.io.destroy_node()
+        self.io.shutdown()
 
-    def on_pose(self, msg: PoseStamped):
-        self.track.add(stamp_s(msg.header.stamp), *floor_pose(msg))
-
-    def on_joints(self, msg: JointState):
-        if list(msg.name) == list(self.table.names):
-            self.joints = np.array(msg.position)
-
-    # --- the service ------------------------------------------------------
     def run_episode(self, request, response):
         # Episodes queue up: one robot, one episode at a time (a restarted
         # learner may ask while its predecessor's last episode still runs).
@@ -94,13 +192,15 @@ class RewardNode(Node):
             response.message = response.result.message
         except EpisodeFailed as e:
             response.success, response.message = False, str(e)
-            response.result = EpisodeResult(context=request.context, valid=False, message=str(e))
+            response.result = EpisodeResult(context=request.context, valid=False, outcome='invalid',
+                                            message=str(e))
             self.get_logger().warning(f'episode failed: {e}')
         finally:
             self.busy.release()
         return response
 
     def episode(self, req) -> EpisodeResult:
+        """Checks everything before anything moves, then runs and publishes one episode."""
         profile_name = req.reward_profile or self.p['default_profile']
         if profile_name not in self.profiles:
             raise EpisodeFailed(f'unknown reward profile {profile_name!r}; known: {sorted(self.profiles)}')
@@ -111,116 +211,31 @@ class RewardNode(Node):
             plan = plan_from_msg(req.trajectory, req.repeats, self.table)
         except TrajectoryError as e:
             raise EpisodeFailed(f'refused: {e}') from None
-        self.reset()
-        self.execute(self.lead_in_goal(plan.positions[0]), 'lead-in')
-        start = self.fresh_pose(time.time())
-        self.track.clear()
-        self.track.add(*start)
-        ok, result = self.execute(ExecuteTrajectory.Goal(trajectory=req.trajectory, repeats=req.repeats),
-                                  'episode', raise_on_failure=False)
-        time.sleep(self.p['settle_time'])
-        try:
-            self.fresh_pose(time.time())
-        except EpisodeFailed:
-            pass  # scored below as invalid (too few poses / gap)
-        score = score_episode(profile, req.context, self.track.array(), result.max_tracking_error,
-                              ok, result.message, self.p['min_poses'], self.p['max_pose_gap'])
+        first = plan.repeat_index == 0  # one cycle, in joint-table order
+        run = self.runner.run(profile, req.context, plan.times[first], plan.positions[first],
+                              req.repeats, skip_reset=req.skip_reset)
         self.episodes += 1
-        msg = self.result_msg(req.context, profile_name, score, result)
-        self.reward_pub.publish(Float64(data=float(score.reward.total)))
+        msg = self.result_msg(req.context, profile_name, run)
+        s = run.score
+        self.reward_pub.publish(Float64(data=float(s.reward.total)))
         self.episode_pub.publish(msg)
         self.get_logger().info(
-            f'episode {self.episodes} {req.context}: reward {score.reward.total:.1f} '
-            f'(d_fwd {1000 * score.measurement.d_fwd:.0f} mm, '
-            f'turn {math.degrees(score.measurement.heading_change):.0f} deg)'
-            + ('' if score.valid else f' INVALID: {score.message}'))
+            f'episode {self.episodes} {req.context}: {s.outcome} reward {s.reward.total:.1f} '
+            f'(d_fwd {1000 * s.measurement.d_fwd:.0f} mm, turn {math.degrees(s.measurement.heading_change):.0f} deg)'
+            + (f': {s.message}' if s.message else ''))
         return msg
 
-    # --- steps ------------------------------------------------------------
-    def reset(self):
-        mode = self.p['reset']
-        if mode == 'sim':
-            if not self.reset_client.wait_for_service(timeout_sec=self.p['pose_timeout']):
-                raise EpisodeFailed(f"reset service {self.p['reset_service']} is not available")
-            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'reset')
-            if not res.success:
-                raise EpisodeFailed(f'reset refused: {res.message}')
-        elif mode == 'workspace':
-            # The operator carries the robot back: wait until it is seen inside
-            # the workspace and at rest (two poses 1 s apart within 5 mm).
-            x0, x1, y0, y1 = self.p['workspace']
-            deadline, last = time.time() + self.p['reset_timeout'], None
-            self.get_logger().info('waiting for the robot inside the workspace')
-            while time.time() < deadline:
-                try:
-                    _, x, y, _ = self.fresh_pose(time.time(), max(0.1, deadline - time.time()))
-                except EpisodeFailed:
-                    break
-                inside = x0 <= x <= x1 and y0 <= y <= y1
-                if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
-                    return
-                last = (x, y) if inside else None
-                time.sleep(1.0)
-            raise EpisodeFailed(f"the robot was not seen at rest inside the workspace "
-                                f"{self.p['workspace']} within {self.p['reset_timeout']} s")
-
-    def lead_in_goal(self, first) -> ExecuteTrajectory.Goal:
-        deadline = time.time() + self.p['pose_timeout']
-        while self.joints is None and time.time() < deadline:
-            time.sleep(0.02)
-        if self.joints is None:
-            raise EpisodeFailed('no /joint_states: is the driver or the sim running?')
-        # From where the joints are, clipped: a joint pressed a hair past its
-        # limit must not make the executor refuse the whole lead-in.
-        t, q = lead_in(self.table.clip(self.joints), first, self.table.velocity, self.p['lead_in_time'])
-        return ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, t, q), repeats=1)
-
-    def execute(self, goal, what: str, raise_on_failure: bool = True):
-        if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
-            raise EpisodeFailed(f"action server {self.p['action']} is not available")
-        points = goal.trajectory.points
-        duration = goal.repeats * (stamp_s(points[-1].time_from_start) if points else 0.0)
-        handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'{what} goal')
-        if not handle.accepted:
-            raise EpisodeFailed(f'{what} goal not accepted')
-        res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
-                        f'{what} result')
-        ok = bool(res.result.success)
-        if not ok and raise_on_failure:
-            raise EpisodeFailed(f'{what} failed: {res.result.message}')
-        return ok, res.result
-
-    def fresh_pose(self, after: float, timeout: float | None = None):
-        """The first pose stamped after `after` (wall-clock s)."""
-        start = time.time()
-        deadline = start + (self.p['pose_timeout'] if timeout is None else timeout)
-        while time.time() < deadline and self.context.ok():
-            latest = self.track.latest()
-            if latest is not None and latest[0] > after:
-                return latest
-            time.sleep(0.01)
-        raise EpisodeFailed(f"no pose on {self.p['pose_topic']} for {deadline - start:.1f} s")
-
-    def wait(self, future, timeout: float, what: str):
-        done = threading.Event()
-        future.add_done_callback(lambda _f: done.set())
-        deadline = time.time() + timeout
-        while not done.wait(0.1):  # in steps: a shutdown must not wait out an episode
-            if not self.context.ok():
-                raise EpisodeFailed(f'shutting down while waiting for the {what}')
-            if time.time() > deadline:
-                raise EpisodeFailed(f'timed out after {timeout:.0f} s waiting for the {what}')
-        return future.result()
-
-    def result_msg(self, context, profile, score, result) -> EpisodeResult:
-        r, m = score.reward, score.measurement
+    def result_msg(self, context, profile, run) -> EpisodeResult:
+        s = run.score
+        r, m = s.reward, s.measurement
         return EpisodeResult(
             episode_id=self.episodes, context=context, reward_profile=profile,
             reward=r.total, r_fwd=r.r_fwd, r_rot=r.r_rot, r_mov=r.r_mov, r_track=r.r_track,
             d_fwd=m.d_fwd, d_total=m.d_total, heading_change=m.heading_change,
-            tracking_error=m.tracking_error, duration=float(result.duration),
-            start_pose=floor_pose_msg(*score.start), end_pose=floor_pose_msg(*score.end),
-            valid=score.valid, message=score.message)
+            tracking_error=m.tracking_error, duration=run.executed.duration,
+            start_pose=floor_pose_msg(*s.start), end_pose=floor_pose_msg(*s.end),
+            outcome=s.outcome, max_tilt=s.max_tilt, truncated=s.truncated,
+            valid=s.valid, message=s.message)
 
 
 def main():

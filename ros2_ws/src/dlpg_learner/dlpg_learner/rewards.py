@@ -66,6 +66,7 @@ class RewardProfile:
     track_gain: float
     track_threshold: float  # ticks
     ticks_per_rad: float
+    fall_reward: float = 0.0  # the reward of an episode in which the robot fell
 
     def __call__(self, context: str, m: EpisodeMeasurement) -> Reward:
         if context not in self.alpha:
@@ -103,7 +104,7 @@ def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProf
         profiles[name] = RewardProfile(
             name, {c: float(p['alpha'][c]) for c in contexts}, {c: float(p['beta'][c]) for c in contexts},
             float(p['d_offset']), float(cfg['mov_gain']), float(cfg['track_gain']),
-            float(cfg['track_threshold']), ticks_per_rad)
+            float(cfg['track_threshold']), ticks_per_rad, float(p['fall_reward']))
     return profiles
 
 

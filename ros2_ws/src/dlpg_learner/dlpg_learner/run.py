@@ -21,12 +21,29 @@ from dlpg_learner.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
 
 
+def cycle(path, table: JointTable, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """One cycle of a GRP path at `rate`, clipped to the joint limits
+    (the mean between anchors may overshoot them slightly)."""
+    t, q = path.sample(rate, repeats=1)
+    return t, table.clip(q)
+
+
+def policy_cycle(trainer: Trainer, context: int, table: JointTable, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """The policy's trajectory for a context, without exploration noise: what deploy plays."""
+    return cycle(trainer.deploy_path(context), table, rate)
+
+
 @dataclass(frozen=True)
 class Stage:
-    """Train with `profile` until `episodes` valid episodes have been recorded in it."""
+    """Train with `profile` until `episodes` valid episodes have been recorded in it.
+
+    The exploration schedule (the band's std, p0's probability) starts again
+    at each stage from `noise_std` and `prior_prob` (None: the DLPG config's)."""
 
     profile: str
     episodes: int
+    noise_std: float | None = None
+    prior_prob: float | None = None
 
 
 @dataclass(frozen=True)
@@ -82,31 +99,29 @@ class TrainingRun:
         a run ends at its budget, not one episode per worker past it."""
         return self.stage_index(self.in_flight) is not None
 
-    def trajectory(self, path) -> tuple[np.ndarray, np.ndarray]:
-        """One cycle of a GRP path at `rate`, clipped to the joint limits
-        (the mean between anchors may overshoot them slightly)."""
-        t, q = path.sample(self.rate, repeats=1)
-        return t, self.table.clip(q)
-
     def next_episode(self) -> Episode:
         i = self.stage_index(self.in_flight)
         if i is None:
             raise RuntimeError('the run is complete')
         self.in_flight += 1
+        if i != self.trainer.stage['index']:
+            st = self.stages[i]
+            self.trainer.begin_stage(i, st.noise_std, st.prior_prob)
         p = self.trainer.propose()
-        t, q = self.trajectory(p.path)
+        t, q = cycle(p.path, self.table, self.rate)
         return Episode(p, self.contexts[p.context], self.stages[i].profile, t, q)
 
     def deploy_trajectory(self, context: str) -> tuple[np.ndarray, np.ndarray]:
         """The policy's trajectory for a context, without exploration noise."""
         if context not in self.contexts:
             raise ValueError(f'unknown context {context!r}; expected one of {self.contexts}')
-        return self.trajectory(self.trainer.deploy_path(self.contexts.index(context)))
+        return policy_cycle(self.trainer, self.contexts.index(context), self.table, self.rate)
 
     def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None) -> dict | None:
         """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran."""
         self.in_flight = max(0, self.in_flight - 1)
-        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid)))
+        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
+                                                                    group=episode.profile))
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,
                 'reward': float(reward), 'valid': bool(valid),

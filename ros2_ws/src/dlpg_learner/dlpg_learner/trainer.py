@@ -161,6 +161,9 @@ class RolloutResult:
     valid: bool = True
     """False: the episode failed (fault, robot out of view) and is not learned from."""
     info: dict = field(default_factory=dict)
+    group: str = ''
+    """Rewards are weighted against each other only within one (context, group):
+    the graph puts the reward profile here, since two profiles' rewards do not compare."""
 
 
 @dataclass(frozen=True)
@@ -214,6 +217,8 @@ class Trainer:
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr)
 
         self.step = 0             # updates done
+        # The exploration schedule restarts with every curriculum stage (begin_stage).
+        self.stage = {'index': 0, 'first_step': 0, 'noise_std': cfg.noise_std, 'prior_prob': cfg.prior_prob}
         self.n_episodes = 0       # episodes recorded
         self._next_id = 0
         self.d_prev: list[dict] = []   # D_{step-1}
@@ -229,14 +234,30 @@ class Trainer:
         return cls(config, rollout, lower=table.lower, upper=table.upper, home=table.home)
 
     # --- Algorithm 1, lines 4-8 ---
+    def begin_stage(self, index: int, noise_std: float | None = None, prior_prob: float | None = None) -> None:
+        """Restart the exploration schedule for a new curriculum stage.
+
+        Without it a second stage starts with the band at its floor and p0
+        all but gone, and cannot find what its new reward pays for (turns).
+        None keeps the config's starting value."""
+        c = self.cfg
+        self.stage = {'index': int(index), 'first_step': self.step,
+                      'noise_std': c.noise_std if noise_std is None else float(noise_std),
+                      'prior_prob': c.prior_prob if prior_prob is None else float(prior_prob)}
+
+    @property
+    def stage_step(self) -> int:
+        """Updates done in the current stage."""
+        return self.step - self.stage['first_step']
+
     @property
     def prior_probability(self) -> float:
-        return self.cfg.prior_prob * math.exp(-self.step / self.cfg.prior_decay)
+        return self.stage['prior_prob'] * math.exp(-self.stage_step / self.cfg.prior_decay)
 
     @property
     def noise_std(self) -> float:
         c = self.cfg
-        return max(c.noise_min, c.noise_std * c.noise_decay ** self.step)
+        return max(c.noise_min, self.stage['noise_std'] * c.noise_decay ** self.stage_step)
 
     def propose(self, context: int | None = None) -> Proposal:
         """Sample a context (unless given) and a path from p0 or from the policy."""
@@ -279,7 +300,8 @@ class Trainer:
             raise ValueError(f'reward of episode {proposal.id} is not finite: {result.reward}')
         self.n_episodes += 1
         self.d_step.append({'tau': np.asarray(proposal.tau, float).ravel(), 'context': proposal.context,
-                            'reward': float(result.reward), 'source': proposal.source})
+                            'reward': float(result.reward), 'source': proposal.source,
+                            'group': str(result.group)})
         self.episodes.append({'episode': self.n_episodes, 'context': proposal.context,
                               'reward': float(result.reward), 'source': proposal.source})
         if len(self.d_step) >= self.cfg.rollouts_per_update:
@@ -297,13 +319,18 @@ class Trainer:
                 callback(stats)
         return self.history
 
-    def training_weights(self, rewards: np.ndarray, contexts: np.ndarray) -> np.ndarray:
+    def training_weights(self, rewards: np.ndarray, contexts: np.ndarray, groups=None) -> np.ndarray:
+        """Weights within each (context, group) when weights_per_context, else within each group.
+
+        Groups (reward profiles) are never weighted against each other, so
+        the first update of a new stage does not rank one profile's rewards
+        against another's; each group's weights have mean 1."""
         c = self.cfg
-        if not c.weights_per_context:
-            return reward_weights(rewards, c.weight_transform, c.weight_temperature, c.top_fraction)
+        groups = np.full(len(rewards), '') if groups is None else np.asarray(groups, dtype=str)
+        keys = [(k if c.weights_per_context else 0, g) for k, g in zip(contexts, groups)]
         w = np.empty_like(rewards)
-        for k in np.unique(contexts):
-            m = contexts == k
+        for key in set(keys):
+            m = np.array([k == key for k in keys])
             w[m] = reward_weights(rewards[m], c.weight_transform, c.weight_temperature, c.top_fraction)
         return w
 
@@ -315,7 +342,7 @@ class Trainer:
         ctx = np.array([d['context'] for d in d_train])
         rew = np.array([d['reward'] for d in d_train])
         if c.algorithm == 'dlpg':
-            w = self.training_weights(rew, ctx)
+            w = self.training_weights(rew, ctx, [d.get('group', '') for d in d_train])
             stats = dlpg_update(self.policy, self.optimizer, tau, ctx, w, n_iters=c.n_iters,
                                 batch_size=c.batch_size, kl_weight=c.kl_weight, b=c.laplace_b,
                                 generator=self.gen)
@@ -337,12 +364,13 @@ class Trainer:
         def pack(ds):
             return {'tau': torch.as_tensor(np.stack([d['tau'] for d in ds])) if ds else torch.zeros(0),
                     'context': [d['context'] for d in ds], 'reward': [d['reward'] for d in ds],
-                    'source': [d['source'] for d in ds]}
+                    'source': [d['source'] for d in ds], 'group': [d.get('group', '') for d in ds]}
         return {'config': dataclasses.asdict(self.cfg),
                 'limits': {'lower': self.lower.tolist(), 'upper': self.upper.tolist(), 'home': self.home.tolist()},
                 'policy': self.policy.state_dict(), 'optimizer': self.optimizer.state_dict(),
                 'd_prev': pack(self.d_prev), 'd_step': pack(self.d_step),
-                'step': self.step, 'n_episodes': self.n_episodes, 'next_id': self._next_id,
+                'step': self.step, 'stage': dict(self.stage), 'n_episodes': self.n_episodes,
+                'next_id': self._next_id,
                 'numpy_rng': self.rng.bit_generator.state, 'torch_rng': self.gen.get_state(),
                 'history': self.history, 'episodes': self.episodes}
 
@@ -367,10 +395,12 @@ class Trainer:
 
         def unpack(p):
             return [{'tau': p['tau'][i].numpy().astype(float), 'context': int(p['context'][i]),
-                     'reward': float(p['reward'][i]), 'source': p['source'][i]}
+                     'reward': float(p['reward'][i]), 'source': p['source'][i],
+                     'group': p.get('group', [''] * len(p['context']))[i]}
                     for i in range(len(p['context']))]
         t.d_prev, t.d_step = unpack(s['d_prev']), unpack(s['d_step'])
         t.step, t.n_episodes, t._next_id = s['step'], s['n_episodes'], s['next_id']
+        t.stage = dict(s.get('stage', t.stage))
         t.rng.bit_generator.state = s['numpy_rng']
         t.gen.set_state(s['torch_rng'])
         t.history, t.episodes = list(s['history']), list(s['episodes'])

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Train DLPG on the simulated Snapbot in one process, without ROS.
+
+The same run directory, trainer, curriculum and episode runner as the node
+graph (scripts/train_sim.sh), with the simulator called directly instead of
+through the reward and sim nodes: for sweeps of settings and seeds, several
+times faster than the graph. The graph stays the main job.
+
+    source scripts/env.sh
+    python scripts/train_inproc.py runs/fast-s0 --seed 0
+    python scripts/train_inproc.py runs/x --set noise_std=0.3 --stages curriculum_1:300,curriculum_2:300
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import yaml
+
+from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, episode_settings
+from dlpg_learner.rewards import load_contexts, load_reward_profiles
+from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.sim_io import SimIO
+from dlpg_learner.trainer import load_config
+from snapbot_description import load_joint_table
+from snapbot_description.params import node_defaults
+from snapbot_sim.simulator import SnapbotSim
+
+
+def stages_from(learner: dict, spec: str | None) -> list[Stage]:
+    if spec:
+        pairs = [s.split(':') for s in spec.split(',')]
+        return [Stage(p, int(n)) for p, n in pairs]
+    extra = [learner.get(k) or [None] * len(learner['stage_profiles'])
+             for k in ('stage_noise_std', 'stage_prior_prob')]
+    return [Stage(p, int(n), ns, pp) for p, n, ns, pp in
+            zip(learner['stage_profiles'], learner['stage_episodes'], *extra)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('run_dir')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help='a DLPG setting (config/dlpg.yaml), YAML value')
+    ap.add_argument('--stages', help='profile:episodes,... (default: learner_node.yaml)')
+    args = ap.parse_args()
+
+    learner = node_defaults('dlpg_learner', 'learner_node.yaml')
+    reward = node_defaults('dlpg_learner', 'reward_node.yaml')
+    overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
+    config = load_config(None, seed=args.seed, **overrides)
+    table = load_joint_table()
+    run = TrainingRun(args.run_dir, config, stages_from(learner, args.stages), load_contexts(), table,
+                      learner['rate'])
+    profiles = load_reward_profiles()
+    runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, episode_settings(reward))
+    t0 = time.time()
+    while not run.done():
+        ep = run.next_episode()
+        try:
+            r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'])
+            s = r.score
+            info = {'outcome': s.outcome, 'd_fwd': s.measurement.d_fwd, 'heading_change': s.measurement.heading_change,
+                    'max_tilt': s.max_tilt, 'truncated': s.truncated, 'message': s.message}
+            stats = run.record(ep, s.reward.total, s.valid, info)
+        except EpisodeFailed as e:
+            stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
+        if stats is not None:
+            recent = [e for e in run_log(run)[-config.rollouts_per_update:]]
+            falls = sum(e.get('outcome') == 'fall' for e in recent)
+            print(json.dumps({'step': stats['step'], 'episodes': stats['episodes'],
+                              'reward_mean': round(stats['reward_mean'], 1), 'falls': falls,
+                              'noise': round(stats['noise_std'], 3), 'kl': round(stats.get('kl', math.nan), 3),
+                              'wall_s': round(time.time() - t0, 1)}), flush=True)
+
+
+def run_log(run: TrainingRun) -> list[dict]:
+    from dlpg_learner.run import read_episodes
+    return read_episodes(run.dir)
+
+
+if __name__ == '__main__':
+    main()
