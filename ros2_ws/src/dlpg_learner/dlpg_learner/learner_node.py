@@ -76,8 +76,11 @@ class LearnerNode(Node):
                 message = 'no answer' if result is None else result.message
                 self.failures = 0 if valid else self.failures + 1
                 backoff = min(5.0, 0.1 * 2 ** self.failures) if not valid else 0.0
-                stats = self.run.record(ep, reward, valid, {'message': message} if not valid else
-                                        {'d_fwd': result.result.d_fwd, 'heading_change': result.result.heading_change})
+                r = result.result if result is not None else None
+                info = {'outcome': r.outcome or 'invalid', 'message': message} if not valid else {
+                    'outcome': r.outcome, 'd_fwd': r.d_fwd, 'heading_change': r.heading_change,
+                    'max_tilt': r.max_tilt, 'truncated': r.truncated, 'message': r.message}
+                stats = self.run.record(ep, reward, valid, info)
                 if stats is not None:
                     self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
                                            f"max {stats['reward_max']:.1f}")
