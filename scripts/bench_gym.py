@@ -1,26 +1,37 @@
 #!/usr/bin/env python3
-"""The paper's simulated comparison (section IV-A, Fig. 3): DLPG vs REINFORCE-GRP vs PPO.
+"""The paper's simulated comparison (section IV-A, Fig. 3): DLPG against REINFORCE-GRP and step-based baselines.
 
 gymnasium HalfCheetah-v5 and Ant-v5, 5 s episodes at 20 Hz, the paper's
-rewards (dlpg_learner.gym_tasks), 20 anchors a joint over a 1/3 s and 1/2 s
-period tracked by a PD at every physics sub-step, 50 and 100 episodes per
-update; PPO (stable-baselines3, the paper's network sizes) on the same
-reward and episode. Every run is saved as JSON under OUT/runs, so runs can be
-added later (other seeds, longer budgets) and ``--report`` redraws.
+rewards (dlpg_learner.gym_tasks), for every method. DLPG and REINFORCE-GRP
+track GRP paths with a PD at every physics sub-step; PPO (SB3 defaults, the
+paper's sizes), PPO and SAC with rl-baselines3-zoo's tuned settings, TD3, and
+the paper's DDPG with parameter-space noise act at 20 Hz
+(dlpg_learner.gym_baselines). Every episode a method runs counts, exploration
+and warm-up included.
 
-  python scripts/bench_gym.py --quick                  # a few minutes
-  nice -n 10 python scripts/bench_gym.py               # the full run, 4 seeds (see docs/dlpg.md)
-  python scripts/bench_gym.py --report [--quick]       # tables and plots from saved runs
+Each run's raw data is committed: OUT/runs/TASK_METHOD_seedS_epN.csv.gz
+(episode, reward, steps: every episode) and a .json beside it (settings, CPU
+time). ``--report`` recomputes every table and plot from those files alone.
 
-Prints, per task, the episodes each method needs for its seed-averaged
-learning curve to reach 95 % of the best final reward, and the ratios to DLPG.
+  python scripts/bench_gym.py --quick                          # a few minutes
+  nice -n 10 python scripts/bench_gym.py --tasks ant --methods sac --seeds 0 --episodes 1000
+  python scripts/bench_gym.py --report                         # tables and plots from saved runs
+
+The metric (``level_metric``): a run's curve is the running mean of its last
+WINDOW episodes; a method's curve the mean of its seeds' curves; the level is
+95 % of the largest final reward over all methods (final = mean over the
+last 10 % of a run's episodes, averaged over seeds); a method's episodes to
+the level are the first episode at which its curve reaches it.
 """
 from __future__ import annotations
 
 import argparse
+import csv
+import gzip
+import io
 import json
-import math
 import os
+import re
 import sys
 import time
 from dataclasses import asdict
@@ -31,10 +42,21 @@ import numpy as np
 os.environ.setdefault('MPLBACKEND', 'Agg')
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = {'halfcheetah': 'HalfCheetah-v5', 'ant': 'Ant-v5'}
-METHODS = ('dlpg', 'reinforce', 'ppo')
+METHODS = ('dlpg', 'reinforce', 'ppo', 'ppo_zoo', 'sac', 'td3', 'ddpg_pn')
+TRAJECTORY_METHODS = ('dlpg', 'reinforce')
+LABELS = {'dlpg': 'DLPG', 'reinforce': 'REINFORCE-GRP', 'ppo': 'PPO (SB3 defaults)', 'ppo_zoo': 'PPO (zoo)',
+          'sac': 'SAC (zoo)', 'td3': 'TD3 (zoo)', 'ddpg_pn': 'DDPG + param. noise'}
+COLORS = {'dlpg': 'tab:red', 'reinforce': 'tab:green', 'ppo': 'tab:blue', 'ppo_zoo': 'tab:cyan',
+          'sac': 'tab:purple', 'td3': 'tab:orange', 'ddpg_pn': 'tab:brown'}
 FULL_EPISODES = {'halfcheetah': 3000, 'ant': 3000}
 QUICK_EPISODES = {'halfcheetah': 300, 'ant': 300}
+WINDOW = 100          # running-mean window in episodes (DLPG's Ant update; two HalfCheetah updates)
+LEVEL = 0.95          # fraction of the best final reward
+FINAL_FRACTION = 0.1  # final reward: mean over this last fraction of a run's episodes
+RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z_]+)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)\.csv\.gz$')
 
+
+# --- running methods ---
 
 def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
                           rollouts_per_update: int | None = None) -> dict:
@@ -49,196 +71,235 @@ def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
         over['rollouts_per_update'] = rollouts_per_update
     cfg = load_config(config_dir() / f'gym_{task}.yaml', **over)
     gym_task = GymTask(TaskConfig(TASKS[task]), seed=seed)
-    trainer = Trainer(cfg, gym_task, lower=gym_task.lower, upper=gym_task.upper)
-    t0 = time.time()
+    steps: list[int] = []
+
+    def rollout(path, context):
+        res = gym_task(path, context)
+        steps.append(res.info['steps'])
+        return res
+    trainer = Trainer(cfg, rollout, lower=gym_task.lower, upper=gym_task.upper)
+    t0, c0 = time.time(), time.process_time()
     trainer.run(episodes)
-    return {'rewards': [e['reward'] for e in trainer.episodes], 'block': cfg.rollouts_per_update,
-            'wall_s': time.time() - t0, 'config': asdict(cfg), 'history': trainer.history,
-            'gains': [gym_task.kp, gym_task.kd]}
+    return {'rewards': [e['reward'] for e in trainer.episodes], 'steps': steps,
+            'wall_s': time.time() - t0, 'cpu_s': time.process_time() - c0,
+            'config': asdict(cfg), 'history': trainer.history, 'gains': [gym_task.kp, gym_task.kd]}
 
 
-def run_ppo(task: str, seed: int, episodes: int, block: int) -> dict:
-    """SB3 PPO, the paper's layer sizes (obs*5, geometric mean with the output), defaults otherwise."""
-    import torch
-    from stable_baselines3 import PPO
+def run_path(out: Path, task: str, method: str, seed: int, episodes: int) -> Path:
+    return out / 'runs' / f'{task}_{method}_seed{seed}_ep{episodes}.csv.gz'
 
-    from dlpg_learner.gym_tasks import make_ppo_env
-    torch.set_num_threads(1)
-    import gymnasium as gym
-    returns: list[float] = []
 
-    class EpisodeLog(gym.Wrapper):
-        """Collects each finished episode's return (the paper's reward)."""
+def write_run(path: Path, res: dict) -> None:
+    """Rewards (4 decimals) and lengths of every episode as gzip CSV; everything else in a JSON beside it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator='\n')
+    w.writerow(['episode', 'reward', 'steps'])
+    for i, (r, s) in enumerate(zip(res['rewards'], res['steps'], strict=True)):
+        w.writerow([i + 1, f'{r:.4f}', s])
+    meta = {k: v for k, v in res.items() if k not in ('rewards', 'steps')}
+    meta_path = path.with_name(path.name.replace('.csv.gz', '.json'))
+    for p, data in ((meta_path, json.dumps(meta, indent=1, default=str).encode()),
+                    (path, gzip.compress(buf.getvalue().encode(), mtime=0))):
+        tmp = p.with_name(p.name + '.tmp')
+        tmp.write_bytes(data)
+        os.replace(tmp, p)
 
-        def reset(self, **kw):
-            self.ret = 0.0
-            return self.env.reset(**kw)
 
-        def step(self, action):
-            obs, r, term, trunc, info = self.env.step(action)
-            self.ret += r
-            if term or trunc:
-                returns.append(self.ret)
-            return obs, r, term, trunc, info
-    base = make_ppo_env(TASKS[task])
-    env = EpisodeLog(base)
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    h1 = 5 * obs_dim
-    arch = {'pi': [h1, int(round(math.sqrt(h1 * act_dim)))], 'vf': [h1, int(round(math.sqrt(h1)))]}
-    total_steps = episodes * base.max_steps
-    n_steps = min(2048, max(64, total_steps // 4 // 64 * 64))
-    model = PPO('MlpPolicy', env, seed=seed, n_steps=n_steps, batch_size=min(64, n_steps),
-                policy_kwargs={'net_arch': arch}, verbose=0, device='cpu')
-    t0 = time.time()
-    model.learn(total_timesteps=total_steps + base.max_steps)  # slack: episodes can end early (Ant)
-    while len(returns) < episodes:  # make sure the budget in episodes is met exactly
-        model.learn(total_timesteps=n_steps, reset_num_timesteps=False)
-    return {'rewards': returns[:episodes], 'block': block, 'wall_s': time.time() - t0,
-            'config': {'net_arch': arch, 'n_steps': n_steps}}
+def read_run(path: Path) -> dict:
+    m = RUN_RE.match(path.name)
+    if m is None:
+        raise ValueError(f'{path.name}: not a run file name (TASK_METHOD_seedS_epN.csv.gz)')
+    rows = list(csv.DictReader(io.StringIO(gzip.decompress(path.read_bytes()).decode())))
+    meta_path = path.with_name(path.name.replace('.csv.gz', '.json'))
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    return {**meta, 'task': m['task'], 'method': m['method'], 'seed': int(m['seed']),
+            'episodes': int(m['episodes']), 'rewards': np.array([float(r['reward']) for r in rows]),
+            'steps': np.array([int(r['steps']) for r in rows])}
 
 
 def run_one(task, method, seed, episodes, out: Path, rollouts_per_update=None) -> Path:
-    path = out / 'runs' / f'{task}_{method}_seed{seed}_ep{episodes}.json'
+    path = run_path(out, task, method, seed, episodes)
     if path.exists():
         print(f'[bench] {path.name} exists, reusing', flush=True)
         return path
     print(f'[bench] {task} {method} seed {seed}: {episodes} episodes ...', flush=True)
-    if method == 'ppo':
-        from dlpg_learner.trainer import config_dir, load_config
-        block = rollouts_per_update or load_config(config_dir() / f'gym_{task}.yaml').rollouts_per_update
-        res = run_ppo(task, seed, episodes, block)
-    else:
+    if method in TRAJECTORY_METHODS:
         res = run_trajectory_method(task, method, seed, episodes, rollouts_per_update)
+    else:
+        from dlpg_learner.gym_baselines import run_baseline
+        res = run_baseline(method, task, TASKS[task], seed, episodes)
     res.update(task=task, method=method, seed=seed, episodes=episodes)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix('.tmp')
-    tmp.write_text(json.dumps(res))
-    os.replace(tmp, path)
-    last = np.mean(res['rewards'][-res['block']:])
-    print(f'[bench]   done in {res["wall_s"]:.0f} s, last block mean reward {last:.1f}', flush=True)
+    if len(res['rewards']) != episodes:
+        raise RuntimeError(f'{path.name}: {len(res["rewards"])} episodes recorded, {episodes} asked for')
+    write_run(path, res)
+    steps = int(np.sum(res['steps']))
+    print(f'[bench]   done: {res["cpu_s"]:.0f} CPU s ({res["wall_s"]:.0f} s wall), {steps} env steps, '
+          f'{episodes / res["cpu_s"]:.2f} episodes/CPU s, last {WINDOW} mean {np.mean(res["rewards"][-WINDOW:]):.1f}',
+          flush=True)
     return path
 
 
-def curves(runs: list[dict]) -> dict:
-    """Per method: x (episodes at each block's end) and the per-seed block-mean rewards."""
-    by = {}
+# --- the metric ---
+
+def running_mean(x: np.ndarray, window: int = WINDOW) -> np.ndarray:
+    """Mean of the trailing ``window`` episodes, defined from episode ``window`` on: len(x) - window + 1 values."""
+    x = np.asarray(x, float)
+    if len(x) < window:
+        return np.zeros(0)
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    return (c[window:] - c[:-window]) / window
+
+
+def final_reward(x: np.ndarray, fraction: float = FINAL_FRACTION, window: int = WINDOW) -> float:
+    """Mean over the last ``fraction`` of a run's episodes (at least ``window``, at most all)."""
+    x = np.asarray(x, float)
+    n = min(len(x), max(window, int(round(fraction * len(x)))))
+    return float(x[-n:].mean())
+
+
+def first_reach(curve: np.ndarray, level: float, window: int = WINDOW) -> int | None:
+    """Episode (1-based) at which a running-mean curve first reaches ``level``; None if never."""
+    hit = np.flatnonzero(np.asarray(curve) >= level)
+    return int(hit[0]) + window if hit.size else None
+
+
+def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', window: int = WINDOW,
+                 level: float = LEVEL) -> dict:
+    """The paper's metric on per-method lists of per-seed episode rewards.
+
+    Each method's seeds are cut to their shortest run. Returns the best final,
+    the level, and per method: final (mean, std over seeds), episodes to the
+    level (seed-mean curve, and per seed), the best the seed-mean curve got
+    (and as a fraction of the level), the budget, and the ratio to
+    ``reference``: episodes_m / episodes_ref, or a lower bound '>x' =
+    budget_m / episodes_ref when m never reaches the level.
+    """
+    per = {}
+    for m, runs in rewards.items():
+        n = min(len(r) for r in runs)
+        if n < window:
+            raise ValueError(f'{m}: runs of {n} episodes are shorter than the window {window}')
+        ys = np.stack([np.asarray(r[:n], float) for r in runs])
+        finals = np.array([final_reward(y, window=window) for y in ys])
+        per[m] = {'ys': ys, 'curves': np.stack([running_mean(y, window) for y in ys]), 'finals': finals,
+                  'budget': n}
+    best_final = max(float(p['finals'].mean()) for p in per.values())
+    lvl = best_final - (1.0 - level) * abs(best_final)   # for a negative best: below it by 5 % of its size
+    res = {}
+    for m, p in per.items():
+        mean_curve = p['curves'].mean(0)
+        e = first_reach(mean_curve, lvl, window)
+        best = float(mean_curve.max())
+        res[m] = {'final': float(p['finals'].mean()), 'final_std': float(p['finals'].std()),
+                  'seeds': len(p['ys']), 'budget': p['budget'], 'episodes_to_level': e,
+                  'per_seed_episodes_to_level': [first_reach(c, lvl, window) for c in p['curves']],
+                  'best_running_mean': best, 'best_fraction_of_level': best / lvl if lvl > 0 else None}
+    ref = res.get(reference, {}).get('episodes_to_level')
+    for m, v in res.items():
+        if m == reference or ref is None:
+            v['ratio'] = None
+        elif v['episodes_to_level'] is None:
+            v['ratio'] = f'>{v["budget"] / ref:.2f}'
+        else:
+            v['ratio'] = round(v['episodes_to_level'] / ref, 2)
+    # The best baseline: the one that reaches the level first; if none does, the bound is the
+    # smallest budget_m / episodes_ref over the baselines (each would need more than its budget).
+    base = {m: v for m, v in res.items() if m != reference}
+    best_base = None
+    if ref is not None and base:
+        reached = {m: v['episodes_to_level'] for m, v in base.items() if v['episodes_to_level'] is not None}
+        if reached:
+            b = min(reached, key=reached.get)
+            # a baseline that did not reach the level within a budget below b's time could still beat b
+            unsettled = [m for m, v in base.items() if v['episodes_to_level'] is None and v['budget'] < reached[b]]
+            best_base = {'method': b, 'ratio': round(reached[b] / ref, 2), 'unsettled_by': unsettled}
+        else:
+            b = min(base, key=lambda m: base[m]['budget'])
+            best_base = {'method': None, 'ratio': f'>{base[b]["budget"] / ref:.2f}', 'unsettled_by': sorted(base)}
+    return {'best_final': best_final, 'level': lvl, 'window': window, 'methods': res, 'best_baseline': best_base,
+            '_curves': {m: p['curves'] for m, p in per.items()}}
+
+
+# --- report ---
+
+def load_runs(out: Path) -> list[dict]:
+    return [read_run(p) for p in sorted((out / 'runs').glob('*.csv.gz'))]
+
+
+def select_runs(runs: list[dict]) -> dict[tuple[str, str], list[dict]]:
+    """(task, method) -> one run per seed: the longest run of each (task, method, seed)."""
+    best: dict = {}
     for r in runs:
-        b = r['block']
-        rew = np.asarray(r['rewards'], float)
-        n = len(rew) // b
-        by.setdefault(r['method'], []).append(rew[:n * b].reshape(n, b).mean(1))
-    out = {}
-    for m, cs in by.items():
-        n = min(len(c) for c in cs)
-        b = next(r['block'] for r in runs if r['method'] == m)
-        out[m] = {'x': b * np.arange(1, n + 1), 'y': np.stack([c[:n] for c in cs])}
+        k = (r['task'], r['method'], r['seed'])
+        if k not in best or r['episodes'] > best[k]['episodes']:
+            best[k] = r
+    out: dict = {}
+    for (task, method, _), r in sorted(best.items()):
+        out.setdefault((task, method), []).append(r)
     return out
 
 
-def episodes_to(x, y_mean, threshold):
-    hit = np.flatnonzero(y_mean >= threshold)
-    return int(x[hit[0]]) if hit.size else None
-
-
-def report(out: Path, docs: Path | None = None) -> dict:
-    runs = [json.loads(p.read_text()) for p in sorted((out / 'runs').glob('*.json'))]
-    summary = {}
-    lines = []
+def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
+    sel = select_runs(load_runs(out))
+    summary, lines = {}, []
     for task in TASKS:
-        tr = [r for r in runs if r['task'] == task]
-        if not tr:
+        by = {m: rs for (t, m), rs in sel.items() if t == task}
+        by = {m: by[m] for m in METHODS if m in by and min(r['episodes'] for r in by[m]) >= window}
+        if not by:
             continue
-        # use the largest budget run for each (method, seed)
-        best = {}
-        for r in tr:
-            k = (r['method'], r['seed'])
-            if k not in best or r['episodes'] > best[k]['episodes']:
-                best[k] = r
-        gains = {tuple(r['gains']) for r in best.values() if 'gains' in r}
+        gains = {tuple(r['gains']) for rs in by.values() for r in rs if 'gains' in r}
         if len(gains) > 1:
             lines.append(f'WARNING {task}: runs with different PD gains {sorted(gains)}')
-        cv = curves(list(best.values()))
-        # final reward: mean of the last 10 % of blocks (at least 1), averaged over seeds
-        finals = {m: float(c['y'].mean(0)[-max(1, len(c['x']) // 10):].mean()) for m, c in cv.items()}
-        best_final = max(finals.values())
-        # The paper's "95 % of the maximum reward"; for a negative best, 5 % of its size below it.
-        threshold = best_final - 0.05 * abs(best_final)
-        # A second reading, less sensitive to constant offsets (Ant's survive bonus):
-        # 95 % of the way from the first block's mean (over methods) to the best final.
-        start = float(np.mean([c['y'][:, 0].mean() for c in cv.values()]))
-        threshold_range = start + 0.95 * (best_final - start)
-        res = {}
-        for m, c in cv.items():
-            mean = c['y'].mean(0)
-            tail = max(1, len(c['x']) // 10)
-            res[m] = {'episodes_to_95': episodes_to(c['x'], mean, threshold),
-                      'episodes_to_95_range': episodes_to(c['x'], mean, threshold_range),
-                      'final': finals[m], 'budget': int(c['x'][-1]),
-                      'seeds': sorted(s for (mm, s) in best if mm == m),
-                      'per_seed_episodes_to_95': [episodes_to(c['x'], y, threshold) for y in c['y']],
-                      'final_std_over_seeds': float(c['y'][:, -tail:].mean(1).std())}
-        for key in ('episodes_to_95', 'episodes_to_95_range'):
-            d = res.get('dlpg', {}).get(key)
-            for m, v in res.items():
-                e = v[key]
-                if m == 'dlpg' or d is None:
-                    v['ratio_' + key] = None
-                elif e is None:
-                    v['ratio_' + key] = f'>{v["budget"] / d:.2f}'   # not reached: a lower bound
-                else:
-                    v['ratio_' + key] = round(e / d, 2)
-        # Matched level: 95 % of each baseline's own final reward (reached by the baseline
-        # within its budget by construction); how many episodes DLPG needs for the same level.
-        if 'dlpg' in cv:
-            dm = cv['dlpg']['y'].mean(0)
-            for m, v in res.items():
-                if m == 'dlpg':
-                    continue
-                fm = v['final']
-                level = fm - 0.05 * abs(fm)
-                e_m = episodes_to(cv[m]['x'], cv[m]['y'].mean(0), level)
-                e_d = episodes_to(cv['dlpg']['x'], dm, level)
-                v['matched_level'] = {'level': level, 'episodes': e_m, 'dlpg_episodes': e_d,
-                                      'ratio': round(e_m / e_d, 2) if e_m and e_d else None}
-        summary[task] = {'best_final': best_final, 'threshold': threshold, 'start': start,
-                         'pd_gains': sorted(gains),
-                         'threshold_range': threshold_range, 'methods': res}
-        lines.append(f'{TASKS[task]}: best final reward {best_final:.1f}; 95 % threshold {threshold:.1f} '
-                     f'(range reading, from the start {start:.1f}: {threshold_range:.1f})')
-        for m, v in res.items():
-            def fmt(e):
-                return str(e) if e is not None else f'not reached in {v["budget"]}'
-            lines.append(f'  {m:10s} final {v["final"]:7.1f} +- {v["final_std_over_seeds"]:.1f} (seeds {v["seeds"]}); '
-                         f'episodes to 95 %: {fmt(v["episodes_to_95"])} (per seed {v["per_seed_episodes_to_95"]}), '
-                         f'x DLPG: {v["ratio_episodes_to_95"]}; range reading: {fmt(v["episodes_to_95_range"])}, '
-                         f'x DLPG: {v["ratio_episodes_to_95_range"]}')
-            if 'matched_level' in v:
-                ml = v['matched_level']
-                lines.append(f'  {"":10s} 95 % of its own final ({ml["level"]:.1f}): {m} {ml["episodes"]}, '
-                             f'DLPG {ml["dlpg_episodes"]} episodes, ratio {ml["ratio"]}')
-        _plot(task, cv, threshold, (docs or out) / f'dlpg_bench_{task}.png')
+        met = level_metric({m: [r['rewards'] for r in rs] for m, rs in by.items()}, window=window)
+        curves = met.pop('_curves')
+        for m, v in met['methods'].items():
+            rs = by[m]
+            v['seed_ids'] = [r['seed'] for r in rs]
+            cpu = [r.get('cpu_s') for r in rs if r.get('cpu_s')]
+            v['episodes_per_cpu_s'] = float(np.mean([r['episodes'] / r['cpu_s'] for r in rs if r.get('cpu_s')])) \
+                if cpu else None
+            v['env_steps_per_episode'] = float(np.mean([r['steps'].mean() for r in rs]))
+        summary[task] = met
+        bb = met['best_baseline']
+        lines.append(f'{TASKS[task]}: best final reward {met["best_final"]:.1f}; level (95 %) {met["level"]:.1f}; '
+                     f'running mean over {window} episodes')
+        lines.append(f'  {"method":20s} {"seeds":>5s} {"budget":>6s} {"final":>15s} {"to level":>9s} '
+                     f'{"per seed":>24s} {"x DLPG":>7s} {"best mean":>9s} {"ep/CPU s":>8s}')
+        for m, v in met['methods'].items():
+            e = v['episodes_to_level']
+            lines.append(f'  {LABELS[m]:20s} {v["seeds"]:5d} {v["budget"]:6d} {v["final"]:7.1f} +- {v["final_std"]:5.1f} '
+                         f'{(str(e) if e else "-"):>9s} {str(v["per_seed_episodes_to_level"]):>24s} '
+                         f'{str(v["ratio"] if v["ratio"] is not None else "-"):>7s} {v["best_running_mean"]:9.1f} '
+                         f'{(v["episodes_per_cpu_s"] or float("nan")):8.2f}')
+        if bb is not None:
+            lines.append(f'  best baseline / DLPG: {bb["ratio"]} ({bb["method"] or "no baseline reached the level"}'
+                         + (f'; not settled by {bb["unsettled_by"]}, whose budgets end before that' if bb['unsettled_by']
+                            and bb['method'] else '') + ')')
+        _plot(task, curves, met, window, (docs or out) / f'dlpg_bench_{task}.png')
     text = '\n'.join(lines)
     print(text, flush=True)
+    out.mkdir(parents=True, exist_ok=True)
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     (out / 'summary.txt').write_text(text + '\n')
     return summary
 
 
-def _plot(task, cv, threshold, path: Path):
+def _plot(task, curves: dict, met: dict, window: int, path: Path):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
-    colors = {'dlpg': 'tab:red', 'reinforce': 'tab:green', 'ppo': 'tab:blue'}
-    for m, c in cv.items():
-        mu, sd = c['y'].mean(0), c['y'].std(0)
-        ax.plot(c['x'], mu, color=colors.get(m), label=f'{m.upper()} ({c["y"].shape[0]} seeds)')
-        ax.fill_between(c['x'], mu - sd, mu + sd, color=colors.get(m), alpha=0.2)
-    ax.axhline(threshold, color='gray', ls='--', lw=0.8, label='95 % of best final')
-    ax.set_xlabel('episodes')
-    ax.set_ylabel('sum of rewards per 5 s episode')
-    ax.set_title(f'{TASKS[task]} (paper reward), mean +- std over seeds')
-    ax.legend(loc='lower right', fontsize=8)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for m, c in curves.items():
+        x = np.arange(window, window + c.shape[1])
+        mu, lo, hi = c.mean(0), c.min(0), c.max(0)
+        ax.plot(x, mu, color=COLORS[m], lw=1.3, label=f'{LABELS[m]} ({c.shape[0]} seeds)')
+        ax.fill_between(x, lo, hi, color=COLORS[m], alpha=0.18, lw=0)
+    ax.axhline(met['level'], color='gray', ls='--', lw=0.8, label=f'95 % of best final ({met["level"]:.1f})')
+    ax.set_xlabel('episodes (every episode run, exploration included)')
+    ax.set_ylabel(f'episode reward, running mean of {window}')
+    ax.set_title(f'{TASKS[task]}, paper reward: mean over seeds, band = min..max')
+    ax.legend(loc='lower right', fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -246,18 +307,20 @@ def _plot(task, cv, threshold, path: Path):
     plt.close(fig)
 
 
-def main(argv=None) -> dict:
+def main(argv=None) -> dict | None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--quick', action='store_true', help='1 seed, 300 episodes a task')
     ap.add_argument('--tasks', nargs='+', default=list(TASKS), choices=list(TASKS))
-    ap.add_argument('--methods', nargs='+', default=list(METHODS), choices=METHODS)
+    ap.add_argument('--methods', nargs='+', default=['dlpg', 'reinforce', 'ppo'], choices=METHODS)
     ap.add_argument('--seeds', nargs='+', type=int, default=None)
     ap.add_argument('--episodes', type=int, default=None, help='episodes per run (all tasks)')
     ap.add_argument('--rollouts-per-update', type=int, default=None, help='override (smoke tests)')
+    ap.add_argument('--window', type=int, default=WINDOW, help='running-mean window of the report')
     ap.add_argument('--out', type=Path, default=None,
                     help='run directory (default docs/bench_gym/full, or docs/bench_gym/quick with --quick)')
     ap.add_argument('--plots', type=Path, default=None, help='where the PNGs go (default: --out)')
     ap.add_argument('--report', action='store_true', help='only tabulate and plot saved runs')
+    ap.add_argument('--no-report', action='store_true', help='only run')
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2, 3])
     if a.out is None:
@@ -269,7 +332,7 @@ def main(argv=None) -> dict:
                 n = a.episodes or (QUICK_EPISODES if a.quick else FULL_EPISODES)[task]
                 for method in a.methods:
                     run_one(task, method, seed, n, a.out, a.rollouts_per_update)
-    return report(a.out, a.plots)
+    return None if a.no_report else report(a.out, a.plots, a.window)
 
 
 if __name__ == '__main__':

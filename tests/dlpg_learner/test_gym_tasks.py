@@ -74,12 +74,19 @@ def test_bench_gym_quick_path_runs_and_reports(tmp_path):
     spec = importlib.util.spec_from_file_location('bench_gym', ROOT / 'scripts' / 'bench_gym.py')
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
-    summary = bench.main(['--quick', '--tasks', 'halfcheetah', 'ant', '--episodes', '20',
-                          '--rollouts-per-update', '10', '--out', str(tmp_path)])
+    methods = ['dlpg', 'reinforce', 'ppo', 'ddpg_pn']
+    summary = bench.main(['--quick', '--tasks', 'halfcheetah', 'ant', '--episodes', '20', '--methods', *methods,
+                          '--rollouts-per-update', '10', '--window', '10', '--out', str(tmp_path)])
     for task in ('halfcheetah', 'ant'):
-        assert set(summary[task]['methods']) == {'dlpg', 'reinforce', 'ppo'}
+        assert set(summary[task]['methods']) == set(methods)
         assert (tmp_path / f'dlpg_bench_{task}.png').stat().st_size > 1000
-        for method in ('dlpg', 'reinforce', 'ppo'):
-            run = json.loads((tmp_path / 'runs' / f'{task}_{method}_seed0_ep20.json').read_text())
+        for method in methods:
+            run = bench.read_run(tmp_path / 'runs' / f'{task}_{method}_seed0_ep20.csv.gz')
             assert len(run['rewards']) == 20 and np.all(np.isfinite(run['rewards']))
-    assert 'episodes to 95 %' in (tmp_path / 'summary.txt').read_text()
+            assert run['cpu_s'] > 0 and np.all((run['steps'] >= 1) & (run['steps'] <= 100))
+        assert summary['halfcheetah']['methods']['dlpg']['env_steps_per_episode'] == 100
+    text = (tmp_path / 'summary.txt').read_text()
+    assert 'level (95 %)' in text and 'running mean over 10 episodes' in text
+    # the report alone, from the files, gives the same numbers
+    again = bench.main(['--report', '--window', '10', '--out', str(tmp_path)])
+    assert json.dumps(again, sort_keys=True) == json.dumps(summary, sort_keys=True)

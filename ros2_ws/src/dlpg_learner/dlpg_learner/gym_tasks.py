@@ -17,8 +17,9 @@ controller at every physics sub-step (5 of 0.01 s per step), aiming at the
 GRP mean and its analytic derivative at the end of the sub-step; a PD that
 acts only every 0.05 s tracks a 3 Hz gait poorly. Trajectory columns are
 joints by name; actuators are matched to joints by name (Ant-v5's actuator
-order is not its joint order). PPO acts at 20 Hz on the same reward and
-episode (``make_ppo_env``).
+order is not its joint order). The step-based baselines (``gym_baselines``:
+PPO, SAC, TD3, DDPG) act at 20 Hz on the same reward and episode
+(``make_ppo_env``).
 """
 from __future__ import annotations
 
