@@ -2,6 +2,11 @@
 #   source scripts/env.sh
 # Uses /opt/ros/jazzy when it exists, else the ROS 2 wheels in .venv.
 # `--no-workspace` skips ros2_ws/install (used by setup.sh before the build).
+# DDS: the domain is ROS_DOMAIN_ID if set, else SNAPBOT_DOMAIN_ID below (the
+# one place the project's default lives); discovery stays on this host
+# (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, no static peers) unless
+# SNAPBOT_NETWORK=1 (the scripts' --network): then the subnet, and
+# ROS_STATIC_PEERS if set. See docs/graph.md, network.
 
 _snapbot_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 _snapbot_venv="$_snapbot_root/.venv"
@@ -32,6 +37,15 @@ fi
 [[ -n "$_snapbot_u" ]] && set -u
 
 export SNAPBOT_ROOT="$_snapbot_root"
+SNAPBOT_DOMAIN_ID=0   # the project's default domain (a ROS install's default too, so `ros2` tools find it)
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$SNAPBOT_DOMAIN_ID}"
+if [[ "${SNAPBOT_NETWORK:-0}" == 1 ]]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+else
+  # Anything on the lab network could otherwise send the driver a trajectory.
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+  unset ROS_STATIC_PEERS
+fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # Offscreen MuJoCo rendering; osmesa is the slower fallback.
 export MUJOCO_GL="${MUJOCO_GL:-egl}"

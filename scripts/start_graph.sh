@@ -12,6 +12,10 @@
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (default 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
 #                   `scripts/run_node.sh snapbot_localizer calibrate` (required)
+#   --network       DDS discovery on the subnet instead of this host only, for a
+#                   learner on another machine (same ROS_DOMAIN_ID there; see
+#                   docs/graph.md, network). Anyone on that network can then
+#                   move the robot: use SROS2 on a ROS install that has it.
 # Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,7 +27,8 @@ while (($#)); do
     --logs) logs=$2; shift ;;
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
-    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR] [--camera-device DEV] [--calibration FILE]" >&2
+    --network) export SNAPBOT_NETWORK=1 ;;
+    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR] [--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
   shift
@@ -75,6 +80,6 @@ else
   start localizer snapbot_localizer localizer_node
 fi
 start reward dlpg_learner reward_node "${reward_args[@]}"
-echo "graph up ($target); Ctrl-C stops it"
+echo "graph up ($target, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE); Ctrl-C stops it"
 wait -n "${pids[@]}" || true
 echo "a node exited; stopping the graph (logs in $logs)" >&2

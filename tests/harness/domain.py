@@ -31,6 +31,7 @@ def isolate_ros_environment() -> int:
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.pop('ROS_STATIC_PEERS', None)
+    os.environ.pop('SNAPBOT_NETWORK', None)   # scripts started by tests keep to this host too
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     os.environ['PYTHONUNBUFFERED'] = '1'
     return domain
