@@ -11,6 +11,7 @@ from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Image, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
+from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from snapbot_description import load_joint_table
@@ -144,7 +145,7 @@ def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
     camera = {'camera_height': 1.0, 'image_width': 320, 'image_height': 240}
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 5.0, **camera})
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
-    frames = ros.collect(Image, '/camera/image_raw', 2)
+    frames = ros.collect(Image, '/camera/image_raw', 2, publishers=1)
     status, _ = ros.execute(client, goal_of(gaits.turn('left'), repeats=1))
     assert status == GoalStatus.STATUS_SUCCEEDED
     assert frames, 'no camera frames while the trajectory ran'
@@ -161,3 +162,62 @@ def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
     cam = model.camera_model()
     for colour, p in model.marker_positions_3d().items():
         np.testing.assert_allclose(marker_centroid(img, colour), cam.project(p), atol=1.0, err_msg=colour)
+
+
+def flip_trajectory():
+    """Sinusoids of seeded random amplitude, frequency and phase near the joint
+    limits: on this model they throw the robot onto its back within one run
+    (checked in-process first, so a model change says so instead of failing
+    the node's check)."""
+    rng = np.random.default_rng(1)
+    t = np.linspace(0.0, 2.0, 41)
+    q = np.zeros((len(t), len(TABLE)))
+    for j in range(len(TABLE)):
+        amplitude, cycles, phase = rng.uniform(0.3, 1.0) * TABLE.upper[j], rng.integers(1, 4), rng.uniform(0, 2 * np.pi)
+        q[:, j] = amplitude * np.sin(np.pi * cycles * t + phase)
+    q[-1] = q[0]
+    return t, TABLE.clip(q)
+
+
+def test_fallen_robot_has_no_ground_truth_pose_but_its_tilt(ros, sim_node):
+    from snapbot_description import make_plan
+    model = SnapbotSim()
+    model.execute(make_plan(TABLE.names, *flip_trajectory(), 3, TABLE))
+    assert model.last_run.tilt[-1] > math.radians(150) and not model.last_run.visible[-1], \
+        'flip_trajectory no longer flips this model: pick another seed'
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    ros.spin_until(lambda: len(tilts) > 3, 10.0, 'tilt of the standing robot')
+    assert all(m.data < math.radians(5) for m in tilts)
+    status, _ = ros.execute(client, goal_of(flip_trajectory()))
+    assert status == GoalStatus.STATUS_SUCCEEDED
+    ros.spin_until(lambda: tilts[-1].data > math.radians(150), 10.0, 'the tilt of a robot on its back')
+    poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
+    count = len(tilts)
+    ros.spin_for(1.0)
+    assert len(tilts) > count + 5, 'tilt goes on at the pose rate'
+    assert not poses, 'a ground-truth pose of a robot whose markers face the floor'
+    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
+    assert ros.call(reset, Trigger.Request()).success
+    np.testing.assert_allclose(latest_pose(ros), [0.0, 0.0, 0.0], atol=2e-3)
+    ros.spin_until(lambda: tilts[-1].data < math.radians(5), 10.0, 'upright again after the reset')
+
+
+def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
+    # The view's left edge right of the origin: the blue (back) disc of a
+    # robot at home is outside the image, a trot carries it in.
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'camera_x': 0.8})
+    model = SnapbotSim(camera_x=0.8)
+    assert not model.markers_visible()
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
+    ros.spin_until(lambda: len(tilts) > 10, 10.0, 'tilt while out of view')
+    assert not poses
+    assert all(m.data < math.radians(5) for m in tilts)
+    status, _ = ros.execute(client, goal_of(gaits.trot()))
+    assert status == GoalStatus.STATUS_SUCCEEDED
+    ros.spin_until(lambda: len(poses) > 30, 10.0, 'poses once the robot walked into view')
+    path = np.array([pose_of(m) for m in poses])
+    # The back disc enters the view with the torso about 8.6 cm right of the origin.
+    assert path[0, 0] > 0.07 and path[-1, 0] > path[0, 0] + 0.02

@@ -1,8 +1,9 @@
 """sim_node: SnapbotSim on ROS, standing in for the driver and the ceiling camera.
 
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
-plus /snapbot_sim/ground_truth_pose, /camera/image_raw (+ camera_info) and
-/snapbot_sim/reset. Parameters: config/sim.yaml. While a trajectory runs,
+plus /snapbot_sim/ground_truth_pose (only while the camera could see the
+markers), /snapbot_sim/tilt (rad, always), /camera/image_raw (+ camera_info)
+and /snapbot_sim/reset. Parameters: config/sim.yaml. While a trajectory runs,
 poses and camera frames come every 1/rate s of sim time (so a fast episode
 still yields its path and frames); otherwise on the wall clock. Frames are rendered
 in one thread of their own: the GL context is bound to the thread that made it.
@@ -16,7 +17,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Header
+from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
 from snapbot_description.floor_pose import floor_pose_msg
@@ -41,6 +42,7 @@ class SimNode(Node):
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
+        self.tilt_pub = self.create_publisher(Float64, 'snapbot_sim/tilt', 1000)
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
@@ -67,8 +69,14 @@ class SimNode(Node):
             position=q.tolist(), velocity=dq.tolist()))
 
     def publish_pose(self):
-        self.pose_pub.publish(floor_pose_msg(*self.sim.body_pose(), self.frame_id,
-                                             self.get_clock().now().to_msg()))
+        """The ground truth only while the camera could see both discs (a fallen
+        robot's face away, a robot off the floor's view is not there); the
+        physics' tilt always, so that a fall is named by its cause."""
+        with self.sim.lock:
+            pose, visible, tilt = self.sim.body_pose(), self.sim.markers_visible(), self.sim.tilt()
+        if visible:
+            self.pose_pub.publish(floor_pose_msg(*pose, self.frame_id, self.get_clock().now().to_msg()))
+        self.tilt_pub.publish(Float64(data=tilt))
 
     def sim_frame(self, sim):
         try:  # waits for the renderer: frames in sim time are not dropped
