@@ -62,7 +62,7 @@ if [[ $target == sim ]]; then
   if [[ $ground_truth == 1 ]]; then
     start sim snapbot_sim sim_node --ros-args -p camera_rate:=0.0
   else
-    start sim snapbot_sim sim_node --ros-args -p realtime:=true
+    start sim snapbot_sim sim_node --ros-args -p real_time_factor:=1.0
   fi
   reward_args=(--ros-args -p reset:=sim)
 else

@@ -31,7 +31,7 @@ SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 def start_episode_side(procs, camera=False):
     """sim + reward node; with camera, the localizer scores from rendered images."""
     if camera:
-        procs.launch('snapbot_sim', 'sim_node', params={'realtime': True, 'camera_rate': 10.0})
+        procs.launch('snapbot_sim', 'sim_node', params={'real_time_factor': 1.0, 'camera_rate': 10.0})
         procs.launch('snapbot_localizer', 'localizer_node')
         return procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim'})
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
@@ -230,7 +230,7 @@ def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path)
 
 def test_reward_node_stops_promptly_on_sigterm_mid_episode(ros, procs):
     """A shutdown must not wait out the episode in progress (start_graph.sh stops nodes so)."""
-    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'realtime': True})
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'real_time_factor': 1.0})
     reward = procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     t, q = trot()

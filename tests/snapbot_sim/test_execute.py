@@ -88,14 +88,60 @@ def test_cancel_stops_at_once_and_holds_the_pose(sim):
     np.testing.assert_allclose(sim.body_pose()[:2], pose_stop[:2], atol=0.01)
 
 
-def test_real_time_pacing_changes_nothing_but_the_wall_clock():
+def test_pacing_changes_nothing_but_the_wall_clock():
     t, q = gaits.trot(duration=0.5, period=0.5)
     tracks = []
-    for realtime in (False, True):
-        s = SnapbotSim(realtime=realtime)
+    for factor in (0.0, 1.0, 20.0):
+        s = SnapbotSim(real_time_factor=factor)
         s.execute(make_plan(TABLE.names, t, q, 1, TABLE))
         tracks.append(np.c_[s.last_run.measured, s.last_run.pose])
-    np.testing.assert_array_equal(*tracks)
+    np.testing.assert_array_equal(tracks[0], tracks[1])
+    np.testing.assert_array_equal(tracks[0], tracks[2])
+
+
+def test_a_bad_real_time_factor_is_refused():
+    for bad in (-1.0, float('nan'), float('inf')):
+        with pytest.raises(ValueError, match='real_time_factor'):
+            SnapbotSim(real_time_factor=bad)
+
+
+def test_clock_never_goes_back_and_a_reset_takes_no_time(sim):
+    sim.reset()
+    c0 = sim.clock
+    sim.step(100)
+    assert sim.clock == pytest.approx(c0 + 0.2)
+    sim.reset(0.1, 0.0, 0.0)
+    assert sim.time == 0.0 and sim.clock == pytest.approx(c0 + 0.2)
+    sim.idle(0.1)
+    assert sim.clock == pytest.approx(c0 + 0.3)
+
+
+def test_idle_servos_reach_and_hold_their_last_goal(sim):
+    """Between goals the world goes on: a goal the servos lag behind is still
+    reached after the plan ends, and then held."""
+    sim.reset()
+    last = TABLE.home.copy()
+    last[0] = TABLE.lower[0] * 0.8  # lift a foot faster than the servo follows in one interval
+    plan = make_plan(TABLE.names, [0.0, 0.1], [TABLE.home, last], 1, TABLE)
+    sim.execute(plan)
+    lag = abs(sim.joint_state()[0][0] - last[0])
+    assert lag > 0.05
+    assert sim.idle(1.0)
+    np.testing.assert_allclose(sim.joint_state()[0][0], last[0], atol=0.02)
+    held = sim.joint_state()[0]
+    sim.idle(1.0)
+    np.testing.assert_allclose(sim.joint_state()[0], held, atol=0.01)  # on three feet: it settles a little
+
+
+def test_idle_does_nothing_while_a_plan_executes(sim):
+    sim.reset()
+    seen = []
+
+    def feedback(_progress):  # runs while the plan executes
+        t = sim.time
+        seen.append((sim.idle(0.5), sim.time - t))
+    sim.execute(make_plan(TABLE.names, *gaits.trot(), 1, TABLE), feedback)
+    assert seen and all(r == (False, 0.0) for r in seen)
 
 
 def test_goal_in_another_joint_order_runs_in_table_order(sim):

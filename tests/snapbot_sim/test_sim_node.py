@@ -3,12 +3,14 @@ of bad goal with its reason and without moving the robot, a good goal walks
 it, cancel stops it, reset brings it home, and the camera image shows the
 discs where the ground truth says they are."""
 import math
+import time
 
 import cv2
 import numpy as np
 import pytest
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from std_msgs.msg import Float64
@@ -221,3 +223,42 @@ def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
     path = np.array([pose_of(m) for m in poses])
     # The back disc enters the view with the torso about 8.6 cm right of the origin.
     assert path[0, 0] > 0.07 and path[-1, 0] > path[0, 0] + 0.02
+
+
+def stamp_s(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(ros, procs):
+    procs.launch('snapbot_sim', 'sim_node',
+                 params={'use_sim_time': True, 'real_time_factor': 5.0, 'camera_rate': 0.0})
+    client = ros.wait_for_action(ExecuteTrajectory, ACTION)
+    clocks = ros.collect(Clock, '/clock', 1000, publishers=1)
+    poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
+    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    joints = ros.collect(JointState, '/joint_states', 1000, publishers=1)
+    # Idle: the clock runs, poses come at the pose rate in sim time, stamped in sim time.
+    ros.spin_until(lambda: len(poses) > 20 and len(joints) > 20, 30.0, 'idle poses and joint states')
+    c = [stamp_s(m.clock) for m in clocks]
+    assert c == sorted(c) and c[-1] > c[0]
+    assert abs(time.time() - c[-1]) > 1e6  # not the wall clock
+    stamps = np.array([stamp_s(m.header.stamp) for m in poses])
+    np.testing.assert_allclose(np.diff(stamps), 1 / 30.0, atol=0.0021)  # 2 ms physics steps
+    assert c[0] - 0.1 < stamps[0] and stamps[-1] < c[-1] + 0.1
+    assert len(tilts) >= len(poses) - 1
+    # A goal that ends before the servos get there: they still get there after it.
+    home, last = TABLE.home.copy(), TABLE.home.copy()
+    last[0] = TABLE.lower[0] * 0.8
+    status, result = ros.execute(client, goal_of(([0.0, 0.1], [home, last]), repeats=1))
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    ros.spin_until(lambda: joints and stamp_s(joints[-1].header.stamp) > c[-1] + 2.0, 30.0,
+                   'two more seconds of sim time')
+    assert abs(joints[-1].position[0] - last[0]) < 0.02, 'the servo did not go on to its last goal'
+    # A reset puts the robot home and the clock does not go back.
+    before = stamp_s(clocks[-1].clock)
+    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
+    assert ros.call(reset, Trigger.Request()).success
+    n = len(clocks)
+    ros.spin_until(lambda: len(clocks) > n + 5, 30.0, '/clock after the reset')
+    c = [stamp_s(m.clock) for m in clocks]
+    assert c == sorted(c) and c[-1] > before

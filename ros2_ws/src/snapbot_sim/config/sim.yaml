@@ -16,7 +16,11 @@ render_samples: 0       # MSAA samples; 4 smooths edges, ~2x render time on a CP
 timestep: 0.002         # s
 quantize: true          # goals in ticks of a 0..1024 servo over 300 deg
 rate_limit: true        # goals move at most at the joint table's velocity
-realtime: false         # pace trajectories to the wall clock (else as fast as possible)
+# Pacing of the physics to the wall clock: 1 = real time, r = r times real
+# time at most (slower when the CPU cannot keep up), 0 = as fast as possible.
+# With use_sim_time (the sim publishes /clock, physics runs between goals)
+# 0 keeps a core busy even while idle: set a factor (scripts/start_graph.sh).
+real_time_factor: 0.0
 settle_time: 0.5        # s of physics after a reset
 reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
 marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
@@ -24,6 +28,7 @@ seed: 0
 
 # sim_node only
 camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
-joint_state_rate: 50.0  # Hz of /joint_states (wall clock); 0 disables
-pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose (wall clock); 0 disables
+joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_sim_time); 0 disables
+pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt; 0 disables
+clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
 frame_id: floor         # frame of the ground-truth pose

@@ -3,20 +3,33 @@
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/tilt (rad, always), /camera/image_raw (+ camera_info)
-and /snapbot_sim/reset. Parameters: config/sim.yaml. While a trajectory runs,
-poses and camera frames come every 1/rate s of sim time (so a fast episode
-still yields its path and frames); otherwise on the wall clock. Frames are rendered
-in one thread of their own: the GL context is bound to the thread that made it.
+and /snapbot_sim/reset. Parameters: config/sim.yaml.
+
+Two ways to keep time:
+- ``use_sim_time: false`` (default): the physics runs only inside a goal, as
+  fast as `real_time_factor` lets it; poses and frames come every 1/rate s of
+  sim time while a goal runs (a fast episode still has its path) and of wall
+  time otherwise, stamped with the wall clock.
+- ``use_sim_time: true``: the sim is the clock. Its physics keeps running
+  between goals (servos holding their last goal) at `real_time_factor`, it
+  publishes /clock, and everything it publishes comes at its rate in sim time
+  and is stamped in sim time, idle or not.
+Frames are rendered in one thread of their own: the GL context is bound to
+the thread that made it.
 """
+import math
 import queue
 import threading
+import time
 
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from builtin_interfaces.msg import Time
 from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
@@ -36,8 +49,12 @@ class SimNode(Node):
         loose = ParameterDescriptor(dynamic_typing=True)  # 2 or 2.0 for a float
         p = {k: self.declare_parameter(k, v, loose).value for k, v in load_sim_yaml().items()}
         self.frame_id = str(p['frame_id'])
+        self.sim_time = bool(self.get_parameter('use_sim_time').value)
+        check_rates(p)
         self.sim = SnapbotSim(config_from_dict(p))
         self.cam = self.sim.camera_model()
+        # Physics between goals: the world goes on (sim time), or stands still.
+        self.free_running = self.sim_time
         timers = MutuallyExclusiveCallbackGroup()
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
@@ -47,20 +64,50 @@ class SimNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
+        if self.sim_time:
+            self.clock_pub = self.create_publisher(Clock, '/clock', 10)
+            self.sim.add_observer(1.0 / float(p['clock_rate']), lambda _sim: self.publish_clock())
         if float(p['joint_state_rate']) > 0:
-            self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
+            if self.free_running:
+                self.sim.add_observer(1.0 / float(p['joint_state_rate']), lambda _sim: self.publish_joints())
+            else:
+                self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
         if float(p['pose_rate']) > 0:
             # Sim time while running, so a fast episode still has a full path.
             self.sim.add_observer(1.0 / float(p['pose_rate']), lambda _sim: self.publish_pose())
-            self.create_timer(1.0 / float(p['pose_rate']), self.idle_pose, timers)
+            if not self.free_running:
+                self.create_timer(1.0 / float(p['pose_rate']), self.idle_pose, timers)
         self.frames: queue.Queue = queue.Queue(maxsize=1)
         self.renderer = None
         if float(p['camera_rate']) > 0:
             period = 1.0 / float(p['camera_rate'])
             self.sim.add_observer(period, self.sim_frame)
-            self.create_timer(period, self.idle_frame, timers)
+            if not self.free_running:
+                self.create_timer(period, self.idle_frame, timers)
             self.renderer = threading.Thread(target=self.render_loop, name='render', daemon=True)
             self.renderer.start()
+        self.stopping = threading.Event()
+        self.physics = None
+        if self.free_running:
+            self.physics = threading.Thread(target=self.physics_loop, name='physics', daemon=True)
+            self.physics.start()
+
+    def physics_loop(self):
+        """Between goals the world goes on: servos hold their last goal, a robot
+        left tipping falls. A goal's execute() steps the physics itself."""
+        while not self.stopping.is_set():
+            if not self.sim.idle(IDLE_CHUNK):
+                time.sleep(0.002)  # a goal is executing
+
+    def stamp(self) -> Time:
+        """Now: the sim's clock (use_sim_time) or the wall clock."""
+        if not self.sim_time:
+            return self.get_clock().now().to_msg()
+        sec, nsec = divmod(int(round(self.sim.clock * 1e9)), 1_000_000_000)
+        return Time(sec=sec, nanosec=nsec)
+
+    def publish_clock(self):
+        self.clock_pub.publish(Clock(clock=self.stamp()))
 
     def publish_joints(self):
         q, dq = self.sim.joint_state()
@@ -75,7 +122,7 @@ class SimNode(Node):
         with self.sim.lock:
             pose, visible, tilt = self.sim.body_pose(), self.sim.markers_visible(), self.sim.tilt()
         if visible:
-            self.pose_pub.publish(floor_pose_msg(*pose, self.frame_id, self.get_clock().now().to_msg()))
+            self.pose_pub.publish(floor_pose_msg(*pose, self.frame_id, self.stamp()))
         self.tilt_pub.publish(Float64(data=tilt))
 
     def sim_frame(self, sim):
@@ -97,7 +144,8 @@ class SimNode(Node):
 
     def frame(self):
         """(stamp, qpos): the image is stamped with when its state was, not when it was drawn."""
-        return self.get_clock().now().to_msg(), self.sim.snapshot()[1]
+        with self.sim.lock:
+            return self.stamp(), self.sim.snapshot()[1]
 
     def render_loop(self):
         while (item := self.frames.get()) is not None:
@@ -129,9 +177,12 @@ class SimNode(Node):
         return response
 
     def header(self, frame_id):
-        return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
+        return Header(stamp=self.stamp(), frame_id=frame_id)
 
     def shutdown(self):
+        self.stopping.set()
+        if self.physics is not None:
+            self.physics.join(timeout=5.0)
         if self.renderer is not None:
             while True:  # make room for the sentinel
                 try:
@@ -140,6 +191,20 @@ class SimNode(Node):
                 except queue.Full:
                     self.frames.get_nowait()
             self.renderer.join(timeout=5.0)
+
+
+#: s of sim time the physics thread steps between looks at whether a goal started.
+IDLE_CHUNK = 0.01
+
+
+def check_rates(p: dict) -> None:
+    """Refuse rates and the real-time factor that would stall or flood the graph."""
+    for k in ('camera_rate', 'joint_state_rate', 'pose_rate', 'clock_rate', 'real_time_factor'):
+        v = float(p[k])
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f'{k} must be a finite number >= 0, got {p[k]!r}')
+    if float(p['clock_rate']) <= 0:
+        raise ValueError('clock_rate must be positive (the /clock of use_sim_time)')
 
 
 def main():

@@ -82,8 +82,9 @@ class SimConfig:
     """Quantise goals to servo ticks (SERVO_RESOLUTION)."""
     rate_limit: bool = True
     """Move each servo's goal at most at the joint velocity limit."""
-    realtime: bool = False
-    """Pace execute() to the wall clock instead of running as fast as possible."""
+    real_time_factor: float = 0.0
+    """Pace the physics to the wall clock: 1 real time, r r times faster than
+    real time (a cap: slower when the CPU cannot keep up), 0 as fast as possible."""
     settle_time: float = 0.5
     """s of physics after reset() so the robot rests on its feet."""
     reset_noise: float = 0.0
@@ -148,6 +149,38 @@ class RunTrack:
     start_pose: np.ndarray  # (3,) pose when the run began
     tilt: np.ndarray       # (N,) rad, torso up axis from the vertical (SnapbotSim.tilt)
     visible: np.ndarray    # (N,) bool, the camera could see both markers (markers_visible)
+
+
+class _Pacer:
+    """Holds sim time to `factor` x the wall clock (0: no pacing).
+
+    Behind by more than MAX_LAG of wall time (the CPU could not keep up, or
+    the physics stood still between goals), it starts afresh from now rather
+    than racing to catch up."""
+
+    MAX_LAG = 0.05
+
+    def __init__(self, factor: float):
+        if not (math.isfinite(factor) and factor >= 0):
+            raise ValueError(f'real_time_factor must be a finite number >= 0, got {factor}')
+        self.factor = float(factor)
+        self._wall = self._sim = None
+
+    def restart(self) -> None:
+        self._wall = None
+
+    def wait(self, sim_time: float) -> None:
+        if self.factor <= 0:
+            return
+        now = time.monotonic()
+        if self._wall is None:
+            self._wall, self._sim = now, sim_time
+            return
+        ahead = self._wall + (sim_time - self._sim) / self.factor - now
+        if ahead < -self.MAX_LAG:
+            self._wall, self._sim = now, sim_time
+        elif ahead > 2e-4:
+            time.sleep(ahead)
 
 
 @dataclass
@@ -234,6 +267,8 @@ class SnapbotSim:
         self._render_data = mujoco.MjData(m)
         self._render_thread: int | None = None
         self._running = False
+        self._clock_base = 0.0
+        self._pacer = _Pacer(self.config.real_time_factor)
         self.reset()
         self._camera = self.camera_model()  # fixed in the world: computed once
 
@@ -256,10 +291,13 @@ class SnapbotSim:
         """Put the robot on the floor at (x, y, yaw) in joint pose q (default home), at rest.
 
         After `settle_time` of physics the sim time restarts at 0; the pose
-        may differ from the request by the millimetres the feet settle.
+        may differ from the request by the millimetres the feet settle. The
+        reset takes no time on `clock` (the settling happens off the books,
+        like an operator placing the robot).
         """
         with self.lock:
             m, d = self.model, self.data
+            self._clock_base += float(d.time)
             mujoco.mj_resetData(m, d)
             q = self.table.home.copy() if q is None else self.table.clip(q)
             noise = self.config.reset_noise
@@ -282,6 +320,7 @@ class SnapbotSim:
             d.time = 0.0
             for o in self._observers:
                 o.next_time = 0.0
+            self._pacer.restart()
 
     # -- servos and physics ----------------------------------------------
     def quantize(self, q: np.ndarray) -> np.ndarray:
@@ -297,31 +336,50 @@ class SnapbotSim:
             self._goal = self.quantize(np.asarray(q, dtype=float))
 
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps, the servos moving towards their goals."""
+        """Advance n physics steps, the servos moving towards their goals, paced
+        to `real_time_factor` (the lock is not held while pacing)."""
+        while n > 0:
+            n -= self._chunk(n)
+            self._pacer.wait(self.clock)
+
+    def idle(self, duration: float) -> bool:
+        """Advance `duration` s with the servos holding their goals, as the
+        world goes on between goals; stops early (False) once a plan executes."""
+        n = max(1, int(round(duration / self.model.opt.timestep)))
+        while n > 0:
+            with self.lock:
+                if self._running:
+                    return False
+                n -= self._chunk(n)
+            self._pacer.wait(self.clock)
+        return True
+
+    def _chunk(self, n: int) -> int:
+        """Up to n steps in one go (one while a servo's goal still moves, else
+        up to the next observer); the observers due then; returns the steps."""
         m, d = self.model, self.data
         with self.lock:
-            while n > 0:
-                if self.config.rate_limit and not np.array_equal(self._target, self._goal):
-                    diff = self._goal - self._target
-                    near = np.abs(diff) <= self._max_step
-                    self._target = np.where(near, self._goal, self._target + np.clip(
-                        diff, -self._max_step, self._max_step))
-                    k = 1
-                else:
-                    # Goal reached: one MuJoCo call up to the next observer (Python per step is slow).
-                    self._target[:] = self._goal
-                    k = n
-                    for o in self._observers:
-                        k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
-                d.ctrl[self._act] = self._target
-                mujoco.mj_step(m, d, k)
-                n -= k
-                # Positions of the state reached, not of the one stepped from.
-                mujoco.mj_kinematics(m, d)
+            if self.config.rate_limit and not np.array_equal(self._target, self._goal):
+                diff = self._goal - self._target
+                near = np.abs(diff) <= self._max_step
+                self._target = np.where(near, self._goal, self._target + np.clip(
+                    diff, -self._max_step, self._max_step))
+                k = 1
+            else:
+                # Goal reached: one MuJoCo call up to the next observer (Python per step is slow).
+                self._target[:] = self._goal
+                k = n
                 for o in self._observers:
-                    if d.time >= o.next_time - 1e-9:
-                        o.next_time += o.period
-                        o.callback(self)
+                    k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+            d.ctrl[self._act] = self._target
+            mujoco.mj_step(m, d, k)
+            # Positions of the state reached, not of the one stepped from.
+            mujoco.mj_kinematics(m, d)
+            for o in self._observers:
+                if d.time >= o.next_time - 1e-9:
+                    o.next_time += o.period
+                    o.callback(self)
+            return k
 
     def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> None:
         """Call callback(sim) every `period` s of sim time while stepping (e.g. camera frames)."""
@@ -334,6 +392,13 @@ class SnapbotSim:
     def time(self) -> float:
         """Sim time since the last reset, s."""
         return float(self.data.time)
+
+    @property
+    def clock(self) -> float:
+        """Sim time since the simulator was made, s: never goes back (a reset
+        takes none), the time /clock publishes."""
+        with self.lock:
+            return self._clock_base + float(self.data.time)
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised since the last reset, by name (empty if none)."""
@@ -447,7 +512,8 @@ class SnapbotSim:
         """
         if plan.joint_names != self.table.names:
             raise ValueError('plan joint order differs from the joint table')
-        self._running = True
+        with self.lock:  # no idle() chunk starts after this
+            self._running = True
         try:
             return self._execute(plan, feedback, should_cancel)
         finally:
@@ -455,7 +521,7 @@ class SnapbotSim:
 
     @property
     def running(self) -> bool:
-        """True while execute() plays a plan (e.g. to pause wall-clock camera frames)."""
+        """True while execute() plays a plan (no idle() then; no wall-clock camera frames)."""
         return self._running
 
     def _execute(self, plan, feedback, should_cancel) -> ExecutionResult:
@@ -467,25 +533,23 @@ class SnapbotSim:
         pose = np.zeros((n, 3))
         tilt, visible = np.zeros(n), np.zeros(n, dtype=bool)
         err = np.zeros(len(self.table))
-        t0_wall = time.monotonic()
         with self.lock:
             t0 = self.data.time
             start = np.array(self.body_pose())
             warn0 = int(self.data.warning.number.sum())
         done, canceled, message = 0, False, ''
-        last_feedback = t0_wall
+        last_feedback = time.monotonic()
         for i in range(n):
             if should_cancel is not None and should_cancel():
                 canceled, message = True, f'canceled after {i} of {n} commands'
                 with self.lock:
                     self._goal = self.quantize(self.joint_state()[0])
                 break
-            if self.config.realtime:
-                time.sleep(max(0.0, t0_wall + plan.times[i] - time.monotonic()))
             with self.lock:
                 self.set_command(plan.positions[i])
                 steps = int(round((t0 + sample_t[i] - self.data.time) / dt))
-                self.step(max(steps, 0))
+            self.step(max(steps, 0))  # paced, without holding the lock while it waits
+            with self.lock:
                 measured[i] = self.data.qpos[self._qadr]
                 pose[i] = self.body_pose()
                 tilt[i], visible[i] = self.tilt(), self.markers_visible()
