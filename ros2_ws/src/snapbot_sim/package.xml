@@ -13,6 +13,8 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>snapbot_interfaces</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
