@@ -4,10 +4,17 @@
 #   scripts/start_graph.sh robot   driver_node + localizer_node + reward_node
 # Options:
 #   --ground-truth  sim only: score episodes on the sim's ground-truth pose, no
-#                   camera and no localizer; the sim runs as fast as it can.
-#                   Without it the sim renders the camera for the localizer and
-#                   runs in real time, since the localizer rejects motion faster
-#                   than a robot can move (by image stamps).
+#                   camera and no localizer. Without it the sim renders the
+#                   camera for the localizer.
+#   --real-time-factor F  sim only: how much faster than real time the sim may
+#                   run (default 50 with --ground-truth, 10 with the camera;
+#                   0 = as fast as it can, docs/sim.md). Every node runs on the
+#                   sim's /clock (use_sim_time), so the localizer's speed checks
+#                   and the reward node's waits hold at any factor.
+#   --wall-clock    sim only: no sim time, as before sim time existed: every
+#                   stamp on the wall clock, the sim as fast as it can with
+#                   --ground-truth and in real time with the camera (the
+#                   localizer judges speed by the images' stamps).
 #   --logs DIR      node logs (default runs/logs)
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (default 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
@@ -19,16 +26,19 @@
 # Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration=""
+target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor=""
 while (($#)); do
   case $1 in
     sim|robot) target=$1 ;;
     --ground-truth) ground_truth=1 ;;
+    --real-time-factor) factor=$2; shift ;;
+    --wall-clock) wall_clock=1 ;;
     --logs) logs=$2; shift ;;
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
     --network) export SNAPBOT_NETWORK=1 ;;
-    *) echo "usage: $0 [sim|robot] [--ground-truth] [--logs DIR] [--camera-device DEV] [--calibration FILE] [--network]" >&2
+    *) echo "usage: $0 [sim|robot] [--ground-truth] [--real-time-factor F] [--wall-clock] [--logs DIR]" \
+            "[--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
   shift
@@ -58,13 +68,19 @@ start() {  # name package executable [args...]
   echo "started $name (pid $!, log $logs/$name.log)"
 }
 reward_args=()
+# Time: every node of a sim graph on the sim's /clock, unless --wall-clock.
+clock=()
+if [[ $target == sim && $wall_clock == 0 ]]; then
+  clock=(-p use_sim_time:=true)
+  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 50.0 || echo 10.0)
+elif [[ $target == sim ]]; then
+  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 0.0 || echo 1.0)
+fi
 if [[ $target == sim ]]; then
-  if [[ $ground_truth == 1 ]]; then
-    start sim snapbot_sim sim_node --ros-args -p camera_rate:=0.0
-  else
-    start sim snapbot_sim sim_node --ros-args -p real_time_factor:=1.0
-  fi
-  reward_args=(--ros-args -p reset:=sim)
+  sim_args=(--ros-args -p real_time_factor:="$factor" "${clock[@]}")
+  ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
+  start sim snapbot_sim sim_node "${sim_args[@]}"
+  reward_args=(--ros-args -p reset:=sim "${clock[@]}")
 else
   [[ $ground_truth == 1 ]] && { echo "--ground-truth needs the sim" >&2; exit 2; }
   start driver snapbot_driver driver_node
@@ -77,7 +93,7 @@ elif [[ $target == robot ]]; then
   start localizer snapbot_localizer localizer_node --ros-args \
     -p camera_device:="$camera_device" -p calibration_file:="$calibration"
 else
-  start localizer snapbot_localizer localizer_node
+  start localizer snapbot_localizer localizer_node --ros-args "${clock[@]}"
 fi
 start reward dlpg_learner reward_node "${reward_args[@]}"
 echo "graph up ($target, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE); Ctrl-C stops it"

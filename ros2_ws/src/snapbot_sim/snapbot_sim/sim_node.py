@@ -67,9 +67,10 @@ class SimNode(Node):
         if self.sim_time:
             self.clock_pub = self.create_publisher(Clock, '/clock', 10)
             self.sim.add_observer(1.0 / float(p['clock_rate']), lambda _sim: self.publish_clock())
+            self.last_clock = self.last_joints = 0.0
         if float(p['joint_state_rate']) > 0:
             if self.free_running:
-                self.sim.add_observer(1.0 / float(p['joint_state_rate']), lambda _sim: self.publish_joints())
+                self.sim.add_observer(1.0 / float(p['joint_state_rate']), lambda _sim: self.fast_joints())
             else:
                 self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
         if float(p['pose_rate']) > 0:
@@ -107,7 +108,20 @@ class SimNode(Node):
         return Time(sec=sec, nanosec=nsec)
 
     def publish_clock(self):
-        self.clock_pub.publish(Clock(clock=self.stamp()))
+        # At most every WALL_PERIOD of wall time: each node's TimeSource takes
+        # every /clock message in Python; far faster than real time, 100 Hz of
+        # sim time would be thousands a second for every node.
+        now = time.monotonic()
+        if now - self.last_clock >= WALL_PERIOD:
+            self.last_clock = now
+            self.clock_pub.publish(Clock(clock=self.stamp()))
+
+    def fast_joints(self):
+        # The same cap: the reward node only needs the latest joint state.
+        now = time.monotonic()
+        if now - self.last_joints >= WALL_PERIOD:
+            self.last_joints = now
+            self.publish_joints()
 
     def publish_joints(self):
         q, dq = self.sim.joint_state()
@@ -193,8 +207,11 @@ class SimNode(Node):
             self.renderer.join(timeout=5.0)
 
 
-#: s of sim time the physics thread steps between looks at whether a goal started.
-IDLE_CHUNK = 0.01
+#: s of sim time the physics thread steps between looks at whether a goal started
+#: (a goal waits for the chunk in progress: under a millisecond of wall time).
+IDLE_CHUNK = 0.05
+#: s of wall time at least between /clock (and, under use_sim_time, /joint_states) messages.
+WALL_PERIOD = 0.0025
 
 
 def check_rates(p: dict) -> None:
