@@ -6,10 +6,13 @@ the ceiling camera (bird's eye).
     source scripts/env.sh
     python scripts/render_gait.py --gait trot --out runs/gait          # built-in gaits
     python scripts/render_gait.py --trajectory traj.npz --repeats 3   # arrays t (N,), q (N, 8)
+    python scripts/render_gait.py --run runs/sim --context go_straight  # a trained policy (what deploy plays)
 
 Writes OUT/strip_chase.png, OUT/strip_ceiling.png, OUT/anim.gif and prints
 the pose change. The trajectory goes through the same Plan validation as
-the action, so a goal the robot would refuse is refused here too.
+the action, so a goal the robot would refuse is refused here too. In the
+ceiling view each foot is marked: filled green while it touches the floor,
+red ring while it is in the air (the paper's Fig. 8).
 """
 from __future__ import annotations
 
@@ -28,12 +31,35 @@ from snapbot_sim.simulator import SnapbotSim
 
 
 def load_trajectory(args, table):
+    if args.run:
+        from dlpg_learner.rewards import load_contexts
+        from dlpg_learner.run import policy_cycle
+        from dlpg_learner.trainer import Trainer
+        from snapbot_description.params import node_defaults
+        trainer = Trainer.load(Path(args.run) / 'checkpoint.pt')
+        rate = node_defaults('dlpg_learner', 'learner_node.yaml')['rate']
+        return policy_cycle(trainer, load_contexts().index(args.context), table, rate)
     if args.trajectory:
         data = np.load(args.trajectory)
         return data['t'], data['q']
     if args.gait == 'trot':
         return gaits.trot(table=table)
     return gaits.turn(args.gait.replace('turn_', ''), table=table)
+
+
+def mark_feet(img: np.ndarray, sim: SnapbotSim, feet, floor: int) -> np.ndarray:
+    """Each foot on the ceiling image: filled green on the floor, a red ring in the air."""
+    img = img.copy()
+    touching = {c.geom1 if c.geom2 == floor else c.geom2 for c in sim.data.contact[:sim.data.ncon]
+                if floor in (c.geom1, c.geom2)}
+    cam = sim.camera_model()
+    for g in feet:
+        u, v = cam.project(sim.data.geom_xpos[g])
+        if g in touching:
+            cv2.circle(img, (int(round(u)), int(round(v))), 6, (0, 200, 0), -1, cv2.LINE_AA)
+        else:
+            cv2.circle(img, (int(round(u)), int(round(v))), 6, (220, 0, 0), 2, cv2.LINE_AA)
+    return img
 
 
 def label(img: np.ndarray, text: str) -> np.ndarray:
@@ -46,6 +72,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--gait', choices=['trot', 'turn_left', 'turn_right'], default='trot')
     ap.add_argument('--trajectory', help='.npz with t (N,) s and q (N, 8) rad in joint-table order')
+    ap.add_argument('--run', help="a run directory: play its policy's trajectory for --context")
+    ap.add_argument('--context', default='go_straight', choices=['turn_left', 'go_straight', 'turn_right'])
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--snapshots', type=int, default=6, help='images in each strip')
     ap.add_argument('--fps', type=float, default=10.0, help='animation frames per sim second')
@@ -61,6 +89,9 @@ def main() -> None:
     view.type = mujoco.mjtCamera.mjCAMERA_FREE
     view.distance, view.elevation, view.azimuth = 0.75, -30.0, 135.0
     torso = sim.model.body('torso').id
+    feet = [sim.model.geom(f'{leg}_foot').id for leg in ('fl', 'fr', 'rl', 'rr')]
+    floor = sim.model.geom('floor').id
+    tilts = []
 
     snap_times = set(np.round(np.linspace(0, plan.duration, args.snapshots) * args.fps).astype(int))
     frames, chase_strip, ceiling_strip = [], [], []
@@ -69,7 +100,8 @@ def main() -> None:
         view.lookat[:] = s.data.xpos[torso]
         chase.update_scene(s.data, camera=view)
         a = chase.render()
-        b = s.render_camera()
+        b = mark_feet(s.render_camera(), s, feet, floor)
+        tilts.append(s.tilt())
         frames.append(np.hstack([a, b]))
         k = len(frames) - 1
         if k in snap_times:
@@ -90,7 +122,8 @@ def main() -> None:
     dx, dy = end[:2] - start[:2]
     print(f'{len(plan)} commands, {plan.duration:.2f} s, success={result.success}, '
           f'max tracking error {result.max_tracking_error:.3f} rad')
-    print(f'moved dx {dx * 100:+.1f} cm, dy {dy * 100:+.1f} cm, turned {math.degrees(end[2] - start[2]):+.1f} deg')
+    print(f'moved dx {dx * 100:+.1f} cm, dy {dy * 100:+.1f} cm, turned {math.degrees(end[2] - start[2]):+.1f} deg, '
+          f'largest tilt {math.degrees(max(tilts)):.0f} deg')
     print(f'wrote {out}/strip_chase.png, strip_ceiling.png, anim.gif ({len(frames[::2])} frames)')
 
 

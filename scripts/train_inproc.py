@@ -20,8 +20,9 @@ import time
 import yaml
 
 from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, episode_settings
+from dlpg_learner.evaluate import evaluate_run
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
-from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.run import TrainingRun, stages_from_params
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
@@ -29,14 +30,13 @@ from snapbot_description.params import node_defaults
 from snapbot_sim.simulator import SnapbotSim
 
 
-def stages_from(learner: dict, spec: str | None) -> list[Stage]:
-    if spec:
-        pairs = [s.split(':') for s in spec.split(',')]
-        return [Stage(p, int(n)) for p, n in pairs]
-    extra = [learner.get(k) or [None] * len(learner['stage_profiles'])
-             for k in ('stage_noise_std', 'stage_prior_prob')]
-    return [Stage(p, int(n), ns, pp) for p, n, ns, pp in
-            zip(learner['stage_profiles'], learner['stage_episodes'], *extra)]
+def stage_overrides(spec: str | None) -> dict:
+    """profile:episodes,... -> learner_node parameters of those stages."""
+    if not spec:
+        return {}
+    pairs = [s.split(':') for s in spec.split(',')]
+    return {'stage_profiles': [p for p, _ in pairs], 'stage_episodes': [int(n) for _, n in pairs],
+            'stage_noise_std': [], 'stage_prior_prob': []}
 
 
 def main() -> None:
@@ -46,6 +46,8 @@ def main() -> None:
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                     help='a DLPG setting (config/dlpg.yaml), YAML value')
     ap.add_argument('--stages', help='profile:episodes,... (default: learner_node.yaml)')
+    ap.add_argument('--evaluate', action='store_true',
+                    help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
     args = ap.parse_args()
 
     learner = node_defaults('dlpg_learner', 'learner_node.yaml')
@@ -53,21 +55,22 @@ def main() -> None:
     overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()
-    run = TrainingRun(args.run_dir, config, stages_from(learner, args.stages), load_contexts(), table,
+    run = TrainingRun(args.run_dir, config, stages_from_params({**learner, **stage_overrides(args.stages)}), load_contexts(), table,
                       learner['rate'])
     profiles = load_reward_profiles()
-    runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, episode_settings(reward))
+    settings = episode_settings(reward)
+    runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, settings)
     t0 = time.time()
     while not run.done():
         ep = run.next_episode()
         try:
             r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'])
-            s = r.score
-            info = {'outcome': s.outcome, 'd_fwd': s.measurement.d_fwd, 'heading_change': s.measurement.heading_change,
-                    'max_tilt': s.max_tilt, 'truncated': s.truncated, 'message': s.message}
-            stats = run.record(ep, s.reward.total, s.valid, info)
+            stats = run.record(ep, r.score.reward.total, r.score.valid, r.score.log())
         except EpisodeFailed as e:
             stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
+        if stats is not None and args.evaluate:
+            ev = evaluate_run(run, profiles, settings, learner['repeats'])
+            print(json.dumps({'evaluation': {c: f"{v['passed']}/{v['trials']}" for c, v in ev['summary'].items()}}))
         if stats is not None:
             recent = [e for e in run_log(run)[-config.rollouts_per_update:]]
             falls = sum(e.get('outcome') == 'fall' for e in recent)

@@ -107,3 +107,15 @@ def test_episodes_in_flight_count_towards_the_budget(tmp_path):
     run.record(b, fake_reward(b), True)
     run.record(c, fake_reward(c), True)
     assert run.done() and run.episodes_done == 2
+
+
+def test_stage_exploration_settings_repeat_their_last_value_and_refuse_extra_entries():
+    from dlpg_learner.run import Stage, stages_from_params
+    p = {'stage_profiles': ['curriculum_1', 'curriculum_2'], 'stage_episodes': [10, 20],
+         'stage_noise_std': [0.3], 'stage_prior_prob': [0.5, 0.1]}
+    assert stages_from_params(p) == [Stage('curriculum_1', 10, 0.3, 0.5), Stage('curriculum_2', 20, 0.3, 0.1)]
+    assert stages_from_params({**p, 'stage_noise_std': []})[1].noise_std is None
+    with pytest.raises(ValueError, match='more entries'):
+        stages_from_params({**p, 'stage_profiles': ['scratch'], 'stage_episodes': [5]})
+    with pytest.raises(ValueError, match=r'\[0, 1\]'):
+        stages_from_params({**p, 'stage_noise_std': [1.5]})

@@ -27,6 +27,7 @@ ROSDEP_KEYS = {
     'cv2': 'python3-opencv',
     'mujoco': 'python3-mujoco-pip',
     'gymnasium': 'python3-gymnasium-pip',
+    'stable_baselines3': 'python3-stable-baselines3-pip',
     'imageio': 'python3-imageio',
     'pytest': 'python3-pytest',
     'dynamixel_sdk': 'dynamixel_sdk',

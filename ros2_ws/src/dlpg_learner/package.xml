@@ -20,6 +20,7 @@
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-gymnasium-pip</exec_depend>
+  <exec_depend>python3-stable-baselines3-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -12,8 +12,9 @@
     # Exploration restarts at each stage (the band's std at the anchors,
     # normalised; p0's probability), then decays per update as in dlpg.yaml.
     # Without the restart stage 2 starts at the floor (0.05) and cannot find turns.
-    stage_noise_std: [0.2, 0.2]
-    stage_prior_prob: [0.5, 0.5]
+    # One value a stage; a shorter list repeats its last value.
+    stage_noise_std: [0.2]
+    stage_prior_prob: [0.5]
     repeats: 3                 # cycles of the 2 s trajectory per episode (6 s)
     rate: 20.0                 # Hz of trajectory points (paper: 20 Hz)
     # Rollout workers: namespaces of reward nodes ('' = /dlpg/run_episode,
@@ -21,3 +22,7 @@
     workers: ['']
     episode_timeout: 120.0     # s for one episode, reset included
     max_failures_in_a_row: 20  # then stop: something is broken, not unlucky
+    # After every update, play the policy for each context in perturbed
+    # in-process sims (config/evaluation.yaml) and append the verdict to
+    # RUN_DIR/evaluations.jsonl. Sim training only; about 2 s an update.
+    evaluate_every_update: false

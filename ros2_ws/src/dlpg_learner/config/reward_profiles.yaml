@@ -6,6 +6,10 @@
 #   r_track = track_gain * max(0, dq - track_threshold)      dq in ticks of the paper's servo
 # The paper's units are used here only; every ROS interface is in SI units.
 contexts: [turn_left, go_straight, turn_right]
+# Each context's left-right mirror image: a turn left seen in a mirror is a
+# turn right and earns what it earned (beta_R = -beta_L, alpha_R = alpha_L in
+# every profile); going straight stays going straight (|dtheta|).
+mirror_contexts: {turn_left: turn_right, go_straight: go_straight, turn_right: turn_left}
 
 # The paper's servo: positions 0..1024 over 300 degrees, whatever servo is
 # fitted; tracking errors arrive in rad and are converted with this.

@@ -33,6 +33,10 @@ from dlpg_learner.rewards import EpisodeMeasurement, Reward, RewardProfile, meas
 
 OUTCOMES = ('valid', 'invalid', 'fall')
 
+#: What the episode log keeps of every scored episode (EpisodeResult's field names).
+LOG_FIELDS = ('outcome', 'r_fwd', 'r_rot', 'r_mov', 'r_track', 'd_fwd', 'd_total', 'heading_change',
+              'tracking_error', 'max_tilt', 'truncated', 'message')
+
 
 class EpisodeFailed(Exception):
     """The episode could not be run at all (refused, no reset, no answer)."""
@@ -125,6 +129,12 @@ class Score:
     def valid(self) -> bool:
         """May be learned from: a fall is a (bad) result, not a lost episode."""
         return self.outcome != 'invalid'
+
+    def log(self) -> dict:
+        """The LOG_FIELDS of this score, as the learner node logs an EpisodeResult."""
+        values = {**vars(self.reward), **vars(self.measurement), 'outcome': self.outcome,
+                  'max_tilt': self.max_tilt, 'truncated': self.truncated, 'message': self.message}
+        return {k: values[k] for k in LOG_FIELDS}
 
 
 def _near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:

@@ -115,3 +115,17 @@ def table_text(trials: list[Trial]) -> str:
         rows.append(f'{c}: {s["passed"]}/{s["trials"]} passed, {s["falls"]} falls, d_fwd {1000 * s["d_fwd"]:.0f} mm, '
                     f'turn {s["heading_change_deg"]:.0f} deg' + ('  PASS' if s['pass'] else '  FAIL'))
     return '\n'.join(rows)
+
+
+def evaluate_run(run, profiles: dict, settings: EpisodeSettings, repeats: int = 3,
+                 cfg: dict | None = None, trials: int | None = None) -> dict:
+    """Evaluate a TrainingRun's current policy (its last stage's profile) and append
+    the summary to RUN_DIR/evaluations.jsonl, so the episode at which each
+    criterion first held is on record."""
+    import json
+    profile = profiles[run.stages[-1].profile]
+    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, repeats, run.rate, cfg, trials)
+    line = {'episodes': run.episodes_done, 'updates': run.trainer.step, 'summary': summary(result)}
+    with open(run.dir / 'evaluations.jsonl', 'a') as f:
+        f.write(json.dumps(line) + '\n')
+    return line

@@ -17,8 +17,9 @@ from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
+from dlpg_learner.episode import LOG_FIELDS, episode_settings
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
-from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.run import TrainingRun, stages_from_params
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
 from snapbot_description.node_main import run_node
@@ -33,12 +34,13 @@ class LearnerNode(Node):
         p = self.p = {k: self.declare_parameter(k, v).value for k, v in defaults.items()}
         if p['mode'] not in ('train', 'deploy'):
             raise ValueError(f"mode must be 'train' or 'deploy', got {p['mode']!r}")
-        profiles = load_reward_profiles()
+        profiles = self.profiles = load_reward_profiles()
+        self.episode_settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
         unknown = [n for n in p['stage_profiles'] if n not in profiles]
         if unknown or len(p['stage_profiles']) != len(p['stage_episodes']):
             raise ValueError(f'stage_profiles {p["stage_profiles"]} must name known profiles '
                              f'({sorted(profiles)}), one per entry of stage_episodes')
-        stages = [Stage(n, int(k)) for n, k in zip(p['stage_profiles'], p['stage_episodes'])]
+        stages = stages_from_params(p)
         self.table = load_joint_table()
         self.run = TrainingRun(p['run_dir'], load_config(p['dlpg_config'] or None), stages,
                                load_contexts(), self.table, p['rate'])
@@ -76,17 +78,24 @@ class LearnerNode(Node):
                 message = 'no answer' if result is None else result.message
                 self.failures = 0 if valid else self.failures + 1
                 backoff = min(5.0, 0.1 * 2 ** self.failures) if not valid else 0.0
-                r = result.result if result is not None else None
-                info = {'outcome': r.outcome or 'invalid', 'message': message} if not valid else {
-                    'outcome': r.outcome, 'd_fwd': r.d_fwd, 'heading_change': r.heading_change,
-                    'max_tilt': r.max_tilt, 'truncated': r.truncated, 'message': r.message}
+                info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
+                    'outcome': 'invalid', 'message': message}
                 stats = self.run.record(ep, reward, valid, info)
                 if stats is not None:
                     self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
                                            f"max {stats['reward_max']:.1f}")
+                    if self.p['evaluate_every_update']:
+                        self.evaluate()
             self.publish_status()
             time.sleep(backoff)  # a broken graph is not hammered with requests
         self.finish()
+
+    def evaluate(self):
+        """The evaluator on an in-process sim (sim training only): RUN_DIR/evaluations.jsonl."""
+        from dlpg_learner.evaluate import evaluate_run
+        line = evaluate_run(self.run, self.profiles, self.episode_settings, int(self.p['repeats']))
+        self.get_logger().info('evaluation: ' + ', '.join(
+            f"{c} {v['passed']}/{v['trials']}" for c, v in line['summary'].items()))
 
     def finish(self):
         """The last worker to stop ends the node (and so the training script)."""

@@ -90,6 +90,16 @@ def load_contexts(path: str | Path | None = None) -> list[str]:
         return list(yaml.safe_load(f)['contexts'])
 
 
+def load_mirror_contexts(path: str | Path | None = None) -> list[int]:
+    """Index of each context's mirror image, in one-hot order."""
+    with open(_profiles_path(path)) as f:
+        cfg = yaml.safe_load(f)
+    contexts, mirror = list(cfg['contexts']), cfg['mirror_contexts']
+    if sorted(mirror) != sorted(contexts) or any(mirror[mirror[c]] != c for c in contexts):
+        raise ValueError(f'mirror_contexts must pair each of {contexts} with one of them, both ways')
+    return [contexts.index(mirror[c]) for c in contexts]
+
+
 def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProfile]:
     """All profiles of config/reward_profiles.yaml, by name."""
     with open(_profiles_path(path)) as f:
@@ -101,6 +111,10 @@ def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProf
         for key in ('alpha', 'beta'):
             if sorted(p[key]) != sorted(contexts):
                 raise ValueError(f'profile {name!r}: {key} must give a value for each of {contexts}')
+        for c, m in (cfg.get('mirror_contexts') or {}).items():
+            # The mirror image of an episode must earn what it earned.
+            if c != m and (p['alpha'][c] != p['alpha'][m] or p['beta'][c] != -p['beta'][m]):
+                raise ValueError(f'profile {name!r}: {c} and its mirror {m} need alpha equal and beta opposite')
         profiles[name] = RewardProfile(
             name, {c: float(p['alpha'][c]) for c in contexts}, {c: float(p['beta'][c]) for c in contexts},
             float(p['d_offset']), float(cfg['mov_gain']), float(cfg['track_gain']),

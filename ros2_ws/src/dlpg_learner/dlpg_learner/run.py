@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dlpg_learner.rewards import load_mirror_contexts
 from dlpg_learner.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
 
@@ -44,6 +45,25 @@ class Stage:
     episodes: int
     noise_std: float | None = None
     prior_prob: float | None = None
+
+
+def stages_from_params(p: dict) -> list[Stage]:
+    """The curriculum from learner_node parameters: stage_profiles and stage_episodes
+    have one entry a stage; stage_noise_std and stage_prior_prob one a stage, or
+    fewer, the last repeated for the stages after it (none: the DLPG config's)."""
+    n = len(p['stage_profiles'])
+    extra = []
+    for key in ('stage_noise_std', 'stage_prior_prob'):
+        values = list(p.get(key) or [])
+        if len(values) > n:
+            raise ValueError(f'{key} {values} has more entries than there are stages ({n})')
+        values = values + values[-1:] * (n - len(values))
+        if any(not 0 <= v <= 1 for v in values):
+            raise ValueError(f'{key} {values}: each value must be in [0, 1]')
+        extra.append(values or [None] * n)
+    if len(p['stage_episodes']) != n:
+        raise ValueError(f"stage_profiles {p['stage_profiles']} needs one entry of stage_episodes each")
+    return [Stage(str(a), int(b), c, d) for a, b, c, d in zip(p['stage_profiles'], p['stage_episodes'], *extra)]
 
 
 @dataclass(frozen=True)
@@ -74,7 +94,7 @@ class TrainingRun:
             self.trainer = Trainer.load(self.checkpoint)
             self.resumed = True
         else:
-            self.trainer = Trainer.from_joint_table(config, table)
+            self.trainer = Trainer.from_joint_table(config, table, mirror_contexts=load_mirror_contexts())
             self.resumed = False
 
     @property

@@ -103,6 +103,10 @@ class DLPGConfig:
     """Fraction of D_train kept by the 'rank' transform."""
     weights_per_context: bool = True
     """Transform rewards within each context: contexts' rewards differ in scale."""
+    mirror: bool = False
+    """Learn from every episode and from its left-right mirror image (the robot's mirror map,
+    Trainer's ``mirror``), which earns the same reward on a symmetric robot: twice the data,
+    and turns left and right learn from each other. An extension of the paper."""
     reinforce_iters: int = 5
     """Gradient steps per update of the REINFORCE baseline (full batch); 20 drifted."""
     reinforce_likelihood: str = 'laplace'
@@ -189,7 +193,7 @@ class Trainer:
     """
 
     def __init__(self, config: DLPGConfig, rollout: Rollout | None = None,
-                 lower=None, upper=None, home=None):
+                 lower=None, upper=None, home=None, mirror: dict | None = None):
         self.cfg = cfg = config
         self.rollout = rollout
         self.space = cfg.space()
@@ -203,6 +207,11 @@ class Trainer:
         self.scale = 0.5 * (upper - lower)
         self.u_low = ((lower - self.home) / self.scale)[:, None]
         self.u_high = ((upper - self.home) / self.scale)[:, None]
+        # {'joints': (J,) index, 'signs': (J,), 'contexts': (C,) index}: the mirror map.
+        self.mirror = None if mirror is None else {k: [float(v) if k == 'signs' else int(v) for v in vals]
+                                                   for k, vals in mirror.items()}
+        if cfg.mirror:
+            self._check_mirror()
 
         # Seeding, in one place.
         self.rng = np.random.default_rng(cfg.seed)
@@ -226,12 +235,34 @@ class Trainer:
         self.history: list[dict] = []  # one entry per update
         self.episodes: list[dict] = []  # (episode, context, reward, source) of every recorded episode
 
+    def _check_mirror(self) -> None:
+        m, J = self.mirror, self.cfg.n_joints
+        if m is None:
+            raise ValueError('mirror: true needs the robot\'s mirror map (joints, signs, contexts)')
+        idx, sign = np.array(m['joints']), np.array(m['signs'])
+        if idx.shape != (J,) or sign.shape != (J,) or sorted(m['contexts']) != list(range(self.cfg.n_contexts)):
+            raise ValueError(f'mirror map must cover {J} joints and {self.cfg.n_contexts} contexts')
+        if not (np.allclose(self.home[idx] * sign, self.home) and np.allclose(self.scale[idx], self.scale)):
+            raise ValueError('mirror map: the home pose and the limits must map onto themselves')
+
+    def mirrored(self, d: dict) -> dict:
+        """An episode's mirror image: joints swapped and signed, context mirrored, same reward."""
+        m = self.mirror
+        tau = d['tau'].reshape(self.cfg.n_joints, -1)[m['joints']] * np.array(m['signs'])[:, None]
+        return {**d, 'tau': tau.ravel(), 'context': m['contexts'][d['context']]}
+
     @classmethod
-    def from_joint_table(cls, config: DLPGConfig, table, rollout: Rollout | None = None) -> 'Trainer':
-        """Limits and home pose from a joint table (snapbot_description.load_joint_table())."""
+    def from_joint_table(cls, config: DLPGConfig, table, rollout: Rollout | None = None,
+                         mirror_contexts: list[int] | None = None) -> 'Trainer':
+        """Limits, home pose and (with mirror_contexts) the mirror map from a joint table
+        (snapbot_description.load_joint_table())."""
         if len(table.names) != config.n_joints:
             raise ValueError(f'config has {config.n_joints} joints, the joint table {len(table.names)}')
-        return cls(config, rollout, lower=table.lower, upper=table.upper, home=table.home)
+        mirror = None
+        if mirror_contexts is not None and table.mirror_index is not None:
+            mirror = {'joints': table.mirror_index.tolist(), 'signs': table.mirror_sign.tolist(),
+                      'contexts': list(mirror_contexts)}
+        return cls(config, rollout, lower=table.lower, upper=table.upper, home=table.home, mirror=mirror)
 
     # --- Algorithm 1, lines 4-8 ---
     def begin_stage(self, index: int, noise_std: float | None = None, prior_prob: float | None = None) -> None:
@@ -338,6 +369,8 @@ class Trainer:
         """One update on D_train = D_{step-1} U D_step, then step += 1 and D_step = {}."""
         c = self.cfg
         d_train = self.d_prev + self.d_step
+        if c.mirror:
+            d_train = d_train + [self.mirrored(d) for d in d_train]
         tau = np.stack([d['tau'] for d in d_train])
         ctx = np.array([d['context'] for d in d_train])
         rew = np.array([d['reward'] for d in d_train])
@@ -367,6 +400,7 @@ class Trainer:
                     'source': [d['source'] for d in ds], 'group': [d.get('group', '') for d in ds]}
         return {'config': dataclasses.asdict(self.cfg),
                 'limits': {'lower': self.lower.tolist(), 'upper': self.upper.tolist(), 'home': self.home.tolist()},
+                'mirror': self.mirror,
                 'policy': self.policy.state_dict(), 'optimizer': self.optimizer.state_dict(),
                 'd_prev': pack(self.d_prev), 'd_step': pack(self.d_step),
                 'step': self.step, 'stage': dict(self.stage), 'n_episodes': self.n_episodes,
@@ -389,7 +423,7 @@ class Trainer:
         # refuses nothing we store, and refuses arbitrary code in a foreign file.
         s = torch.load(path, weights_only=True)
         cfg = DLPGConfig(**s['config'])
-        t = cls(cfg, rollout, **s['limits'])
+        t = cls(cfg, rollout, **s['limits'], mirror=s.get('mirror'))
         t.policy.load_state_dict(s['policy'])
         t.optimizer.load_state_dict(s['optimizer'])
 

@@ -20,3 +20,18 @@ joints:
 # All joints at zero: legs straight out, the pose the robot stands in and the
 # start of every episode.
 home: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+# The robot's left-right mirror image, for learning from the mirror image of
+# every episode (dlpg.yaml `mirror`): each joint's counterpart on the other
+# side and the sign that maps its angle. Hips press down on both sides (+1);
+# a knee swings its foot counter-clockwise round the torso, which the mirror
+# makes clockwise (-1).
+mirror:
+  fl_hip: [fr_hip, 1]
+  fl_knee: [fr_knee, -1]
+  fr_hip: [fl_hip, 1]
+  fr_knee: [fl_knee, -1]
+  rl_hip: [rr_hip, 1]
+  rl_knee: [rr_knee, -1]
+  rr_hip: [rl_hip, 1]
+  rr_knee: [rl_knee, -1]

@@ -35,6 +35,8 @@ class JointTable:
     velocity: np.ndarray  # rad/s, largest speed
     effort: np.ndarray    # N m, stall torque
     home: np.ndarray      # rad, the start pose of every episode
+    mirror_index: np.ndarray | None = None  # joint i's mirror image is joint mirror_index[i] ...
+    mirror_sign: np.ndarray | None = None   # ... with its angle times mirror_sign[i]
 
     def __len__(self) -> int:
         return len(self.names)
@@ -49,6 +51,12 @@ class JointTable:
 
     def clip(self, positions: np.ndarray) -> np.ndarray:
         return np.clip(np.asarray(positions, dtype=float), self.lower, self.upper)
+
+    def mirrored(self, positions: np.ndarray) -> np.ndarray:
+        """Positions (..., n_joints) of the robot's left-right mirror image."""
+        if self.mirror_index is None:
+            raise ValueError('the joint table has no mirror map')
+        return np.asarray(positions, dtype=float)[..., self.mirror_index] * self.mirror_sign
 
 
 def _table_from_dict(data: dict) -> JointTable:
@@ -67,9 +75,27 @@ def _table_from_dict(data: dict) -> JointTable:
         raise ValueError('joint table: velocity and effort limits must be positive')
     if np.any(home < arr['lower']) or np.any(home > arr['upper']):
         raise ValueError('joint table: the home pose is outside the joint limits')
-    for v in (*arr.values(), home):
+    index = sign = None
+    if data.get('mirror'):
+        index, sign = _mirror_map(data['mirror'], names, arr['lower'], arr['upper'], home)
+    for v in (*arr.values(), home, *((index, sign) if index is not None else ())):
         v.setflags(write=False)
-    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home)
+    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home, index, sign)
+
+
+def _mirror_map(mirror: dict, names, lower, upper, home) -> tuple[np.ndarray, np.ndarray]:
+    """Checked: every joint mapped, an involution, signs of 1 or -1, limits and home that map onto themselves."""
+    if sorted(mirror) != sorted(names):
+        raise ValueError(f'joint table mirror must map each of {list(names)}')
+    index = np.array([names.index(mirror[n][0]) for n in names])
+    sign = np.array([float(mirror[n][1]) for n in names])
+    if not np.all(np.isin(sign, (-1.0, 1.0))) or not np.array_equal(index[index], np.arange(len(names))) \
+            or not np.array_equal(sign[index], sign):
+        raise ValueError('joint table mirror must pair joints with signs of 1 or -1, both ways alike')
+    lo, hi = np.where(sign > 0, lower[index], -upper[index]), np.where(sign > 0, upper[index], -lower[index])
+    if not (np.allclose(lo, lower) and np.allclose(hi, upper) and np.allclose(home[index] * sign, home)):
+        raise ValueError('joint table mirror must map the limits and the home pose onto themselves')
+    return index, sign
 
 
 @lru_cache(maxsize=None)
