@@ -57,7 +57,8 @@ def test_a_mirror_map_that_is_not_the_robots_symmetry_is_refused():
 
 
 def test_the_trainer_learns_from_each_episode_and_its_mirror_image():
-    t = Trainer.from_joint_table(load_config(mirror=True), TABLE, mirror_contexts=load_mirror_contexts())
+    t = Trainer.from_joint_table(load_config(mirror=True, mirror_self_shift=0.0), TABLE,
+                                 mirror_contexts=load_mirror_contexts())
     p = t.propose(context=0)
     d = {'tau': p.tau.ravel(), 'context': 0, 'reward': 5.0, 'source': 'policy', 'group': 'g'}
     m = t.mirrored(d)
@@ -69,3 +70,15 @@ def test_the_trainer_learns_from_each_episode_and_its_mirror_image():
     assert t.mirrored(m)['tau'] == pytest.approx(d['tau'])   # twice is the original
     with pytest.raises(ValueError, match='mirror map'):
         Trainer.from_joint_table(load_config(mirror=True), TABLE)   # no context map given
+
+
+def test_going_straight_is_mirrored_half_a_period_later():
+    t = Trainer.from_joint_table(load_config(mirror=True), TABLE, mirror_contexts=load_mirror_contexts())
+    phase = np.arange(8)[:, None] * 0.7
+    tau = 0.5 * np.sin(2 * np.pi * t.space.times / t.space.duration + phase)   # a smooth gait
+    m = t.mirrored({'tau': tau.ravel(), 'context': 1, 'reward': 1.0, 'source': 'policy'})
+    assert m['context'] == 1
+    ts = np.linspace(0, 2, 41)
+    expected = TABLE.mirrored(t.to_path(tau).positions(ts + 1.0))   # mirror image, T/2 = 1 s later
+    # within what re-interpolating through the shifted anchors (4.5 anchor gaps) costs
+    np.testing.assert_allclose(t.to_path(m['tau'].reshape(tau.shape)).positions(ts), expected, atol=0.02)

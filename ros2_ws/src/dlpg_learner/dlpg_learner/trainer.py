@@ -107,6 +107,13 @@ class DLPGConfig:
     """Learn from every episode and from its left-right mirror image (the robot's mirror map,
     Trainer's ``mirror``), which earns the same reward on a symmetric robot: twice the data,
     and turns left and right learn from each other. An extension of the paper."""
+    mirror_self_shift: float = 0.5
+    """A context that is its own mirror image (going straight) takes the mirror image shifted by
+    this fraction of the period: a trot is its own mirror image half a period later, so
+    the copy and the original agree in phase, and what both share is the straight part. The
+    plain mirror image of a trot is the trot half a period out of phase: learning from both
+    averages the gait away (measured: docs/gaits.md). Its reward is the original's only
+    approximately (the gait starts half a cycle later). 0: the plain mirror image."""
     reinforce_iters: int = 5
     """Gradient steps per update of the REINFORCE baseline (full batch); 20 drifted."""
     reinforce_likelihood: str = 'laplace'
@@ -246,10 +253,15 @@ class Trainer:
             raise ValueError('mirror map: the home pose and the limits must map onto themselves')
 
     def mirrored(self, d: dict) -> dict:
-        """An episode's mirror image: joints swapped and signed, context mirrored, same reward."""
-        m = self.mirror
-        tau = d['tau'].reshape(self.cfg.n_joints, -1)[m['joints']] * np.array(m['signs'])[:, None]
-        return {**d, 'tau': tau.ravel(), 'context': m['contexts'][d['context']]}
+        """An episode's mirror image: joints swapped and signed, context mirrored, same reward
+        (and shifted by mirror_self_shift of the period for a context that is its own mirror)."""
+        m, c = self.mirror, d['context']
+        tau = d['tau'].reshape(self.cfg.n_joints, -1)
+        if m['contexts'][c] == c and self.cfg.mirror_self_shift and self.cfg.periodic:
+            sp = self.space
+            tau = sp.path(tau).positions(sp.times + self.cfg.mirror_self_shift * sp.duration).T
+        tau = tau[m['joints']] * np.array(m['signs'])[:, None]
+        return {**d, 'tau': tau.ravel(), 'context': m['contexts'][c]}
 
     @classmethod
     def from_joint_table(cls, config: DLPGConfig, table, rollout: Rollout | None = None,
