@@ -182,3 +182,14 @@ def test_rewards_of_two_profiles_are_never_weighted_against_each_other():
     assert w[:3].mean() == pytest.approx(1.0)
     mixed = t.training_weights(rewards, contexts)
     assert mixed[:3].max() < 0.05   # one pool: the smaller profile's episodes would count for nothing
+
+
+def test_an_exported_policy_deploys_the_same_paths_without_optimiser_or_data(tmp_path):
+    t = Trainer(small_config(n_contexts=2), synthetic_task())
+    t.run(40)
+    t.export_policy(tmp_path / 'policy.pt', note='test')
+    s = torch.load(tmp_path / 'policy.pt', weights_only=True)
+    assert 'optimizer' not in s and 'd_prev' not in s and s['episodes'] == 40
+    back = Trainer.from_policy(tmp_path / 'policy.pt')
+    for c in range(2):
+        np.testing.assert_array_equal(back.deploy_path(c).anchors, t.deploy_path(c).anchors)

@@ -428,6 +428,24 @@ class Trainer:
         torch.save(self.state_dict(), tmp)
         os.replace(tmp, path)
 
+    def export_policy(self, path: str | Path, note: str = '') -> None:
+        """The policy alone, to ship or deploy: weights, config, limits and mirror map;
+        no optimiser state, no episodes (``from_policy`` reads it)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save({'config': dataclasses.asdict(self.cfg), 'note': note, 'episodes': self.n_episodes,
+                    'limits': {'lower': self.lower.tolist(), 'upper': self.upper.tolist(),
+                               'home': self.home.tolist()},
+                    'mirror': self.mirror, 'policy': self.policy.state_dict()}, path)
+
+    @classmethod
+    def from_policy(cls, path: str | Path) -> 'Trainer':
+        """A trainer holding an exported policy: for deploy_path (it learns on from scratch data)."""
+        s = torch.load(path, weights_only=True)
+        t = cls(DLPGConfig(**s['config']), None, **s['limits'], mirror=s.get('mirror'))
+        t.policy.load_state_dict(s['policy'])
+        return t
+
     @classmethod
     def load(cls, path: str | Path, rollout: Rollout | None = None) -> 'Trainer':
         """A trainer that continues exactly where the checkpoint stopped."""
