@@ -28,11 +28,16 @@ def ros_context():
 @pytest.fixture
 def procs(tmp_path):
     """Start workspace nodes: procs.launch(pkg, exe, params={...}); all are
-    stopped at teardown, and a node that died during a wait fails the test."""
+    stopped at teardown. A node that died during a wait fails the test, and so
+    does one that ended badly (a crash, a traceback on shutdown, a non-zero
+    exit the test did not declare in `expected_codes`, a need for SIGKILL)."""
     from harness.processes import ProcessGroup
     group = ProcessGroup(tmp_path)
     yield group
     group.stop_all()
+    bad = group.bad_exits()
+    if bad:
+        pytest.fail('node(s) ended badly:\n' + '\n'.join(bad), pytrace=False)
 
 
 @pytest.fixture

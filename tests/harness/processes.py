@@ -42,6 +42,8 @@ class NodeProcess:
             cmd, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             env={**os.environ, **(env or {})}, start_new_session=True)
         self.returncode: int | None = None
+        self.stopped_by: int | None = None   # the signal that ended it at stop(), if stop() had to
+        self.expected_codes: set[int] = set()   # exits a test asked for (a refused configuration)
 
     @property
     def pid(self) -> int:
@@ -51,7 +53,8 @@ class NodeProcess:
         return self.proc.poll() is None
 
     def output(self, tail: int = 4000) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         text = self.log_path.read_text(errors='replace')
         return text[-tail:]
 
@@ -67,16 +70,46 @@ class NodeProcess:
         if self.alive():
             for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
                 self.signal(sig)
+                self.stopped_by = sig
                 try:
                     self.proc.wait(wait)
                     break
                 except subprocess.TimeoutExpired:
                     continue
-        # Children that outlived their parent are stopped too.
+        # Children that outlived their parent are stopped too, and waited for.
         self.signal(signal.SIGKILL)
-        self.returncode = self.proc.poll()
+        self.returncode = self.proc.wait(5)
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            try:
+                os.killpg(self.proc.pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.01)
         self._log.close()
         return self.returncode
+
+
+CLEAN_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def bad_exit(p: NodeProcess) -> str | None:
+    """Why a process's end counts as a failure, or None.
+
+    Clean: exit 0; an exit code a test declared (`expected_codes`, or a
+    one-shot command's 0); or, when stop() ended it, death by that SIGINT or
+    SIGTERM (a process that does not handle them). A crash, a traceback at
+    shutdown or a process that needed SIGKILL is not.
+    """
+    code = p.returncode
+    if code == 0 or code in p.expected_codes:
+        return None
+    if p.stopped_by in CLEAN_SIGNALS and code in (-p.stopped_by, 128 + p.stopped_by):
+        return None
+    if p.stopped_by == signal.SIGKILL:
+        return f'{p.name} (pid {p.pid}) did not stop on SIGINT or SIGTERM: killed'
+    how = f'after {signal.Signals(p.stopped_by).name}' if p.stopped_by else 'on its own'
+    return f'{p.name} (pid {p.pid}) exited {how} with {code}'
 
 
 class ProcessGroup:
@@ -113,6 +146,8 @@ class ProcessGroup:
                     f'{p.name} (pid {p.pid}) exited with {p.returncode}:\n{p.output()}')
 
     def stop_all(self) -> dict[str, int]:
-        codes = {p.name: p.stop() for p in reversed(self.procs)}
-        time.sleep(0.05)
-        return codes
+        return {p.name: p.stop() for p in reversed(self.procs)}
+
+    def bad_exits(self) -> list[str]:
+        """After stop_all: every process that ended badly, with the tail of its log."""
+        return [f'{why}:\n{p.output()}' for p in self.procs if (why := bad_exit(p))]

@@ -1,108 +1,66 @@
 """driver_node in its own process, on the unmodified SDK, against the emulated
-servo bus on a pty, driven through /snapbot/execute_trajectory over real DDS.
+servo bus on a pty, driven through its execute_trajectory action over real DDS.
 
 The emulator runs in this process, so the test reads the wire directly:
-every goal write and position read with its time. Tests share one driver
-and run in file order; the destructive one (a servo going silent) is last.
+every goal write and position read with its time. Tests that only send goals
+share one driver; those that need the state at start-up or break the driver
+(a silent servo, shutdown) get one of their own, so any order works.
 """
 import numpy as np
 import pytest
-import yaml
 from action_msgs.msg import GoalStatus
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from std_srvs.srv import SetBool, Trigger
 
-from harness import ProcessGroup, RosClient
-from snapbot_description import load_joint_table, make_plan
+from harness.driver_rig import IDS, NAMES, START_TICKS, TABLE, XL, driver_rig, sine_trajectory, ticks
+from snapbot_description import make_plan
 from snapbot_description.trajectory_server import trajectory_msg
-from snapbot_driver import protocol as p
-from snapbot_driver.emulator import BusEmulator
-from snapbot_driver.servo_models import calibration_path, get_model, load_calibration
 
 pytestmark = pytest.mark.integration
 
-TABLE = load_joint_table()
-NAMES = list(TABLE.names)
-XL = get_model('xl320')
-IDS = list(range(1, 9))
-SERVO_SPEED = 2.0  # rad/s: slower than the test trajectory, so tracking lags
-START_TICKS = {i: 512 + 15 * i for i in IDS}  # not the home pose: start-up must not move there
-
-
-class Rig:
-    def __init__(self, emu, client, action, cal, node):
-        self.emu, self.client, self.action, self.cal, self.node = emu, client, action, cal, node
-
-    def send(self, times, positions, repeats=1, names=NAMES):
-        goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(names, times, positions),
-                                      repeats=repeats)
-        return self.client.send_goal(self.action, goal)
-
-    def run(self, times, positions, repeats=1, names=NAMES, timeout=30.0):
-        handle = self.send(times, positions, repeats, names)
-        assert handle.accepted
-        return self.client.get_result(handle, timeout)
-
-    def writes_since(self, t):
-        return [ins for when, ins in self.emu.instructions if when > t and ins in (p.WRITE, p.SYNC_WRITE)]
-
 
 @pytest.fixture(scope='module')
-def rig(ros_context, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp('driver')
-    # A calibration that exercises offset, direction and a narrowed range.
-    with open(calibration_path()) as f:
-        data = yaml.safe_load(f)
-    data['joints']['fl_hip'].update(direction=-1)
-    data['joints']['fr_knee'].update(offset=0.1)
-    data['joints']['rr_knee'].update(upper=0.5)
-    cal_file = tmp / 'calibration.yaml'
-    cal_file.write_text(yaml.safe_dump(data))
-    cal = load_calibration(TABLE, XL, cal_file)
-
-    emu = BusEmulator(XL, IDS, speed_rad_s=SERVO_SPEED, initial_ticks=START_TICKS).start()
-    group = ProcessGroup(tmp)
-    node = group.launch('snapbot_driver', 'driver_node', params={
-        'port': emu.port, 'servo_model': 'xl320', 'calibration_file': str(cal_file),
-        'max_read_failures': 100000})
-    client = RosClient(ros_context, group, name='driver_test')
-    try:
-        action = client.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
-        client.spin_until(lambda: all(emu.state(i).torque for i in IDS), 30.0, 'torque on at start-up')
-        yield Rig(emu, client, action, cal, node)
-    finally:
-        client.destroy()
-        group.stop_all()
-        emu.close()
+def shared_rig(ros_context, tmp_path_factory):
+    with driver_rig(ros_context, tmp_path_factory.mktemp('driver')) as r:
+        yield r
 
 
-def ticks(cal, q):
-    return [dict(zip(cal.ids, row)) for row in cal.to_ticks(np.atleast_2d(q)).tolist()]
+@pytest.fixture
+def rig(shared_rig):
+    """One driver for the tests that only send goals, brought home and torque on before
+    each of them, so that none depends on where another left the servos."""
+    torque = shared_rig.client.wait_for_service(SetBool, shared_rig.name('snapbot_driver/set_torque'))
+    assert shared_rig.client.call(torque, SetBool.Request(data=True)).success
+    home = shared_rig.client.wait_for_service(Trigger, shared_rig.name('snapbot_driver/go_home'))
+    resp = shared_rig.client.call(home, Trigger.Request(), timeout=60.0)
+    assert resp.success, resp.message
+    return shared_rig
 
 
-def sine_trajectory(duration=1.0, rate=20.0, amp=0.4):
-    t = np.arange(0, int(duration * rate) + 1) / rate
-    q = np.zeros((len(t), 8))
-    q[:, 0] = amp * np.sin(2 * np.pi * t / duration)      # fl_hip, direction -1
-    q[:, 3] = 0.5 * amp * np.sin(2 * np.pi * t / duration)  # fr_knee, offset 0.1
-    return t, q
+@pytest.fixture
+def own_rig(ros_context, tmp_path):
+    """A fresh driver: for a test that needs the start-up state or breaks the driver."""
+    with driver_rig(ros_context, tmp_path) as r:
+        yield r
 
 
-def test_start_up_moves_nothing_and_publishes_the_measured_pose(rig):
+def test_start_up_moves_nothing_and_publishes_the_measured_pose(own_rig):
+    rig = own_rig
     goals = rig.emu.goals()
     assert goals, 'torque-on must first set goals'
     assert all(g == START_TICKS for _, g in goals)       # only "stay where you are"
     assert all(abs(rig.emu.state(i).present - START_TICKS[i]) < 1 for i in IDS)
-    msg = rig.client.wait_for_message(JointState, '/joint_states')
+    msg = rig.client.wait_for_message(JointState, rig.name('joint_states'))
     assert list(msg.name) == NAMES
     expected = rig.cal.to_rad(np.array([START_TICKS[i] for i in rig.cal.ids]))
     np.testing.assert_allclose(msg.position, expected, atol=1e-6)
 
 
-def test_go_home_moves_slowly_to_the_home_pose(rig):
+def test_go_home_moves_slowly_to_the_home_pose(own_rig):
+    rig = own_rig
     n0 = len(rig.emu.goals())
-    client = rig.client.wait_for_service(Trigger, '/snapbot_driver/go_home')
+    client = rig.client.wait_for_service(Trigger, rig.name('snapbot_driver/go_home'))
     resp = rig.client.call(client, Trigger.Request(), timeout=60.0)
     assert resp.success, resp.message
     home = ticks(rig.cal, TABLE.home)[0]
@@ -175,12 +133,12 @@ def test_bad_goal_is_refused_with_no_write_to_the_bus(rig, case):
     status, result = rig.run(times, positions, repeats, names)
     assert status == GoalStatus.STATUS_ABORTED and not result.success
     assert result.message.startswith('refused'), result.message
-    rig.client.spin_for(0.2)
+    rig.wait_polls()
     assert rig.writes_since(since) == []
 
 
 def test_torque_service_switches_all_servos_and_torque_on_does_not_move(rig):
-    client = rig.client.wait_for_service(SetBool, '/snapbot_driver/set_torque')
+    client = rig.client.wait_for_service(SetBool, rig.name('snapbot_driver/set_torque'))
     assert rig.client.call(client, SetBool.Request(data=False)).success
     assert not any(rig.emu.state(i).torque for i in IDS)
     since = rig.emu.instructions[-1][0]
@@ -206,16 +164,19 @@ def test_cancel_stops_motion_and_holds(rig):
     status, result = rig.client.get_result(handle, 20.0)
     assert status == GoalStatus.STATUS_CANCELED and not result.success
     assert 0 < result.points_executed < len(t)
-    rig.client.spin_for(0.3)                                   # the hold is on the wire
+    rig.wait_polls(3)                                          # the hold is on the wire
     n_after = len(rig.emu.goals())
     last_goal = rig.emu.goals()[-1][1]
-    rig.client.spin_for(0.5)
+    rig.client.spin_until(lambda: all(abs(rig.emu.state(i).present - last_goal[i]) <= 1 for i in IDS),
+                          10.0, 'the servos at the hold')
+    rig.wait_polls()
     assert len(rig.emu.goals()) == n_after                     # nothing commanded after the hold
     assert all(abs(rig.emu.state(i).present - last_goal[i]) <= 1 for i in IDS)   # standing still
     assert last_goal[2] > 512 + 5                              # held mid-way, not sent home
 
 
-def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(rig):
+def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(own_rig):
+    rig = own_rig
     t, q = sine_trajectory(duration=2.0, amp=0.3)
     fb = []
     handle = rig.client.send_goal(rig.action, ExecuteTrajectory.Goal(
@@ -227,19 +188,22 @@ def test_silent_servo_mid_trajectory_fails_with_its_id_and_the_others_hold(rig):
     assert status == GoalStatus.STATUS_ABORTED and not result.success
     assert 'servo 4' in result.message and 'no reply' in result.message, result.message
     assert result.points_executed < len(t)
-    rig.client.spin_for(0.3)
+    rig.wait_polls(3)                                          # the hold is on the wire
     n_after = len(rig.emu.goals())
-    rig.client.spin_for(0.5)
-    assert len(rig.emu.goals()) == n_after
     hold = rig.emu.goals()[-1][1]
+    rig.client.spin_until(lambda: all(abs(rig.emu.state(i).present - hold[i]) <= 1 for i in IDS if i != 4),
+                          10.0, 'the servos at the hold')
+    rig.wait_polls()
+    assert len(rig.emu.goals()) == n_after
     for i in IDS:
         if i != 4:
             s = rig.emu.state(i)
             assert s.torque and s.goal == hold[i] and abs(s.present - hold[i]) <= 1
 
 
-def test_shutdown_turns_torque_off(rig):
+def test_shutdown_turns_torque_off(own_rig):
+    rig = own_rig
     code = rig.node.stop()          # SIGINT, as ros2 run / the launcher would
     assert code == 0, rig.node.output()
-    assert not any(rig.emu.state(i).torque for i in IDS if i != 4)   # 4 is still silent
+    assert not any(rig.emu.state(i).torque for i in IDS)
 

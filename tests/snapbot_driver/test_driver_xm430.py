@@ -1,15 +1,13 @@
 """driver_node started fresh per test: on the XM430-W210 control table
 (4-byte goals, 4096 ticks a turn) with a hardware error reported by servo
-id, and with a configuration it must refuse. Its own file: the shared driver
-of test_driver_node.py must be gone first."""
+id, and with a configuration it must refuse."""
 import pytest
 from snapbot_interfaces.action import ExecuteTrajectory
 
+from harness.driver_rig import IDS, NAMES, SERVO_SPEED, TABLE, sine_trajectory, ticks
 from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_driver.emulator import BusEmulator
 from snapbot_driver.servo_models import get_model, load_calibration
-
-from .test_driver_node import IDS, NAMES, SERVO_SPEED, TABLE, sine_trajectory, ticks
 
 pytestmark = pytest.mark.integration
 
@@ -39,6 +37,6 @@ def test_bad_configuration_stops_the_node_before_bus_io(procs, tmp_path):
         node = procs.launch('snapbot_driver', 'driver_node', params={
             'port': emu.port, 'ids': [1, 2, 3, 3, 5, 6, 7, 8]})
         assert node.proc.wait(30) == 2
-        node.returncode = 2                    # an expected exit, not a crash, for the harness
+        node.expected_codes.add(2)             # an expected exit, not a crash, for the harness
         assert 'servo ids must be unique; repeated: [3]' in node.output()
         assert emu.instructions == []          # the port was never written

@@ -48,6 +48,17 @@ def make(request):
         emu.close()
 
 
+def reads(emu) -> int:
+    """Pings and reads seen on the bus (the executor pings until every servo answers)."""
+    return sum(ins in (p.PING, p.READ, p.SYNC_READ) for _, ins in emu.instructions)
+
+
+def wait_reads(emu, n=3):
+    """The executor's state loop has polled the bus n more times: it had its chances to act."""
+    n0 = reads(emu)
+    wait(lambda: reads(emu) >= n0 + n, what=f'{n} more pings or reads')
+
+
 def ready(ex):
     wait(lambda: ex.status()[0] is State.READY and ex.status()[2], what='ready with torque on')
 
@@ -61,7 +72,8 @@ def plan_ramp(joint=0, to=0.3, n=11):
 
 def test_nothing_is_written_before_the_first_good_read(make):
     ex, emu, _ = make(start={i: 600 for i in IDS}, silent=[5])
-    time.sleep(0.5)
+    wait(lambda: 'servo 5: no reply' in ex.status()[1], what='the silent servo reported')
+    wait_reads(emu)
     assert ex.status()[0] is State.UNKNOWN and not ex.status()[2]
     assert 'servo 5: no reply' in ex.status()[1]
     assert not np.isfinite(ex.joint_state()[0]).all()
@@ -77,7 +89,7 @@ def test_nothing_is_written_before_the_first_good_read(make):
 def test_no_torque_on_start_when_configured(make):
     ex, emu, _ = make(torque_on_start=False)
     wait(lambda: ex.status()[0] is State.READY)
-    time.sleep(0.2)
+    wait_reads(emu)
     assert not any(emu.state(i).torque for i in IDS) and emu.goals() == []
     r = ex.execute(plan_ramp(), lambda _: None, lambda: False)
     assert 'torque is off' in r.message
@@ -146,7 +158,9 @@ def test_cancel_holds_where_the_servos_are(make):
     fb = []
     r = ex.execute(plan_ramp(to=0.7, n=40), fb.append, lambda: len(fb) >= 10)
     assert r.canceled and not r.success and 0 < r.points_executed < 40
-    time.sleep(0.3)  # the hold is on the wire; let the emulator take it and the servos settle
+    # The hold is on the wire: the emulator takes it and the servos settle there.
+    wait(lambda: all(abs(emu.state(i).present - emu.goals()[-1][1][i]) <= 1 for i in IDS),
+         what='the servos settled at the hold')
     hold = emu.goals()[-1][1]
     assert all(abs(emu.state(i).present - hold[i]) <= 1 for i in IDS)
     assert hold[1] > 512 + 5          # stopped on the way, not sent back
@@ -172,11 +186,11 @@ def test_torque_off_request_stops_a_running_plan(make):
     import threading
     ex, emu, _ = make(speed=1.0)
     ready(ex)
-    box = {}
+    box, fb = {}, []
     t = threading.Thread(target=lambda: box.update(r=ex.execute(plan_ramp(to=0.7, n=60),
-                                                                 lambda _: None, lambda: False)))
+                                                                 fb.append, lambda: False)))
     t.start()
-    time.sleep(0.5)
+    wait(lambda: len(fb) >= 10, what='the plan under way')
     ok, msg = ex.set_torque(False)
     t.join(5)
     assert ok, msg

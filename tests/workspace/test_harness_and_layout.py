@@ -70,6 +70,69 @@ def test_a_one_shot_command_may_exit_cleanly_but_not_fail(tmp_path):
     group.stop_all()
 
 
+def stopped(tmp_path, script, expected=()):
+    """Run a python script as a node, wait until it is up, stop it; why its end was bad."""
+    tmp_path.mkdir(exist_ok=True)
+    group = ProcessGroup(tmp_path)
+    ready = tmp_path / 'ready'
+    p = group.run([sys.executable, '-c', f'import pathlib, signal, sys, time\n{script}\n'
+                   f'pathlib.Path({str(ready)!r}).touch()\ntime.sleep(300)\n'], 'node')
+    p.expected_codes.update(expected)
+    deadline = time.monotonic() + 20
+    while not ready.exists():
+        assert p.alive() or p.returncode is not None, p.output()
+        assert time.monotonic() < deadline, p.output()
+        time.sleep(0.05)
+    group.stop_all()
+    return group.bad_exits()
+
+
+def test_a_node_that_shuts_down_cleanly_passes(tmp_path):
+    assert stopped(tmp_path, 'signal.signal(signal.SIGINT, lambda *a: sys.exit(0))') == []
+    assert stopped(tmp_path / 'b', '') == []    # killed by the SIGINT it does not handle
+
+
+def test_a_node_that_crashes_on_shutdown_or_does_not_stop_is_a_failure(tmp_path):
+    crash = 'def boom(*a):\n    raise RuntimeError("boom on shutdown")\nsignal.signal(signal.SIGINT, boom)'
+    [why] = stopped(tmp_path, crash)
+    assert 'exited after SIGINT with 1' in why and 'boom on shutdown' in why
+    ignore = 'signal.signal(signal.SIGINT, signal.SIG_IGN); signal.signal(signal.SIGTERM, signal.SIG_IGN)'
+    [why] = stopped(tmp_path / 'b', ignore)
+    assert 'did not stop on SIGINT or SIGTERM' in why
+
+
+def test_a_declared_exit_code_is_no_failure(tmp_path):
+    group = ProcessGroup(tmp_path)
+    p = group.run([sys.executable, '-c', 'raise SystemExit(2)'], 'refuses')
+    p.proc.wait(20)
+    group.stop_all()
+    assert 'exited on its own with 2' in group.bad_exits()[0]
+    p.expected_codes.add(2)
+    assert group.bad_exits() == []
+
+
+CRASHING_TEST = """
+import sys
+def test_uses_a_node_that_crashes_at_teardown(procs):
+    procs.run([sys.executable, '-c', 'import signal, sys, time\\n'
+               'signal.signal(signal.SIGINT, lambda *a: sys.exit(7))\\n'
+               'print("up", flush=True); time.sleep(300)'], 'crashy')
+    import time
+    while 'up' not in procs.procs[0].output():
+        time.sleep(0.05)
+"""
+
+
+def test_the_procs_fixture_fails_a_test_whose_node_ended_badly(tmp_path):
+    (tmp_path / 'conftest.py').write_text((Path(__file__).parents[1] / 'conftest.py').read_text())
+    (tmp_path / 'test_crashy.py').write_text(CRASHING_TEST)
+    r = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', str(tmp_path)],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                       env={**os.environ, 'PYTHONPATH': str(Path(__file__).parents[1])})
+    assert r.returncode == 1, r.stdout[-3000:]
+    assert '1 passed, 1 error' in r.stdout and 'crashy' in r.stdout and 'exited after SIGINT with 7' in r.stdout
+
+
 def test_domain_ids_are_not_shared_between_claims():
     here = int(os.environ['ROS_DOMAIN_ID'])
     other = claim_domain_id()

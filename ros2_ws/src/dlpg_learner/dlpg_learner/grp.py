@@ -129,14 +129,6 @@ def psd_sqrt(C: np.ndarray, floor: float = 0.0) -> np.ndarray:
     return U * np.sqrt(np.clip(w, floor, None))
 
 
-def sample_paths(rng: np.random.Generator, mean: np.ndarray, cov: np.ndarray, n: int = 1) -> np.ndarray:
-    """n samples of N(mean, cov) per row of mean: mean (J, T) -> (n, J, T)."""
-    mean = np.atleast_2d(mean)
-    A = psd_sqrt(cov)
-    eps = rng.standard_normal((n, mean.shape[0], A.shape[1]))
-    return mean[None] + eps @ A.T
-
-
 @lru_cache(maxsize=64)
 def _cached_factor(kind: str, times: tuple, length: float, period, leverage: float) -> np.ndarray:
     t = np.array(times)

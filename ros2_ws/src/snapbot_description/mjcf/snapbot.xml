@@ -77,7 +77,6 @@
       <geom name="battery" type="box" size="0.03 0.045 0.012" mass="0.16" contype="0" material="servo"/>
       <geom name="marker_yellow" class="marker" pos="0.035 0 0.0195" material="marker_yellow"/>
       <geom name="marker_blue" class="marker" pos="-0.035 0 0.0195" material="marker_blue"/>
-      <site name="imu" pos="0 0 0"/>
 
       <body name="fl_base" pos="0.039 0.067 0" euler="0 0 1.0472">
         <geom name="fl_base" class="servo" size="0.016 0.012 0.018" pos="0.016 0 0" mass="0.063"/>

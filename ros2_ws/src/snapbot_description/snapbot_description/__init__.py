@@ -12,10 +12,9 @@ from snapbot_description.trajectory import (
     TrajectoryError,
     TrajectoryExecutor,
     make_plan,
-    validate_trajectory,
 )
 
 __all__ = [
     'JointTable', 'load_joint_table', 'share_dir',
-    'MAX_REPEATS', 'ExecutionResult', 'Plan', 'Progress', 'TrajectoryError', 'TrajectoryExecutor', 'make_plan', 'validate_trajectory',
+    'MAX_REPEATS', 'ExecutionResult', 'Plan', 'Progress', 'TrajectoryError', 'TrajectoryExecutor', 'make_plan',
 ]

@@ -122,15 +122,6 @@ def make_plan(joint_names: Sequence[str], times: Sequence[float],
     return Plan(all_t, all_q, np.concatenate(idx), int(repeats), table.names)
 
 
-def validate_trajectory(joint_names, times, positions, repeats, table) -> tuple[bool, str]:
-    """(True, '') for a goal that may run, else (False, the reason)."""
-    try:
-        make_plan(joint_names, times, positions, repeats, table)
-    except TrajectoryError as e:
-        return False, str(e)
-    return True, ''
-
-
 @dataclass(frozen=True)
 class Progress:
     """Feedback during a run (mirrors ExecuteTrajectory's feedback)."""

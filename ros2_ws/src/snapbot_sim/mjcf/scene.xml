@@ -37,8 +37,4 @@
          +x and image up = world +y. -->
     <camera name="ceiling" pos="0 0 1.2" fovy="55"/>
   </worldbody>
-
-  <keyframe>
-    <key name="home" qpos="0 0 0.117 1 0 0 0  0 0 0 0 0 0 0 0" ctrl="0 0 0 0 0 0 0 0"/>
-  </keyframe>
 </mujoco>
