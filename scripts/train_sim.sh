@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The main job: train DLPG on the simulated Snapbot through the node graph
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
-# curriculum by default. Installs what it needs on first use. Resumes a run
-# that was stopped.
-#   scripts/train_sim.sh [--camera] [--wall-clock] [RUN_DIR] [learner --ros-args ...]
+# curriculum by default. Installs what it needs on first use.
+#   scripts/train_sim.sh [--camera] [--wall-clock] [--resume] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
+# Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
+# (printed). A directory that holds a run is refused unless --resume is given
+# (then with the same learner parameters it was started with).
 # Episodes are scored on the sim's ground-truth pose; --camera puts the
 # rendered camera and the localizer in the loop instead. Every node runs on
 # the sim's clock (use_sim_time), the sim many times faster than real time
@@ -14,17 +16,29 @@
 # tail -f RUN_DIR/episodes.jsonl; logs in RUN_DIR/logs.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-run_dir="$ROOT/runs/sim" pose=--ground-truth clock=(-p use_sim_time:=true) graph_args=()
-while [[ ${1:-} == --camera || ${1:-} == --wall-clock ]]; do
-  if [[ $1 == --camera ]]; then pose=""; else clock=(); graph_args+=(--wall-clock); fi
+run_dir="" pose=--ground-truth clock=(-p use_sim_time:=true) graph_args=() resume=false
+while [[ ${1:-} == --camera || ${1:-} == --wall-clock || ${1:-} == --resume ]]; do
+  if [[ $1 == --camera ]]; then pose=""
+  elif [[ $1 == --resume ]]; then resume=true
+  else clock=(); graph_args+=(--wall-clock); fi
   shift
 done
 if (($#)) && [[ $1 != --* ]]; then run_dir=$(realpath -m "$1"); shift; fi
+if [[ $resume == true && -z $run_dir ]]; then echo "--resume needs the RUN_DIR to resume" >&2; exit 2; fi
 bash "$ROOT/scripts/setup.sh"
+if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
+  dlpg_config=""
+  for a in "$@"; do [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}; done
+  run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
+from dlpg_learner.run import fresh_run_dir
+from dlpg_learner.trainer import load_config
+print(fresh_run_dir(load_config(sys.argv[1] or None).seed, sys.argv[2]))' "$dlpg_config" "$ROOT/runs")
+fi
+echo "run directory: $run_dir"
 mkdir -p "$run_dir/logs"
 bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" --logs "$run_dir/logs" &
 graph=$!
 trap 'kill -TERM $graph 2>/dev/null; wait $graph 2>/dev/null || true' EXIT
 extra=("$@")
 [[ ${extra[0]:-} == --ros-args ]] && extra=("${extra[@]:1}")
-"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p run_dir:="$run_dir" "${clock[@]}" "${extra[@]}"
+"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p run_dir:="$run_dir" -p resume:=$resume "${clock[@]}" "${extra[@]}"

@@ -1,11 +1,21 @@
 """A training run on disk: curriculum stages, failed episodes kept but not
-learned from, trajectories the executors accept, and resume from disk."""
+learned from, trajectories the executors accept, resume from disk only when
+asked and only with the run's own settings, the run directory's lock, and a
+log that agrees with the checkpoint after a crash between the two writes."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
 import numpy as np
 import pytest
 import torch
 
+from dlpg_learner import run as run_module
 from dlpg_learner.rewards import load_contexts
-from dlpg_learner.run import Stage, TrainingRun, read_episodes
+from dlpg_learner.run import RunRefused, Stage, TrainingRun, fresh_run_dir, read_episodes, reconcile_log
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table, make_plan
 
@@ -68,8 +78,8 @@ def test_a_run_resumes_from_disk_where_it_stopped(tmp_path):
     for _ in range(3):
         ep = first.next_episode()
         first.record(ep, fake_reward(ep), True)
-    del first   # the learner was killed here
-    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE)
+    first.close()   # the learner was stopped here
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
     assert resumed.resumed and resumed.episodes_done == 3
     for _ in range(3):
         ep = resumed.next_episode()
@@ -119,3 +129,154 @@ def test_stage_exploration_settings_repeat_their_last_value_and_refuse_extra_ent
         stages_from_params({**p, 'stage_profiles': ['scratch'], 'stage_episodes': [5]})
     with pytest.raises(ValueError, match=r'\[0, 1\]'):
         stages_from_params({**p, 'stage_noise_std': [1.5]})
+
+
+def record_some(run, n):
+    for _ in range(n):
+        ep = run.next_episode()
+        run.record(ep, fake_reward(ep), True)
+
+
+def test_a_new_run_never_resumes_an_old_one_by_accident(tmp_path):
+    stages = [Stage('curriculum_1', 8)]
+    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+    record_some(first, 2)
+    first.close()
+    before = (tmp_path / 'checkpoint.pt').read_bytes(), (tmp_path / 'episodes.jsonl').read_bytes()
+    with pytest.raises(RunRefused, match=r'already holds a run \(2 valid episodes\).*resume:=true'):
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+    with pytest.raises(RunRefused, match=r'seed 1 \(the run has 0\)'):
+        TrainingRun(tmp_path, small_config(seed=1), stages, CONTEXTS, TABLE, resume=True)
+    with pytest.raises(RunRefused, match=r"stages \[\('curriculum_1', 9, None, None\)\] "
+                                         r"\(the run has \[\('curriculum_1', 8, None, None\)\]"):
+        TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 9)], CONTEXTS, TABLE, resume=True)
+    # Refusals change nothing, and leave the directory unlocked.
+    assert ((tmp_path / 'checkpoint.pt').read_bytes(), (tmp_path / 'episodes.jsonl').read_bytes()) == before
+    again = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    assert again.resumed and again.episodes_done == 2
+
+
+def test_resume_needs_a_checkpoint_and_a_foreign_directory_is_refused(tmp_path):
+    with pytest.raises(RunRefused, match='nothing to resume'):
+        TrainingRun(tmp_path / 'typo', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, resume=True)
+    (tmp_path / 'other').mkdir()
+    (tmp_path / 'other' / 'episodes.jsonl').write_text('{}\n')
+    with pytest.raises(RunRefused, match='no checkpoint'):
+        TrainingRun(tmp_path / 'other', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE)
+    assert (tmp_path / 'other' / 'episodes.jsonl').read_text() == '{}\n'
+
+
+def test_fresh_run_dirs_are_named_by_time_and_seed():
+    t = time.mktime((2026, 12, 15, 1, 2, 3, 0, 0, -1))
+    assert str(fresh_run_dir(3, 'runs', t)) == 'runs/sim-20261215-010203-seed3'
+
+
+def test_deploy_opens_a_run_read_only_and_unlocked(tmp_path):
+    train = TrainingRun(tmp_path, small_config(), [Stage('scratch', 4)], CONTEXTS, TABLE)
+    record_some(train, 1)
+    deploy = TrainingRun(tmp_path, small_config(seed=5), [Stage('scratch', 1)], CONTEXTS, TABLE, read_only=True)
+    assert deploy.episodes_done == 1
+    with pytest.raises(RuntimeError, match='not open for training'):
+        deploy.record(train.next_episode(), 1.0, True)
+    with pytest.raises(RunRefused, match='no checkpoint'):
+        TrainingRun(tmp_path / 'none', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, read_only=True)
+
+
+HOLD_LOCK = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from dlpg_learner.run import RunLock
+    lock = RunLock(Path(sys.argv[1]))
+    print('locked', flush=True)
+    time.sleep(300)
+""")
+
+
+def test_a_run_directory_is_locked_by_a_live_learner_and_taken_over_from_a_dead_one(tmp_path):
+    stages = [Stage('scratch', 4)]
+    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+    with pytest.raises(RunRefused, match=f'in use by another learner \\(pid {os.getpid()}\\)'):
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    first.close()
+
+    holder = subprocess.Popen([sys.executable, '-c', HOLD_LOCK, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == 'locked'
+        with pytest.raises(RunRefused, match=f'pid {holder.pid}\\)'):
+            TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait(10)
+    taken = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    assert taken.lock.stale_pid == str(holder.pid)
+    assert (tmp_path / 'lock').read_text().strip() == str(os.getpid())
+
+
+CRASH_BETWEEN_WRITES = textwrap.dedent("""
+    import os, sys
+    import numpy as np
+    from dlpg_learner import run as run_module
+    from dlpg_learner.rewards import load_contexts
+    from dlpg_learner.run import Stage, TrainingRun
+    from dlpg_learner.trainer import load_config
+    from snapbot_description import load_joint_table
+    cfg = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=4, n_iters=5, batch_size=8)
+    run = TrainingRun(sys.argv[1], cfg, [Stage('curriculum_1', 12)], load_contexts(), load_joint_table())
+    saves, crash_at = [0], int(sys.argv[2])   # checkpoints after the run's creation
+    real = run_module.save_atomic
+    def save(state, path):
+        saves[0] += 1
+        if saves[0] > crash_at:      # the log line of this episode is on disk, its checkpoint not
+            os._exit(9)
+        real(state, path)
+    run_module.save_atomic = save
+    while True:
+        ep = run.next_episode()
+        run.record(ep, float(np.ptp(ep.positions[:, 0])), True)
+""")
+
+
+def test_log_and_checkpoint_agree_after_a_crash_between_the_two_writes(tmp_path):
+    stages = [Stage('curriculum_1', 12)]
+    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE)
+    record_some(straight, 8)
+
+    # Three episodes checkpointed; the fourth (which also ran the first update) is killed
+    # after its episode and update lines are on disk, before its checkpoint.
+    crashed = subprocess.run([sys.executable, '-c', CRASH_BETWEEN_WRITES, str(tmp_path / 'b'), '3'],
+                             capture_output=True, text=True, timeout=120)
+    assert crashed.returncode == 9, crashed.stderr
+    assert len(read_episodes(tmp_path / 'b')) == 4       # one line more than the checkpoint covers
+    assert len((tmp_path / 'b' / 'updates.jsonl').read_text().splitlines()) == 1
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
+    assert resumed.dropped_lines == 2 and resumed.episodes_done == 3 and resumed.trainer.step == 0
+    assert len(read_episodes(tmp_path / 'b')) == 3
+    assert (tmp_path / 'b' / 'updates.jsonl').read_text() == ''
+    record_some(resumed, 5)
+    # The same run as one never interrupted: the dropped episode ran again from the same state.
+    assert [e['reward'] for e in read_episodes(tmp_path / 'b')] == [e['reward'] for e in read_episodes(tmp_path / 'straight')]
+    assert [e['episodes_done'] for e in read_episodes(tmp_path / 'b')] == list(range(1, 9))
+    assert len((tmp_path / 'b' / 'updates.jsonl').read_text().splitlines()) == 2
+
+
+def test_reconcile_cuts_a_half_written_line_and_refuses_a_short_log(tmp_path):
+    log = tmp_path / 'episodes.jsonl'
+    log.write_bytes(b'{"a": 1}\n{"a": 2}\n{"a": 3')       # power cut mid-line
+    assert reconcile_log(log, 2) == 1
+    assert log.read_bytes() == b'{"a": 1}\n{"a": 2}\n'
+    assert reconcile_log(log, 2) == 0
+    with pytest.raises(RunRefused, match='has 2 lines but the checkpoint covers 3'):
+        reconcile_log(log, 3)
+    assert log.read_bytes() == b'{"a": 1}\n{"a": 2}\n'
+
+
+def test_the_checkpoint_is_fsynced_before_its_rename_and_the_directory_after(tmp_path, monkeypatch):
+    calls = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(run_module.os, 'fsync', lambda fd: (calls.append(('fsync', os.path.realpath(
+        f'/proc/self/fd/{fd}'))), real_fsync(fd)))
+    monkeypatch.setattr(run_module.os, 'replace', lambda a, b: (calls.append(('replace', str(b))), real_replace(a, b)))
+    run_module.save_atomic({'x': torch.zeros(3)}, tmp_path / 'checkpoint.pt')
+    assert calls == [('fsync', str(tmp_path / 'checkpoint.pt.tmp')), ('replace', str(tmp_path / 'checkpoint.pt')),
+                     ('fsync', str(tmp_path))]
+    assert torch.load(tmp_path / 'checkpoint.pt', weights_only=True)['x'].shape == (3,)

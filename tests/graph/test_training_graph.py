@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from geometry_msgs.msg import PoseStamped
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
@@ -170,10 +171,11 @@ def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ro
     first.proc.wait(10)
     procs.procs.remove(first)
     done_before = max(e['episodes_done'] for e in read_episodes(run))
-    second = learner(procs, *args)
+    second = learner(procs, *args, resume=True)
     ros.spin_until(lambda: 'resumed at' in second.output(), 60, 'the learner to resume')
     resumed_at = int(second.output().split('resumed at ')[1].split()[0])
-    # The log line is written just before the checkpoint: at most one behind.
+    # The log line is written just before the checkpoint: at most one behind,
+    # and the resume cuts the log back to the checkpoint.
     assert done_before - 1 <= resumed_at <= done_before
     ros.spin_until(lambda: max(e['episodes_done'] for e in read_episodes(run)) >= done_before + 3, 120,
                    'episodes after the resume')
@@ -181,7 +183,37 @@ def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ro
     assert sum(not e['valid'] for e in log) >= n_failed      # failed episodes are kept
     assert all(e['message'] for e in log if not e['valid'])
     done = [e['episodes_done'] for e in log if e['valid']]
-    assert done == sorted(done)                                # no episode counted twice
+    assert done == list(range(1, len(done) + 1))               # none counted twice, none lost
+
+
+def test_a_second_learner_on_a_run_in_use_is_refused_and_the_first_run_loses_nothing(ros, procs, tmp_path):
+    start_episode_side(procs)
+    run = tmp_path / 'run'
+    config = small_dlpg(tmp_path, per_update=4)
+    first = learner(procs, run, config, ['curriculum_1'], [500])   # far more than the test runs
+    ros.spin_until(lambda: len(read_episodes(run)) >= 2, 120, 'the first learner under way')
+    for resume in (True, False):
+        second = procs.launch('dlpg_learner', 'learner_node', name='second', params={
+            'run_dir': str(run), 'dlpg_config': config, 'stage_profiles': ['curriculum_1'],
+            'stage_episodes': [500], 'resume': resume})
+        assert second.proc.wait(60) == 2, second.output()
+        assert f'in use by another learner (pid {first.pid})' in second.output()
+        procs.procs.remove(second)
+    assert first.alive()
+    n = len(read_episodes(run))
+    ros.spin_until(lambda: len(read_episodes(run)) >= n + 2, 120, 'the first learner to go on')
+    first.signal(signal.SIGINT)
+    assert first.proc.wait(30) == 0, first.output()
+    procs.procs.remove(first)
+    # Every episode of the first run is in the log once, and log and checkpoint agree.
+    stages = [Stage(*st) for st in torch.load(run / 'checkpoint.pt', weights_only=True)['run']['stages']]
+    assert [(st.profile, st.episodes) for st in stages] == [('curriculum_1', 500)]
+    reopened = TrainingRun(run, load_config(config), stages, load_contexts(), TABLE, resume=True)
+    assert reopened.dropped_lines == 0
+    log = read_episodes(run)
+    assert [e['episodes_done'] for e in log if e['valid']] == list(range(1, reopened.episodes_done + 1))
+    assert len({e['proposal'] for e in log}) == len(log) >= n + 2
+    reopened.close()
 
 
 def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
@@ -191,7 +223,7 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     assert 'no checkpoint' in untrained.output()
     procs.procs.remove(untrained)
     TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
-                TABLE).trainer.save(run / 'checkpoint.pt')
+                TABLE).close()   # an untrained run: its creation checkpoint
     start_episode_side(procs)
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     deploy = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')

@@ -3,7 +3,10 @@
 /**:
   ros__parameters:
     mode: train                # train: Algorithm 1; deploy: play the policy for /snapbot/command
-    run_dir: runs/sim          # checkpoint.pt, episodes.jsonl, updates.jsonl; resumed when present
+    # checkpoint.pt, episodes.jsonl, updates.jsonl. '' = a new directory
+    # runs/sim-YYYYmmdd-HHMMSS-seedN (under the working directory).
+    run_dir: ''
+    resume: false              # true: continue the run in run_dir (same config and stages); never implied
     dlpg_config: ''            # '' = dlpg_learner/config/dlpg.yaml (section 'dlpg')
     # Curriculum (section IV-B-2): stage 1 rewards going forward, stage 2 the
     # context; the same policy carries over. One stage = learning from scratch.

@@ -19,7 +19,7 @@ from std_msgs.msg import String
 
 from dlpg_learner.episode import LOG_FIELDS, episode_settings
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
-from dlpg_learner.run import TrainingRun, stages_from_params
+from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
 from snapbot_description.node_main import run_node
@@ -42,17 +42,25 @@ class LearnerNode(Node):
                              f'({sorted(profiles)}), one per entry of stage_episodes')
         stages = stages_from_params(p)
         self.table = load_joint_table()
-        self.run = TrainingRun(p['run_dir'], load_config(p['dlpg_config'] or None), stages,
-                               load_contexts(), self.table, p['rate'])
-        if p['mode'] == 'deploy' and not self.run.resumed:
-            raise ValueError(f"deploy: no checkpoint in {p['run_dir']} (train first, or point run_dir at a run)")
+        config = load_config(p['dlpg_config'] or None)
+        deploy = p['mode'] == 'deploy'
+        if deploy and not p['run_dir']:
+            raise ValueError('deploy: run_dir is required (the run whose policy to play)')
+        run_dir = p['run_dir'] or str(fresh_run_dir(config.seed))
+        self.run = TrainingRun(run_dir, config, stages, load_contexts(), self.table, p['rate'],
+                               resume=p['resume'], read_only=deploy)
+        if self.run.lock is not None and self.run.lock.stale_pid:
+            self.get_logger().info(f'took over the lock of pid {self.run.lock.stale_pid} (no longer running)')
+        if self.run.dropped_lines:
+            self.get_logger().warning(f'dropped {self.run.dropped_lines} log line(s) past the checkpoint '
+                                      '(written just before the last stop; the episode runs again)')
         self.lock = threading.Lock()
         group = ReentrantCallbackGroup()
         self.status_pub = self.create_publisher(String, 'dlpg/status', 10)
         self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
         self.create_timer(1.0, self.publish_status, callback_group=group)
-        self.get_logger().info(f"{p['mode']} in {p['run_dir']}"
+        self.get_logger().info(f"{p['mode']} in {run_dir}"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         if p['mode'] == 'deploy':
             self.create_subscription(String, 'snapbot/command', self.on_command, 10, callback_group=group)
@@ -143,6 +151,11 @@ class LearnerNode(Node):
             self.get_logger().warning(f'{client.srv_name}: no answer in {self.p["episode_timeout"]} s')
             return None
         return future.result()
+
+    def shutdown(self):
+        """On stop (node_main): an episode being recorded finishes its writes, no other starts."""
+        if self.p['mode'] == 'train':
+            self.lock.acquire(timeout=10.0)   # held for good: the workers stop at the lock
 
     def publish_status(self):
         self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))

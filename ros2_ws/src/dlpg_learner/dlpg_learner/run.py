@@ -1,25 +1,40 @@
 """A training run on disk: the trainer's checkpoint, every episode in a log,
 and the curriculum's stages. ROS-free; the learner node drives it.
 
-    runs/NAME/checkpoint.pt    Trainer state after the last recorded episode
+    runs/NAME/checkpoint.pt    Trainer state after the last recorded episode, the run's
+                               stages, and how many lines of each log it covers
     runs/NAME/episodes.jsonl   one line per episode, failed ones included
     runs/NAME/updates.jsonl    one line per DLPG update
+    runs/NAME/lock             held (flock) by the learner using the run; holds its pid
 
-A run that is stopped (Ctrl-C, a crash, a killed node) resumes from these
-files: the checkpoint is written atomically after every recorded episode.
+A run is resumed only when asked (`resume=True`), and only with the config and
+stages it was started with. Every write is fsynced (the checkpoint before its
+rename, the directory after), and the log lines are written before the
+checkpoint that covers them: after a crash or a power cut, resuming cuts the
+logs back to what the checkpoint covers, so log and checkpoint never disagree.
 """
 from __future__ import annotations
 
+import dataclasses
+import fcntl
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from dlpg_learner.rewards import load_mirror_contexts
 from dlpg_learner.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
+
+LOGS = ('episodes.jsonl', 'updates.jsonl')
+
+
+class RunRefused(ValueError):
+    """The run directory cannot be used as asked; the message says why and what to do."""
 
 
 def cycle(path, table: JointTable, rate: float) -> tuple[np.ndarray, np.ndarray]:
@@ -77,25 +92,193 @@ class Episode:
     positions: np.ndarray  # (N, J) rad, joint-table order, within the limits
 
 
+def fresh_run_dir(seed: int, root: str | Path = 'runs', now: float | None = None) -> Path:
+    """The default directory of a new run, named by its start time and seed
+    (runs/sim-YYYYmmdd-HHMMSS-seedN), so that a new run never lands in an old one."""
+    return Path(root) / time.strftime(f'sim-%Y%m%d-%H%M%S-seed{int(seed)}', time.localtime(now))
+
+
+def fsync_dir(path: Path) -> None:
+    """Make a rename or a new file in `path` durable (POSIX: the directory entry)."""
+    fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def append_line(path: Path, line: str) -> None:
+    """Append one line and fsync it: the line is on disk before the checkpoint covering it."""
+    new = not path.exists()
+    with open(path, 'a') as f:
+        f.write(line + '\n')
+        f.flush()
+        os.fsync(f.fileno())
+    if new:
+        fsync_dir(path.parent)
+
+
+def save_atomic(state: dict, path: Path) -> None:
+    """torch.save to a temporary file, fsync it, rename it over `path`, fsync the
+    directory: after a power cut `path` holds the old state or the new, never an
+    empty or half-written file."""
+    tmp = path.with_name(path.name + '.tmp')
+    with open(tmp, 'wb') as f:
+        torch.save(state, f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    fsync_dir(path.parent)
+
+
+def count_lines(path: Path) -> int:
+    """Complete (newline-terminated) lines of a log; 0 when it does not exist."""
+    if not path.exists():
+        return 0
+    return path.read_bytes().count(b'\n')
+
+
+def reconcile_log(path: Path, lines: int) -> int:
+    """Cut a log back to its first `lines` complete lines (what the checkpoint covers):
+    a line written just before a crash, with no checkpoint after it, is dropped, and
+    so is a half-written one. Returns the number of lines dropped. A log shorter than
+    the checkpoint says is damage this cannot repair: refused."""
+    data = path.read_bytes() if path.exists() else b''
+    have = data.count(b'\n')
+    if have < lines:
+        raise RunRefused(f'{path} has {have} lines but the checkpoint covers {lines}: '
+                         'the log was truncated or replaced; the run cannot be resumed safely')
+    end = 0
+    for _ in range(lines):
+        end = data.index(b'\n', end) + 1
+    if end == len(data):
+        return 0
+    with open(path, 'r+b') as f:
+        f.truncate(end)
+        f.flush()
+        os.fsync(f.fileno())
+    return have - lines + (0 if data.endswith(b'\n') else 1)
+
+
+class RunLock:
+    """An exclusive flock on RUN_DIR/lock for as long as a learner uses the run.
+
+    The kernel releases a flock when its holder dies, so the lock of a crashed
+    learner (its pid still written in the file) is simply taken over; a live
+    holder is named by pid in the refusal.
+    """
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / 'lock'
+        f = open(self.path, 'a+')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.seek(0)
+            holder = f.read().strip() or 'unknown'
+            f.close()
+            raise RunRefused(f'{run_dir} is in use by another learner (pid {holder}); '
+                             'stop it, or choose another run_dir') from None
+        f.seek(0)
+        self.stale_pid = f.read().strip() or None   # a dead learner's, if any
+        f.seek(0)
+        f.truncate()
+        f.write(f'{os.getpid()}\n')
+        f.flush()
+        os.fsync(f.fileno())
+        self._file = f
+
+    def release(self) -> None:
+        if self._file is not None:
+            self._file.close()   # closing the descriptor drops the flock
+            self._file = None
+
+
+def _config_mismatch(saved: dict, wanted: DLPGConfig) -> list[str]:
+    a, b = dataclasses.asdict(DLPGConfig(**saved)), dataclasses.asdict(wanted)
+    return [f'{k} {b[k]!r} (the run has {a[k]!r})' for k in a if a[k] != b[k]]
+
+
 class TrainingRun:
+    """A run directory opened for training (locked) or, `read_only`, for deploy.
+
+    A directory that already holds a checkpoint is resumed only with
+    `resume=True`, and only when its config and stages are the ones asked for;
+    otherwise RunRefused says what differs. `resume=True` on a directory with
+    no checkpoint is refused too (nothing to resume: a typo, most likely).
+    """
+
     def __init__(self, run_dir: str | Path, config: DLPGConfig, stages: list[Stage],
-                 contexts: list[str], table: JointTable, rate: float = 20.0):
+                 contexts: list[str], table: JointTable, rate: float = 20.0,
+                 resume: bool = False, read_only: bool = False):
         if config.n_joints != len(table) or config.n_contexts != len(contexts):
             raise ValueError(f'config has {config.n_joints} joints and {config.n_contexts} contexts; '
                              f'the robot has {len(table)} joints and {len(contexts)} contexts')
         if not stages or any(s.episodes < 1 for s in stages):
             raise ValueError('a run needs at least one stage of at least one episode')
         self.dir = Path(run_dir)
-        self.dir.mkdir(parents=True, exist_ok=True)
         self.stages, self.contexts, self.table, self.rate = list(stages), list(contexts), table, rate
         self.checkpoint = self.dir / 'checkpoint.pt'
+        self.read_only = read_only
         self.in_flight = 0   # proposed, not yet recorded
-        if self.checkpoint.exists():
+        self.lock: RunLock | None = None
+        self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
+        if read_only:
+            if not self.checkpoint.exists():
+                raise RunRefused(f'no checkpoint in {self.dir} (train first, or point run_dir at a run)')
             self.trainer = Trainer.load(self.checkpoint)
             self.resumed = True
-        else:
-            self.trainer = Trainer.from_joint_table(config, table, mirror_contexts=load_mirror_contexts())
+            return
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.lock = RunLock(self.dir)   # before looking: two learners never both pass the checks
+        try:
+            self._open(config, resume)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, config: DLPGConfig, resume: bool) -> None:
+        if not self.checkpoint.exists():
+            if resume:
+                raise RunRefused(f'resume: no checkpoint in {self.dir}; nothing to resume')
+            stale = [n for n in LOGS if count_lines(self.dir / n)]
+            if stale:
+                raise RunRefused(f'{self.dir} holds {", ".join(stale)} but no checkpoint: '
+                                 'not a run this learner started; choose another run_dir')
+            self.trainer = Trainer.from_joint_table(config, self.table, mirror_contexts=load_mirror_contexts())
             self.resumed = False
+            self.lines = dict.fromkeys(LOGS, 0)
+            self._save()   # the run exists on disk from its first moment, stages and all
+            return
+        state = torch.load(self.checkpoint, weights_only=True)
+        meta = state.get('run', {})
+        if not resume:
+            raise RunRefused(f'{self.dir} already holds a run ({state["n_episodes"]} valid episodes); '
+                             'resume it with resume:=true (train_sim.sh --resume), '
+                             'or start a new run in another run_dir')
+        diff = _config_mismatch(state['config'], config)
+        asked = [dataclasses.astuple(s) for s in self.stages]
+        if 'stages' in meta and [tuple(s) for s in meta['stages']] != asked:
+            diff.append(f'stages {asked} (the run has {[tuple(s) for s in meta["stages"]]})')
+        if diff:
+            raise RunRefused(f'resume {self.dir}: asked for ' + '; '.join(diff)
+                             + '. Resume with the run\'s own settings, or start a new run')
+        self.lines = {name: int(meta.get(name, count_lines(self.dir / name))) for name in LOGS}
+        for name in LOGS:
+            self.dropped_lines += reconcile_log(self.dir / name, self.lines[name])
+        self.trainer = Trainer.load(self.checkpoint)
+        self.resumed = True
+
+    def close(self) -> None:
+        """Release the run directory (the process ending does the same)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+    def _save(self) -> None:
+        """The checkpoint, with the stages and the log lines it covers."""
+        meta = {'stages': [list(dataclasses.astuple(s)) for s in self.stages], **self.lines}
+        save_atomic({**self.trainer.state_dict(), 'run': meta}, self.checkpoint)
 
     @property
     def episodes_done(self) -> int:
@@ -139,6 +322,8 @@ class TrainingRun:
 
     def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None) -> dict | None:
         """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran."""
+        if self.read_only or self.lock is None:
+            raise RuntimeError(f'{self.dir} is not open for training')
         self.in_flight = max(0, self.in_flight - 1)
         stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
                                                                     group=episode.profile))
@@ -146,14 +331,16 @@ class TrainingRun:
                 'profile': episode.profile, 'source': episode.proposal.source,
                 'reward': float(reward), 'valid': bool(valid),
                 'episodes_done': self.episodes_done, 'step': self.trainer.step, **(info or {})}
-        with open(self.dir / 'episodes.jsonl', 'a') as f:
-            f.write(json.dumps(line) + '\n')
+        self._append('episodes.jsonl', json.dumps(line))
         if stats is not None:
-            with open(self.dir / 'updates.jsonl', 'a') as f:
-                f.write(json.dumps({k: v for k, v in stats.items()
-                                    if isinstance(v, (int, float, str))}) + '\n')
-        self.trainer.save(self.checkpoint)
+            self._append('updates.jsonl', json.dumps(
+                {k: v for k, v in stats.items() if isinstance(v, (int, float, str))}))
+        self._save()
         return stats
+
+    def _append(self, name: str, line: str) -> None:
+        append_line(self.dir / name, line)
+        self.lines[name] += 1
 
     def status(self) -> dict:
         i = self.stage_index()
