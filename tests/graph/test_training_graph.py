@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 from geometry_msgs.msg import PoseStamped
+from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64, String
@@ -239,6 +240,58 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     ros.spin_until(lambda: 'moonwalk' in deploy.output(), 10, 'the learner to refuse moonwalk')
     assert [e.context for e in episodes] == ['turn_left']
     assert episodes[0].reward_profile == 'curriculum_2'
+
+
+@pytest.mark.parametrize('on_busy, played, note', [
+    ('queue', ['turn_left', 'go_straight'], "busy: 'turn_right' dropped"),
+    ('replace', ['turn_left', 'turn_right'], "'go_straight' replaced by 'turn_right'"),
+])
+def test_deploy_plays_where_the_robot_stands_and_queues_or_replaces_a_command_mid_gait(
+        ros, procs, tmp_path, on_busy, played, note):
+    run = tmp_path / 'run'
+    TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
+                TABLE).close()
+    start_episode_side(procs)
+    episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
+    # Walk the robot off the origin first: a reset before a gait would put it back.
+    action = ros.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
+    _, walked = ros.execute(action, ExecuteTrajectory.Goal(trajectory=trajectory_msg(TABLE.names, *trot()),
+                                                           repeats=3))
+    assert walked.success, walked.message
+    truth = ros.collect(PoseStamped, GROUND_TRUTH, publishers=1)
+    ros.spin_until(lambda: truth, 10, 'the pose after the walk')
+    here = truth[-1].pose.position
+    assert here.x > 0.03
+
+    # Long gaits (20 cycles), so that two commands arrive while the first plays.
+    deploy = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy',
+                     on_busy=on_busy, repeats=20)
+    pub = ros.publisher(String, '/snapbot/command')
+    ros.wait_for_subscribers(pub)
+    pub.publish(String(data='turn_left'))
+    ros.spin_until(lambda: "playing 'turn_left'" in deploy.output(), 60, 'the first gait under way')
+    pub.publish(String(data='go_straight'))
+    pub.publish(String(data='turn_right'))
+    ros.spin_until(lambda: len(episodes) >= 2, 120, 'two gaits played')
+    out = deploy.output()
+    assert out.index(note) < out.index('turn_left: reward')     # decided while the first played
+    ros.spin_until(lambda: f'{played[1]}: reward' in deploy.output(), 30, 'the second gait logged')
+    assert deploy.output().count('playing') == 2 and [e.context for e in episodes] == played
+    # No reset: each gait starts where the robot stood.
+    first, second = (e.start_pose.pose.position for e in episodes)
+    assert (first.x, first.y) == pytest.approx((here.x, here.y), abs=0.02)
+    end = episodes[0].end_pose.pose.position
+    assert (second.x, second.y) == pytest.approx((end.x, end.y), abs=0.02)
+
+
+def test_deploy_refuses_an_unknown_on_busy(procs, tmp_path):
+    run = tmp_path / 'run'
+    TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
+                TABLE).close()
+    node = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy', on_busy='stack')
+    assert node.proc.wait(60) == 2
+    node.expected_codes.add(2)
+    assert "on_busy must be 'queue' or 'replace', got 'stack'" in node.output()
 
 
 @pytest.mark.parametrize('workspace, runs', [([-0.4, 0.4, -0.3, 0.3], True), ([1.0, 2.0, 1.0, 2.0], False)])

@@ -3,6 +3,10 @@
 /**:
   ros__parameters:
     mode: train                # train: Algorithm 1; deploy: play the policy for /snapbot/command
+    # deploy: a command that arrives while a gait plays waits for it (a queue of
+    # one). A further one is dropped (queue) or takes the waiting one's place
+    # (replace: the latest wish plays next). Gaits start where the robot stands.
+    on_busy: queue
     # checkpoint.pt, episodes.jsonl, updates.jsonl. '' = a new directory
     # runs/sim-YYYYmmdd-HHMMSS-seedN (under the working directory).
     run_dir: ''

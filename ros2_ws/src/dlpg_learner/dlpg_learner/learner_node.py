@@ -4,7 +4,9 @@ train: propose episodes, send them to every worker's /dlpg/run_episode at
 once, record the rewards, update every N episodes, checkpoint after each
 episode (run.py); a failed episode is logged, not learned from. deploy: for
 each std_msgs/String on /snapbot/command (turn_left | go_straight |
-turn_right), run the policy's trajectory for it. Progress: /dlpg/status (JSON).
+turn_right), play the policy's trajectory for it from where the robot stands
+(no reset); a command that arrives during a gait waits in a queue of one
+(`on_busy`). Progress: /dlpg/status (JSON).
 Parameters: config/learner_node.yaml.
 """
 import json
@@ -34,6 +36,8 @@ class LearnerNode(Node):
         p = self.p = {k: self.declare_parameter(k, v).value for k, v in defaults.items()}
         if p['mode'] not in ('train', 'deploy'):
             raise ValueError(f"mode must be 'train' or 'deploy', got {p['mode']!r}")
+        if p['on_busy'] not in ('queue', 'replace'):
+            raise ValueError(f"on_busy must be 'queue' or 'replace', got {p['on_busy']!r}")
         profiles = self.profiles = load_reward_profiles()
         self.episode_settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
         unknown = [n for n in p['stage_profiles'] if n not in profiles]
@@ -63,7 +67,10 @@ class LearnerNode(Node):
         self.get_logger().info(f"{p['mode']} in {run_dir}"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         if p['mode'] == 'deploy':
+            self.commands = threading.Condition()
+            self.pending: tuple | None = None   # (command, times, positions): the queue of one
             self.create_subscription(String, 'snapbot/command', self.on_command, 10, callback_group=group)
+            threading.Thread(target=self.player, daemon=True).start()
         else:
             self.failures, self.active = 0, len(self.clients_)
             for c in self.clients_:
@@ -120,29 +127,43 @@ class LearnerNode(Node):
 
     # --- deploy ------------------------------------------------------------
     def on_command(self, msg: String):
+        """Queue the command's gait: one waits while another plays; a third is dropped
+        (on_busy: queue) or takes the waiting one's place (on_busy: replace)."""
         try:
             t, q = self.run.deploy_trajectory(msg.data)
         except ValueError as e:
-            self.get_logger().error(str(e))
+            self.get_logger().error(f'{e}: ignored')
             return
-        if not self.lock.acquire(blocking=False):
-            self.get_logger().warning(f'busy: command {msg.data!r} dropped')
-            return
-        try:
-            result = self.call(self.clients_[0], msg.data, t, q, self.p['stage_profiles'][-1])
-            self.get_logger().info(f'{msg.data}: ' + ('no answer' if result is None else
+        with self.commands:
+            if self.pending is not None:
+                if self.p['on_busy'] == 'queue':
+                    self.get_logger().warning(f'busy: {msg.data!r} dropped ({self.pending[0]!r} is queued)')
+                    return
+                self.get_logger().info(f'{self.pending[0]!r} replaced by {msg.data!r}')
+            self.pending = (msg.data, t, q)
+            self.commands.notify()
+
+    def player(self):
+        """Plays queued gaits one at a time, each from where the robot stands."""
+        while rclpy.ok():
+            with self.commands:
+                if not self.commands.wait_for(lambda: self.pending is not None, timeout=0.5):
+                    continue
+                (command, t, q), self.pending = self.pending, None
+            self.get_logger().info(f'playing {command!r}')
+            result = self.call(self.clients_[0], command, t, q, self.p['stage_profiles'][-1], skip_reset=True)
+            self.get_logger().info(f'{command}: ' + ('no answer' if result is None else
                                    f'reward {result.result.reward:.1f} {result.message}'))
-        finally:
-            self.lock.release()
 
     # --- helpers -----------------------------------------------------------
-    def call(self, client, context, times, positions, profile):
+    def call(self, client, context, times, positions, profile, skip_reset=False):
         """RunEpisode, or None when no reward node answers in time."""
         if not client.wait_for_service(timeout_sec=self.p['episode_timeout']):
             self.get_logger().warning(f'{client.srv_name} is not available')
             return None
         request = RunEpisode.Request(context=context, repeats=int(self.p['repeats']), reward_profile=profile,
-                                     trajectory=trajectory_msg(self.table.names, times, positions))
+                                     trajectory=trajectory_msg(self.table.names, times, positions),
+                                     skip_reset=skip_reset)
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
