@@ -2,6 +2,11 @@
 # Start the episode side of the node graph and keep it running until Ctrl-C:
 #   scripts/start_graph.sh sim     sim_node + localizer_node + reward_node (default)
 #   scripts/start_graph.sh robot   driver_node + localizer_node + reward_node
+#   scripts/start_graph.sh robot-sim   the robot's configuration against the sim:
+#                   driver_node on the sim's servos (a Dynamixel bus on a pty),
+#                   localizer_node on the sim's camera, reward_node waiting for
+#                   the robot in its workspace; the sim carries a fallen or
+#                   escaped robot back like the operator. Real time, wall clock.
 # Options:
 #   --ground-truth  sim only: score episodes on the sim's ground-truth pose, no
 #                   camera and no localizer. Without it the sim renders the
@@ -29,7 +34,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor=""
 while (($#)); do
   case $1 in
-    sim|robot) target=$1 ;;
+    sim|robot|robot-sim) target=$1 ;;
     --ground-truth) ground_truth=1 ;;
     --real-time-factor) factor=$2; shift ;;
     --wall-clock) wall_clock=1 ;;
@@ -37,7 +42,7 @@ while (($#)); do
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
     --network) export SNAPBOT_NETWORK=1 ;;
-    *) echo "usage: $0 [sim|robot] [--ground-truth] [--real-time-factor F] [--wall-clock] [--logs DIR]" \
+    *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--real-time-factor F] [--wall-clock] [--logs DIR]" \
             "[--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
@@ -81,6 +86,13 @@ if [[ $target == sim ]]; then
   ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
   start sim snapbot_sim sim_node "${sim_args[@]}"
   reward_args=(--ros-args -p reset:=sim "${clock[@]}")
+elif [[ $target == robot-sim ]]; then
+  ((ground_truth || wall_clock)) || [[ -n $factor ]] && {
+    echo "robot-sim runs the robot's configuration: real time, wall clock, the camera" >&2; exit 2; }
+  bus="$logs/servo_bus"  # the pty's link: the driver's port
+  start sim snapbot_sim sim_node --ros-args -p servo_bus:="$bus" -p operator:=true -p real_time_factor:=1.0
+  start driver snapbot_driver driver_node --ros-args -p port:="$bus"
+  reward_args=(--ros-args -p reset:=workspace -p "tilt_topic:=''")
 else
   [[ $ground_truth == 1 ]] && { echo "--ground-truth needs the sim" >&2; exit 2; }
   start driver snapbot_driver driver_node

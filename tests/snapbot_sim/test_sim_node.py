@@ -166,32 +166,17 @@ def test_camera_image_shows_both_discs_where_the_ground_truth_says(ros, procs):
         np.testing.assert_allclose(marker_centroid(img, colour), cam.project(p), atol=1.0, err_msg=colour)
 
 
-def flip_trajectory():
-    """Sinusoids of seeded random amplitude, frequency and phase near the joint
-    limits: on this model they throw the robot onto its back within one run
-    (checked in-process first, so a model change says so instead of failing
-    the node's check)."""
-    rng = np.random.default_rng(1)
-    t = np.linspace(0.0, 2.0, 41)
-    q = np.zeros((len(t), len(TABLE)))
-    for j in range(len(TABLE)):
-        amplitude, cycles, phase = rng.uniform(0.3, 1.0) * TABLE.upper[j], rng.integers(1, 4), rng.uniform(0, 2 * np.pi)
-        q[:, j] = amplitude * np.sin(np.pi * cycles * t + phase)
-    q[-1] = q[0]
-    return t, TABLE.clip(q)
-
-
 def test_fallen_robot_has_no_ground_truth_pose_but_its_tilt(ros, sim_node):
     from snapbot_description import make_plan
     model = SnapbotSim()
-    model.execute(make_plan(TABLE.names, *flip_trajectory(), 3, TABLE))
+    model.execute(make_plan(TABLE.names, *gaits.flip(), 3, TABLE))
     assert model.last_run.tilt[-1] > math.radians(150) and not model.last_run.visible[-1], \
-        'flip_trajectory no longer flips this model: pick another seed'
+        'gaits.flip no longer flips this model: pick another seed'
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
     ros.spin_until(lambda: len(tilts) > 3, 10.0, 'tilt of the standing robot')
     assert all(m.data < math.radians(5) for m in tilts)
-    status, _ = ros.execute(client, goal_of(flip_trajectory()))
+    status, _ = ros.execute(client, goal_of(gaits.flip()))
     assert status == GoalStatus.STATUS_SUCCEEDED
     ros.spin_until(lambda: tilts[-1].data > math.radians(150), 10.0, 'the tilt of a robot on its back')
     poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)

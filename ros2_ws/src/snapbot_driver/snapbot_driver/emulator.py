@@ -2,8 +2,10 @@
 
 The driver opens the pty's slave path with the unmodified dynamixel_sdk as if
 it were a U2D2; this side answers PING, READ, WRITE, SYNC_READ and
-SYNC_WRITE from the servo model's control table. Servos move toward their
-goal at a limited speed while torque is on, so tracking error is real.
+SYNC_WRITE from the servo model's control table. What moves the servos
+behind the table is pluggable (`ServoMotion`): by default they move toward
+their goal at a limited speed while torque is on, so tracking error is real;
+snapbot_sim's servo bus puts the simulated robot's joints there instead.
 Faults are switchable at run time: a silent servo, a hardware error (alert
 bit, Hardware Error Status, torque off, as X-series firmware does) and
 garbled replies (bad CRC). Every goal write and every position read answered
@@ -32,17 +34,17 @@ _READ_ONLY = ('model_number', 'present_position', 'present_speed', 'present_velo
 
 @dataclass
 class EmulatedServo:
+    """One servo's control table and the state behind it (ticks)."""
+
     dxl_id: int
     model: ServoModel
-    present: float           # ticks
-    speed: float             # ticks/s while torque is on
+    present: float           # ticks, set by the ServoMotion
     goal: int = 0
     torque: bool = False
     hw_error: int = 0
     silent: bool = False
     garbled: bool = False
     table: bytearray = field(default_factory=lambda: bytearray(1024))
-    t_last: float = field(default_factory=time.monotonic)
 
     def __post_init__(self):
         self.goal = int(round(self.present))
@@ -50,18 +52,15 @@ class EmulatedServo:
         self._put('id', self.dxl_id)
         self._sync_table()
 
+    @property
+    def driving(self) -> bool:
+        """Torque on and no hardware error: the motor holds its goal."""
+        return self.torque and not self.hw_error
+
     def _put(self, name: str, value: int) -> None:
         if self.model.has(name):
             r = self.model.reg(name)
             self.table[r.address:r.address + r.size] = int(value).to_bytes(r.size, 'little', signed=value < 0)
-
-    def step(self, now: float) -> None:
-        dt, self.t_last = max(0.0, now - self.t_last), now
-        if self.torque and not self.hw_error:
-            err = self.goal - self.present
-            move = min(abs(err), self.speed * dt)
-            self.present += move if err > 0 else -move
-        self._sync_table()
 
     def _sync_table(self) -> None:
         self._put('present_position', int(round(self.present)))
@@ -102,17 +101,52 @@ class EmulatedServo:
         return self.error_byte
 
 
+class ServoMotion:
+    """What the servos behind the control tables do: the pluggable part.
+
+    The bus calls `advance` (under its lock) before it answers each packet, so
+    what a read returns is up to date, and `apply` after a packet that wrote
+    goals or torque, so they take effect at once."""
+
+    def advance(self, servos: dict[int, EmulatedServo], now: float) -> None:
+        """Set each servo's `present` (ticks) as of `now` (CLOCK_MONOTONIC s)."""
+
+    def apply(self, servos: dict[int, EmulatedServo]) -> None:
+        """Goals, torque or hardware errors changed."""
+
+
+class SpeedLimitedMotion(ServoMotion):
+    """The default: each driving servo moves toward its goal at `speed` ticks/s."""
+
+    def __init__(self, speed: float):
+        self.speed = float(speed)
+        self._t_last: float | None = None
+
+    def advance(self, servos, now):
+        dt = 0.0 if self._t_last is None else max(0.0, now - self._t_last)
+        self._t_last = now
+        for s in servos.values():
+            if s.driving:
+                err = s.goal - s.present
+                move = min(abs(err), self.speed * dt)
+                s.present += move if err > 0 else -move
+
+
 class BusEmulator:
     """Servos on a pty; start() spawns the thread that answers the driver."""
 
     def __init__(self, model: str | ServoModel = 'xl320', ids=range(1, 9), speed_rad_s: float = 6.0,
-                 initial_ticks: dict[int, float] | None = None, sync_read: bool | None = None):
+                 initial_ticks: dict[int, float] | None = None, sync_read: bool | None = None,
+                 motion: ServoMotion | None = None, torque_on: bool = False):
+        """`motion`: what moves the servos (default: SpeedLimitedMotion at
+        speed_rad_s); `torque_on`: the servos start with torque enabled."""
         self.model = get_model(model) if isinstance(model, str) else model
         self.sync_read = self.model.sync_read if sync_read is None else sync_read
-        speed = speed_rad_s / self.model.rad_per_tick
+        self.motion = motion or SpeedLimitedMotion(speed_rad_s / self.model.rad_per_tick)
         self.servos = {i: EmulatedServo(i, self.model, float((initial_ticks or {}).get(i, self.model.center)),
-                                        speed) for i in ids}
+                                        torque=torque_on) for i in ids}
         self.lock = threading.Lock()
+        self._advance(time.monotonic())
         self.goal_log: list[tuple[float, dict[int, int]]] = []
         self.read_log: list[tuple[float, dict[int, int]]] = []
         self.instructions: list[tuple[float, int]] = []   # (time, instruction) of every packet
@@ -171,23 +205,49 @@ class BusEmulator:
     def set_hardware_error(self, dxl_id: int, bits: int = 0x20) -> None:
         """Bit 5 overload, 2 overheating, 0 input voltage (e-Manual, Hardware Error Status)."""
         with self.lock:
+            self._advance(time.monotonic())
             s = self.servos[dxl_id]
-            s.step(time.monotonic())
             s.hw_error, s.torque = bits, False if bits else s.torque
             s._sync_table()
+            self.motion.apply(self.servos)
 
     def clear_faults(self) -> None:
         with self.lock:
             for s in self.servos.values():
                 s.silent = s.garbled = False
                 s.hw_error = 0
+            self.motion.apply(self.servos)
+
+    def command(self, line: str) -> str:
+        """A fault command as the standalone emulator takes it on stdin:
+        `silent ID`, `error ID [BITS]`, `garble ID`, `clear`. Returns 'ok' or why not."""
+        cmd = line.split()
+        try:
+            if not cmd:
+                return 'empty command'
+            if cmd[0] == 'clear' and len(cmd) == 1:
+                self.clear_faults()
+                return 'ok'
+            if cmd[0] not in ('silent', 'error', 'garble') or len(cmd) not in (2, 3 if cmd[0] == 'error' else 2):
+                return f'unknown: {line.strip()} (silent ID, error ID [BITS], garble ID, clear)'
+            dxl_id = int(cmd[1])
+            if dxl_id not in self.servos:
+                return f'no servo {dxl_id} on this bus (ids {sorted(self.servos)})'
+            if cmd[0] == 'silent':
+                self.set_silent(dxl_id)
+            elif cmd[0] == 'garble':
+                self.set_garbled(dxl_id)
+            else:
+                self.set_hardware_error(dxl_id, int(cmd[2], 0) if len(cmd) > 2 else 0x20)
+            return 'ok'
+        except ValueError as e:
+            return f'bad number in {line.strip()!r}: {e}'
 
     # -- inspection ------------------------------------------------------------
     def state(self, dxl_id: int) -> EmulatedServo:
         with self.lock:
-            s = self.servos[dxl_id]
-            s.step(time.monotonic())
-            return s
+            self._advance(time.monotonic())
+            return self.servos[dxl_id]
 
     def goals(self) -> list[tuple[float, dict[int, int]]]:
         with self.lock:
@@ -204,34 +264,44 @@ class BusEmulator:
             pkt = pkt[:-1] + bytes([pkt[-1] ^ 0x5A])
         return pkt
 
+    def _advance(self, now: float) -> None:
+        self.motion.advance(self.servos, now)
+        for s in self.servos.values():
+            s._sync_table()
+
     def _handle(self, pkt: p.Packet) -> bytes:
         now = time.monotonic()
         with self.lock:
             self.instructions.append((now, pkt.instruction))
             if not pkt.crc_ok:
                 return b''  # the id itself may be corrupt: stay quiet, the master times out
-            for s in self.servos.values():
-                s.step(now)
-            if pkt.instruction == p.SYNC_WRITE:
-                return self._sync_write(pkt, now)
-            if pkt.instruction == p.SYNC_READ:
-                return self._sync_read(pkt, now) if self.sync_read else b''
-            s = self.servos.get(pkt.dxl_id)
-            if s is None or s.silent:
-                return b''
-            if pkt.instruction == p.PING:
-                return self._reply(s, s.error_byte, self.model.model_number.to_bytes(2, 'little') + b'\x2a')
-            if pkt.instruction == p.READ and len(pkt.params) == 4:
-                addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
-                err, data = s.read(addr, n)
-                self._log_read(addr, n, {s.dxl_id: s}, now)
-                return self._reply(s, err, data)
-            if pkt.instruction == p.WRITE and len(pkt.params) >= 3:
-                addr = _u16(pkt.params, 0)
-                err = s.write(addr, pkt.params[2:])
-                self._log_goal(addr, {s.dxl_id: pkt.params[2:]}, now, err)
-                return self._reply(s, err)
-            return self._reply(s, p.ERR_INSTRUCTION | s.error_byte)
+            self._advance(now)
+            reply = self._answer(pkt, now)
+            if pkt.instruction in (p.WRITE, p.SYNC_WRITE):
+                self.motion.apply(self.servos)
+            return reply
+
+    def _answer(self, pkt: p.Packet, now: float) -> bytes:
+        if pkt.instruction == p.SYNC_WRITE:
+            return self._sync_write(pkt, now)
+        if pkt.instruction == p.SYNC_READ:
+            return self._sync_read(pkt, now) if self.sync_read else b''
+        s = self.servos.get(pkt.dxl_id)
+        if s is None or s.silent:
+            return b''
+        if pkt.instruction == p.PING:
+            return self._reply(s, s.error_byte, self.model.model_number.to_bytes(2, 'little') + b'\x2a')
+        if pkt.instruction == p.READ and len(pkt.params) == 4:
+            addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
+            err, data = s.read(addr, n)
+            self._log_read(addr, n, {s.dxl_id: s}, now)
+            return self._reply(s, err, data)
+        if pkt.instruction == p.WRITE and len(pkt.params) >= 3:
+            addr = _u16(pkt.params, 0)
+            err = s.write(addr, pkt.params[2:])
+            self._log_goal(addr, {s.dxl_id: pkt.params[2:]}, now, err)
+            return self._reply(s, err)
+        return self._reply(s, p.ERR_INSTRUCTION | s.error_byte)
 
     def _sync_write(self, pkt: p.Packet, now: float) -> bytes:
         addr, n = _u16(pkt.params, 0), _u16(pkt.params, 2)
@@ -296,19 +366,8 @@ def main(argv=None) -> None:
     print(emu.port, flush=True)
     try:
         for line in sys.stdin:
-            cmd = line.split()
-            if not cmd:
-                continue
-            if cmd[0] == 'silent':
-                emu.set_silent(int(cmd[1]))
-            elif cmd[0] == 'error':
-                emu.set_hardware_error(int(cmd[1]), int(cmd[2], 0) if len(cmd) > 2 else 0x20)
-            elif cmd[0] == 'garble':
-                emu.set_garbled(int(cmd[1]))
-            elif cmd[0] == 'clear':
-                emu.clear_faults()
-            print('ok' if cmd[0] in ('silent', 'error', 'garble', 'clear') else f'unknown: {cmd[0]}',
-                  flush=True)
+            if line.split():
+                print(emu.command(line), flush=True)
         while not sys.stdin.isatty():  # stdin closed (e.g. started in the background): keep serving
             time.sleep(3600)
     except KeyboardInterrupt:

@@ -32,3 +32,14 @@ joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_si
 pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt; 0 disables
 clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
 frame_id: floor         # frame of the ground-truth pose
+
+# The robot's stack against the sim (scripts/start_graph.sh robot-sim)
+servo_bus: ''           # '' = the sim offers the action and /joint_states; a path = the
+                        # eight servos as a Dynamixel bus on a pty linked at that path,
+                        # for driver_node (its port); the sim then runs in real time
+servo_model: xl320      # the bus's control table: xl320 or xm430_w210 (snapbot_driver)
+servo_calibration_file: ''  # '' = snapbot_driver's config/calibration.yaml, what the driver reads
+operator: false         # carry a fallen robot, or one outside operator_area, back to the
+                        # origin once it rests 1 s (the person at the robot)
+operator_area: [-0.3, 0.3, -0.2, 0.2]  # m, xmin xmax ymin ymax: inside the reward node's workspace
+operator_tilt: 1.0472   # rad (60 deg): tilted further, the robot has fallen

@@ -51,3 +51,19 @@ def turn(direction: str = 'left', swing: float = 0.2, lift: float = 0.35, period
         raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
     sign = -1.0 if direction == 'left' else 1.0
     return _pattern({leg: sign for leg in LEGS}, swing, lift, period, duration, rate, table)
+
+
+def flip(seed: int = 1, duration: float = 2.0, rate: float = 20.0, table: JointTable | None = None):
+    """A known-bad trajectory: sinusoids of seeded random amplitude (30-100 % of
+    the upper limit), whole cycles and phase per joint. Repeated 3 times it
+    throws this model onto its back (seed 1; the tests check that it still
+    does), for tests of falls."""
+    table = table or load_joint_table()
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
+    q = np.zeros((len(t), len(table)))
+    for j in range(len(table)):
+        amplitude, cycles, phase = rng.uniform(0.3, 1.0) * table.upper[j], rng.integers(1, 4), rng.uniform(0, 2 * np.pi)
+        q[:, j] = amplitude * np.sin(2 * np.pi * cycles * t / duration + phase)
+    q[-1] = q[0]
+    return t, table.clip(q)

@@ -14,6 +14,12 @@ Two ways to keep time:
   between goals (servos holding their last goal) at `real_time_factor`, it
   publishes /clock, and everything it publishes comes at its rate in sim time
   and is stamped in sim time, idle or not.
+With ``servo_bus`` set to a path, the sim stands in for the robot's servos
+instead of its driver: the eight servos answer as a Dynamixel Protocol 2.0
+bus on a pty linked at that path (servo_bus.SimServoBus), driver_node runs
+on it unchanged and offers the action and /joint_states, and the physics
+runs in real time on the wall clock. ``operator`` puts a fallen or escaped
+robot back (carry_back.CarryBack), as the person at the robot would.
 Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 """
@@ -30,7 +36,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from builtin_interfaces.msg import Time
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64, Header, String
 from std_srvs.srv import Trigger
 
 from snapbot_description.floor_pose import floor_pose_msg
@@ -51,24 +57,41 @@ class SimNode(Node):
         self.frame_id = str(p['frame_id'])
         self.sim_time = bool(self.get_parameter('use_sim_time').value)
         check_rates(p)
+        bus = str(p['servo_bus'])
+        if bus and (self.sim_time or float(p['real_time_factor']) != 1.0):
+            raise ValueError('servo_bus: driver_node plays trajectories on the wall clock; '
+                             'run the sim with real_time_factor 1 and without use_sim_time')
         self.sim = SnapbotSim(config_from_dict(p))
         self.cam = self.sim.camera_model()
-        # Physics between goals: the world goes on (sim time), or stands still.
-        self.free_running = self.sim_time
+        # Physics between goals: the world goes on (sim time, a bus), or stands still.
+        self.free_running = self.sim_time or bool(bus)
         timers = MutuallyExclusiveCallbackGroup()
-        self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
+        self.bus = None
+        if bus:
+            from snapbot_sim.servo_bus import SimServoBus
+            self.bus = SimServoBus(self.sim, str(p['servo_model']), str(p['servo_calibration_file']),
+                                   bus).start()
+            self.create_subscription(String, 'snapbot_sim/servo_fault', self.on_servo_fault, 10)
+            self.get_logger().info(f'servo bus ({p["servo_model"]}) on {self.bus.emulator.port}, linked at {bus}')
+        self.carry = None
+        if bool(p['operator']):
+            from snapbot_sim.carry_back import CarryBack
+            self.carry = CarryBack(p['operator_area'], float(p['operator_tilt']))
+            self.sim.add_observer(0.25, self.carry_back)
+        self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
         self.tilt_pub = self.create_publisher(Float64, 'snapbot_sim/tilt', 1000)
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
-        self.server = TrajectoryActionServer(self, self.sim, self.sim.table)
+        # With a servo bus, driver_node offers the action and the joint states.
+        self.server = TrajectoryActionServer(self, self.sim, self.sim.table) if not bus else None
         if self.sim_time:
-            self.clock_pub = self.create_publisher(Clock, '/clock', 10)
+            self.clock_pub = self.create_publisher(Clock, 'clock', 10)
             self.sim.add_observer(1.0 / float(p['clock_rate']), lambda _sim: self.publish_clock())
             self.last_clock = self.last_joints = 0.0
-        if float(p['joint_state_rate']) > 0:
+        if float(p['joint_state_rate']) > 0 and not bus:
             if self.free_running:
                 self.sim.add_observer(1.0 / float(p['joint_state_rate']), lambda _sim: self.fast_joints())
             else:
@@ -106,6 +129,20 @@ class SimNode(Node):
             return self.get_clock().now().to_msg()
         sec, nsec = divmod(int(round(self.sim.clock * 1e9)), 1_000_000_000)
         return Time(sec=sec, nanosec=nsec)
+
+    def carry_back(self, sim):
+        carried = self.carry.carried
+        self.carry(sim)
+        if self.carry.carried > carried:
+            self.get_logger().info(f'operator: robot carried back to {self.carry.home} '
+                                   f'({self.carry.carried} times so far)')
+
+    def on_servo_fault(self, msg: String):
+        """Faults on request, as the emulator's stdin takes them: silent ID,
+        error ID [BITS], garble ID, clear."""
+        answer = self.bus.emulator.command(msg.data)
+        log = self.get_logger().info if answer == 'ok' else self.get_logger().warning
+        log(f'servo fault {msg.data!r}: {answer}')
 
     def publish_clock(self):
         # At most every WALL_PERIOD of wall time: each node's TimeSource takes
@@ -197,6 +234,8 @@ class SimNode(Node):
         self.stopping.set()
         if self.physics is not None:
             self.physics.join(timeout=5.0)
+        if self.bus is not None:
+            self.bus.close()
         if self.renderer is not None:
             while True:  # make room for the sentinel
                 try:

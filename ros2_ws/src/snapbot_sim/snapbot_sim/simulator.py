@@ -262,6 +262,9 @@ class SnapbotSim:
         self._max_step = self.table.velocity * m.opt.timestep
         self._goal = self.table.home.copy()
         self._target = self.table.home.copy()
+        # Position-servo gains as compiled; a servo with torque off gets none (limp).
+        self._kp = m.actuator_gainprm[self._act, 0].copy()
+        self._driving = np.ones(len(self.table), dtype=bool)
         self._observers: list[_Observer] = []
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
@@ -334,6 +337,29 @@ class SnapbotSim:
         """Write a goal position to all eight servos (joint-table order, rad)."""
         with self.lock:
             self._goal = self.quantize(np.asarray(q, dtype=float))
+
+    def set_servos(self, q: np.ndarray, driving: np.ndarray) -> None:
+        """Goals (rad) and which servos drive (torque on, no fault); the others
+        go limp (no actuator force, joint damping only) and take their goal up
+        where their joint is once torque is back, as a servo does."""
+        driving = np.asarray(driving, dtype=bool)
+        with self.lock:
+            m = self.model
+            back = driving & ~self._driving
+            if back.any():
+                self._target[back] = self.data.qpos[self._qadr][back]
+            self._driving = driving.copy()
+            kp = np.where(driving, self._kp, 0.0)
+            m.actuator_gainprm[self._act, 0] = kp
+            m.actuator_biasprm[self._act, 1] = -kp
+            goal = np.where(driving, np.asarray(q, dtype=float), self.data.qpos[self._qadr])
+            self._goal = self.quantize(goal)
+
+    @property
+    def driving(self) -> np.ndarray:
+        """Which servos have torque (joint-table order)."""
+        with self.lock:
+            return self._driving.copy()
 
     def step(self, n: int = 1) -> None:
         """Advance n physics steps, the servos moving towards their goals, paced
@@ -431,6 +457,18 @@ class SnapbotSim:
                 axis = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
                 out[c] = self.data.geom_xpos[g] + axis * self.model.geom_size[g, 1]
             return out
+
+    def body_speed(self) -> tuple[float, float]:
+        """(m/s, rad/s): how fast the torso moves and turns, to tell a robot at rest."""
+        with self.lock:
+            v = self.data.qvel[self.model.jnt_dofadr[self.model.joint('root').id]:][:6]
+            return float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:]))
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The servos' goals (joint-table order, rad, quantised)."""
+        with self.lock:
+            return self._goal.copy()
 
     def tilt(self) -> float:
         """Angle between the torso's up axis and the world's, rad: 0 upright, pi on its back."""

@@ -1,0 +1,90 @@
+"""The robot's configuration end to end against the sim: driver_node on the
+sim's servos as a Dynamixel bus on a pty (the unmodified dynamixel_sdk), the
+localizer on the sim's camera, the reward node waiting for the robot in its
+workspace (reset: workspace, no tilt source), the sim's operator carrying a
+fallen robot back. Each node in its own process over real DDS, on the wall
+clock as on the robot."""
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from snapbot_interfaces.srv import RunEpisode
+from std_msgs.msg import String
+
+from snapbot_description import load_joint_table
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_sim.gaits import trot, turn
+
+pytestmark = pytest.mark.integration
+TABLE = load_joint_table()
+GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
+
+
+def robot_stack(procs, tmp_path, **sim):
+    port = str(tmp_path / 'snapbot_bus')
+    sim_node = procs.launch('snapbot_sim', 'sim_node', params={
+        'servo_bus': port, 'operator': True, 'real_time_factor': 1.0, 'camera_rate': 10.0, **sim})
+    procs.launch('snapbot_driver', 'driver_node', params={'port': port})
+    procs.launch('snapbot_localizer', 'localizer_node')
+    procs.launch('dlpg_learner', 'reward_node', params={'reset': 'workspace', 'tilt_topic': "''"})
+    return sim_node
+
+
+def request(context, times, positions, repeats=3):
+    return RunEpisode.Request(context=context, trajectory=trajectory_msg(TABLE.names, times, positions),
+                              repeats=repeats, reward_profile='curriculum_1')
+
+
+def stamp_s(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def floor(msg):
+    q = msg.pose.orientation
+    return np.array([msg.pose.position.x, msg.pose.position.y, 2 * math.atan2(q.z, q.w)])
+
+
+def stamp_of(seen, pose):
+    """The stamp of the localizer pose an episode result reports."""
+    x, y = pose.pose.position.x, pose.pose.position.y
+    return next(stamp_s(m.header.stamp) for m in seen if (m.pose.position.x, m.pose.position.y) == (x, y))
+
+
+def pose_at(poses, t):
+    """The ground-truth pose nearest to stamp t."""
+    stamps = np.array([stamp_s(m.header.stamp) for m in poses])
+    return floor(poses[int(np.argmin(np.abs(stamps - t)))])
+
+
+def test_episodes_through_the_driver_on_the_sims_bus_and_the_localizer(ros, procs, tmp_path):
+    sim_node = robot_stack(procs, tmp_path)
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    truth = ros.collect(PoseStamped, GROUND_TRUTH, 5000, publishers=1)
+    seen = ros.collect(PoseStamped, '/snapbot/pose', 5000, publishers=1)
+    gaits = [('go_straight', trot()), ('turn_left', turn('left')), ('go_straight', trot()),
+             ('turn_right', turn('right')), ('go_straight', trot())]
+    results = []
+    for context, (t, q) in gaits:
+        r = ros.call(client, request(context, t, q), timeout=180)
+        assert r.success, (context, r.message)
+        results.append(r.result)
+    for (context, _), r in zip(gaits, results):
+        assert r.valid and r.outcome == 'valid', r.message
+        if context == 'go_straight':
+            assert r.d_fwd > 0.05
+        else:
+            sign = 1 if context == 'turn_left' else -1
+            assert sign * r.heading_change > math.radians(20)
+        # Scored on the camera, checked on the ground truth at the same instants.
+        start, end = (pose_at(truth, stamp_of(seen, p)) for p in (r.start_pose, r.end_pose))
+        d = end[:2] - start[:2]
+        d_fwd = d[0] * math.cos(start[2]) + d[1] * math.sin(start[2])
+        assert r.d_fwd == pytest.approx(d_fwd, abs=0.01), context
+        turned = math.remainder(end[2] - start[2], 2 * math.pi)
+        assert math.remainder(r.heading_change - turned, 2 * math.pi) == pytest.approx(0.0, abs=math.radians(2))
+    # The third episode ends outside the operator's area: carried back before the fourth.
+    assert 'carried back' in sim_node.output(100_000)
+    # Every localizer pose against the ground truth of its instant.
+    for m in seen[::5]:
+        np.testing.assert_allclose(floor(m)[:2], pose_at(truth, stamp_s(m.header.stamp))[:2], atol=0.01)
