@@ -1,0 +1,80 @@
+"""The graph under use_sim_time, each node in its own process: the same
+episode scored on the ground truth gives the same result whatever the sim's
+real-time factor, and with the camera in the loop the localizer publishes
+at the camera rate while the robot stands idle, right within 5 mm and 2
+degrees of the ground truth."""
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from snapbot_interfaces.srv import RunEpisode
+
+from snapbot_description import load_joint_table
+from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_sim.gaits import trot
+
+pytestmark = pytest.mark.integration
+TABLE = load_joint_table()
+SIM_TIME = {'use_sim_time': True}
+
+
+def stamp_s(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def floor(msg):
+    q = msg.pose.orientation
+    return np.array([msg.pose.position.x, msg.pose.position.y, 2 * math.atan2(q.z, q.w)])
+
+
+def episode(ros, procs, factor):
+    sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{factor:g}',
+                       params={**SIM_TIME, 'real_time_factor': factor, 'camera_rate': 0.0})
+    reward = procs.launch('dlpg_learner', 'reward_node', name=f'reward_{factor:g}', params={
+        **SIM_TIME, 'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    t, q = trot()
+    r = ros.call(client, RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(TABLE.names, t, q),
+                                            repeats=3, reward_profile='curriculum_1'), timeout=180)
+    for p in (reward, sim):
+        p.stop()
+        procs.procs.remove(p)
+    ros.node.destroy_client(client)
+    return r
+
+
+def test_an_episode_scores_the_same_at_any_real_time_factor(ros, procs):
+    results = [episode(ros, procs, f) for f in (2.0, 20.0)]
+    for r in results:
+        assert r.success and r.result.valid, r.message
+    a, b = (r.result for r in results)
+    assert a.d_fwd > 0.05
+    assert b.d_fwd == pytest.approx(a.d_fwd, abs=2e-3)
+    assert b.heading_change == pytest.approx(a.heading_change, abs=math.radians(0.5))
+    assert b.reward == pytest.approx(a.reward, rel=0.02)
+
+
+def test_localizer_in_sim_time_publishes_idle_poses_at_the_camera_rate(ros, procs):
+    # Real time: far faster, the localizer must keep up with 10 x factor frames a
+    # second of wall time, and frames it cannot take are dropped (publisher depth 2).
+    procs.launch('snapbot_sim', 'sim_node', params={**SIM_TIME, 'real_time_factor': 1.0, 'camera_rate': 10.0})
+    procs.launch('snapbot_localizer', 'localizer_node', params=SIM_TIME)
+    seen = ros.collect(PoseStamped, '/snapbot/pose', 1000, publishers=1)
+    truth = ros.collect(PoseStamped, '/snapbot_sim/ground_truth_pose', 1000, publishers=1)
+    ros.spin_until(lambda: len(seen) > 20, 60.0, 'localizer poses of the idle robot')
+    stamps = np.array([stamp_s(m.header.stamp) for m in seen])
+    # The frames of the idle robot gave poses 0.1 s apart in sim time (2 ms physics
+    # steps); on a loaded host the odd frame may still be late and dropped.
+    gaps = np.diff(stamps)[-15:]
+    assert np.mean(np.abs(gaps - 0.1) < 0.0021) >= 0.8, gaps
+    ros.spin_until(lambda: len(truth) > 60, 30.0, 'ground-truth poses')
+    truth_t = np.array([stamp_s(m.header.stamp) for m in truth])
+    both = [m for m in seen if truth_t[0] <= stamp_s(m.header.stamp) <= truth_t[-1]]
+    assert len(both) > 10
+    for m in both:
+        i = int(np.argmin(np.abs(truth_t - stamp_s(m.header.stamp))))
+        assert abs(truth_t[i] - stamp_s(m.header.stamp)) < 0.0025  # the same physics step
+        gt, got = floor(truth[i]), floor(m)
+        assert np.hypot(*(got[:2] - gt[:2])) < 0.005
+        assert abs(math.remainder(got[2] - gt[2], 2 * math.pi)) < math.radians(2)
