@@ -9,7 +9,7 @@ import pytest
 
 from dlpg_learner.episode import EpisodeRunner, EpisodeSettings, episode_settings
 from dlpg_learner.evaluate import evaluate, load_evaluation, meets, summary
-from dlpg_learner.rewards import reward_profile
+from dlpg_learner.rewards import load_mirror_contexts, reward_profile
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import Trainer, load_config
 from snapbot_description import load_joint_table
@@ -84,7 +84,7 @@ def test_the_gait_criteria(context, d_fwd, heading, ok):
 
 
 def test_the_evaluator_plays_each_context_in_perturbed_sims():
-    trainer = Trainer.from_joint_table(load_config(), TABLE)
+    trainer = Trainer.from_joint_table(load_config(), TABLE, mirror_contexts=load_mirror_contexts())
     cfg = load_evaluation()
     trials = evaluate(trainer, ['turn_left', 'go_straight', 'turn_right'], TABLE, PROFILE, SETTINGS,
                       cfg=cfg, trials=2)

@@ -146,7 +146,7 @@ def test_config_loading(tmp_path):
 def test_snapbot_defaults_from_the_joint_table():
     from snapbot_description import load_joint_table
     table = load_joint_table()
-    trainer = Trainer.from_joint_table(load_config(seed=3), table)
+    trainer = Trainer.from_joint_table(load_config(seed=3, mirror=False), table)
     p = trainer.propose()
     assert p.path.anchors.shape == (8, 9) and p.context in (0, 1, 2)
     t, q = p.path.sample(rate=20.0, repeats=3)

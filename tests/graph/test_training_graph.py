@@ -30,17 +30,9 @@ GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
 SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 
 
-# KNOWN BUG, not a licence: reward_node sometimes aborts at shutdown ("terminate called
-# without an active exception", exit -6): its reward_io executor thread is not joined
-# before the node is destroyed. Remove this once reward_node joins that thread; until
-# then the procs fixture lets this one exit code of the reward node through.
-REWARD_NODE_SHUTDOWN_ABORT = -signal.SIGABRT
-
 
 def reward_node(procs, **kw):
-    node = procs.launch('dlpg_learner', 'reward_node', **kw)
-    node.expected_codes.add(REWARD_NODE_SHUTDOWN_ABORT)
-    return node
+    return procs.launch('dlpg_learner', 'reward_node', **kw)
 
 
 def start_episode_side(procs, camera=False):
@@ -339,5 +331,5 @@ def test_reward_node_stops_promptly_on_sigterm_mid_episode(ros, procs):
     ros.spin_until(lambda: len(poses) > 60, 30, 'the episode to be under way')
     reward.signal(signal.SIGTERM)
     ros.spin_until(lambda: not reward.alive(), 10, 'the reward node to exit on SIGTERM')
-    assert reward.proc.returncode in (0, REWARD_NODE_SHUTDOWN_ABORT), reward.output()   # clean, not a crash
+    assert reward.proc.returncode == 0, reward.output()   # clean, not a crash
     assert not future.done() or not future.result().success

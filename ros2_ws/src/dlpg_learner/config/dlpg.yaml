@@ -38,12 +38,25 @@ dlpg:
   # KL weight 0.3: 1 collapsed the posterior in an earlier HalfCheetah try;
   # 0.05 kept the KL up but let z ~ p(z) decode between modes (tests/dlpg_learner).
   kl_weight: 0.3
-  # Weights: exp of the per-context reward z-score / 0.5 (softmax-like, sharp),
-  # mean 1; see weights.py for why the paper's raw R cannot be used.
-  weight_transform: exp
+  # Weights: by rank within each context (and profile): the best third,
+  # falling linearly (weights.py; the paper's raw R cannot be used). Ranks
+  # keep one outlier (a fall's fixed penalty, a tracking penalty) from
+  # flattening everyone else's weights, as exp(z / 0.5) of the z-score did;
+  # measured on seed 0 (docs/gaits.md): at 1200 episodes rank averaged 1036,
+  # exp 708, and rank's go_straight walked 545 mm where exp's walked 343.
+  weight_transform: rank
   weight_temperature: 0.5
   top_fraction: 0.333
   weights_per_context: true
+  # Learn from every episode's left-right mirror image too (the robot is
+  # symmetric; joints.yaml `mirror`, reward_profiles.yaml `mirror_contexts`):
+  # a turn left mirrored is a turn right with the same reward, and going
+  # straight, mirrored half a period later (a trot is its own mirror image
+  # then), teaches the straight part of the gait. Without it go_straight
+  # walked 343-545 mm but veered 40-50 degrees in every seed tried; with it,
+  # straight within 5 degrees (docs/gaits.md). An extension of the paper.
+  mirror: true
+  mirror_self_shift: 0.5
   reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
   reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
   seed: 0

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.action import ExecuteTrajectory
@@ -62,10 +62,20 @@ class GraphIO:
         self.reset_client = self.node.create_client(Trigger, p['reset_service'])
         self.executor = SingleThreadedExecutor(context=parent.context)
         self.executor.add_node(self.node)
-        threading.Thread(target=self.executor.spin, name='reward_io', daemon=True).start()
+        self.thread = threading.Thread(target=self.spin, name='reward_io', daemon=True)
+        self.thread.start()
+
+    def spin(self):
+        try:
+            self.executor.spin()
+        except ExternalShutdownException:
+            pass  # SIGTERM/SIGINT: the context is shutting down, as it should
 
     def shutdown(self):
+        # Joined before the node goes: destroying it under a spinning thread
+        # aborted the process ("terminate called without an active exception").
         self.executor.shutdown(timeout_sec=2.0)
+        self.thread.join(timeout=5.0)
         self.node.destroy_node()
 
     def on_pose(self, msg: PoseStamped):
