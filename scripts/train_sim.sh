@@ -4,6 +4,7 @@
 # curriculum by default. Installs what it needs on first use.
 #   scripts/train_sim.sh [--camera] [--wall-clock] [--resume] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
+#   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
 # (printed). A directory that holds a run is refused unless --resume is given
 # (then with the same learner parameters it was started with).
@@ -27,12 +28,17 @@ if (($#)) && [[ $1 != --* ]]; then run_dir=$(realpath -m "$1"); shift; fi
 if [[ $resume == true && -z $run_dir ]]; then echo "--resume needs the RUN_DIR to resume" >&2; exit 2; fi
 bash "$ROOT/scripts/setup.sh"
 if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
-  dlpg_config=""
-  for a in "$@"; do [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}; done
+  dlpg_config="" seed=-1
+  for a in "$@"; do
+    [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}
+    [[ $a == seed:=* ]] && seed=${a#seed:=}
+  done
   run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
 from dlpg_learner.run import fresh_run_dir
 from dlpg_learner.trainer import load_config
-print(fresh_run_dir(load_config(sys.argv[1] or None).seed, sys.argv[2]))' "$dlpg_config" "$ROOT/runs")
+seed = int(sys.argv[3])
+print(fresh_run_dir(seed if seed >= 0 else load_config(sys.argv[1] or None).seed, sys.argv[2]))' \
+    "$dlpg_config" "$ROOT/runs" "$seed")
 fi
 echo "run directory: $run_dir"
 mkdir -p "$run_dir/logs"

@@ -12,6 +12,7 @@
     run_dir: ''
     resume: false              # true: continue the run in run_dir (same config and stages); never implied
     dlpg_config: ''            # '' = dlpg_learner/config/dlpg.yaml (section 'dlpg')
+    seed: -1                   # of every random number of the run; -1 = the DLPG config's (dlpg.yaml: 0)
     # Curriculum (section IV-B-2): stage 1 rewards going forward, stage 2 the
     # context; the same policy carries over. One stage = learning from scratch.
     stage_profiles: [curriculum_1, curriculum_2]

@@ -46,7 +46,9 @@ class LearnerNode(Node):
                              f'({sorted(profiles)}), one per entry of stage_episodes')
         stages = stages_from_params(p)
         self.table = load_joint_table()
-        config = load_config(p['dlpg_config'] or None)
+        if p['seed'] < -1:
+            raise ValueError(f"seed must be -1 (the DLPG config's) or a non-negative integer, got {p['seed']}")
+        config = load_config(p['dlpg_config'] or None, **({'seed': p['seed']} if p['seed'] >= 0 else {}))
         deploy = p['mode'] == 'deploy'
         if deploy and not p['run_dir']:
             raise ValueError('deploy: run_dir is required (the run whose policy to play)')
