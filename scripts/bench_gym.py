@@ -13,7 +13,7 @@ Each run's raw data is committed: OUT/runs/TASK_METHOD_seedS_epN.csv.gz
 (episode, reward, steps: every episode) and a .json beside it (settings, CPU
 time). ``--report`` recomputes every table and plot from those files alone.
 
-  python scripts/bench_gym.py --quick                          # a few minutes
+  python scripts/bench_gym.py --quick                          # a few minutes, into runs/bench_quick
   nice -n 10 python scripts/bench_gym.py --tasks ant --methods sac --seeds 0 --episodes 1000
   python scripts/bench_gym.py --report                         # tables and plots from saved runs
 
@@ -186,6 +186,7 @@ def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', 
                   'budget': n}
     best_final = max(float(p['finals'].mean()) for p in per.values())
     lvl = best_final - (1.0 - level) * abs(best_final)   # for a negative best: below it by 5 % of its size
+    common = min(p['budget'] for p in per.values())      # every method's curve exists up to here
     res = {}
     for m, p in per.items():
         mean_curve = p['curves'].mean(0)
@@ -194,7 +195,8 @@ def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', 
         res[m] = {'final': float(p['finals'].mean()), 'final_std': float(p['finals'].std()),
                   'seeds': len(p['ys']), 'budget': p['budget'], 'episodes_to_level': e,
                   'per_seed_episodes_to_level': [first_reach(c, lvl, window) for c in p['curves']],
-                  'best_running_mean': best, 'best_fraction_of_level': best / lvl if lvl > 0 else None}
+                  'best_running_mean': best, 'best_fraction_of_level': best / lvl if lvl > 0 else None,
+                  'at_common_budget': float(mean_curve[common - window])}
     ref = res.get(reference, {}).get('episodes_to_level')
     for m, v in res.items():
         if m == reference or ref is None:
@@ -217,7 +219,8 @@ def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', 
         else:
             b = min(base, key=lambda m: base[m]['budget'])
             best_base = {'method': None, 'ratio': f'>{base[b]["budget"] / ref:.2f}', 'unsettled_by': sorted(base)}
-    return {'best_final': best_final, 'level': lvl, 'window': window, 'methods': res, 'best_baseline': best_base,
+    return {'best_final': best_final, 'level': lvl, 'window': window, 'common_budget': common,
+            'methods': res, 'best_baseline': best_base,
             '_curves': {m: p['curves'] for m, p in per.items()}}
 
 
@@ -265,12 +268,13 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
         lines.append(f'{TASKS[task]}: best final reward {met["best_final"]:.1f}; level (95 %) {met["level"]:.1f}; '
                      f'running mean over {window} episodes')
         lines.append(f'  {"method":20s} {"seeds":>5s} {"budget":>6s} {"final":>15s} {"to level":>9s} '
-                     f'{"per seed":>24s} {"x DLPG":>7s} {"best mean":>9s} {"ep/CPU s":>8s}')
+                     f'{"per seed":>24s} {"x DLPG":>7s} {"best mean":>9s} {"at " + str(met["common_budget"]):>8s} {"ep/CPU s":>8s}')
         for m, v in met['methods'].items():
             e = v['episodes_to_level']
             lines.append(f'  {LABELS[m]:20s} {v["seeds"]:5d} {v["budget"]:6d} {v["final"]:7.1f} +- {v["final_std"]:5.1f} '
                          f'{(str(e) if e else "-"):>9s} {str(v["per_seed_episodes_to_level"]):>24s} '
                          f'{str(v["ratio"] if v["ratio"] is not None else "-"):>7s} {v["best_running_mean"]:9.1f} '
+                         f'{v["at_common_budget"]:8.1f} '
                          f'{(v["episodes_per_cpu_s"] or float("nan")):8.2f}')
         if bb is not None:
             lines.append(f'  best baseline / DLPG: {bb["ratio"]} ({bb["method"] or "no baseline reached the level"}'
@@ -317,14 +321,14 @@ def main(argv=None) -> dict | None:
     ap.add_argument('--rollouts-per-update', type=int, default=None, help='override (smoke tests)')
     ap.add_argument('--window', type=int, default=WINDOW, help='running-mean window of the report')
     ap.add_argument('--out', type=Path, default=None,
-                    help='run directory (default docs/bench_gym/full, or docs/bench_gym/quick with --quick)')
+                    help='run directory (default docs/bench_gym/full, or runs/bench_quick, not committed, with --quick)')
     ap.add_argument('--plots', type=Path, default=None, help='where the PNGs go (default: --out)')
     ap.add_argument('--report', action='store_true', help='only tabulate and plot saved runs')
     ap.add_argument('--no-report', action='store_true', help='only run')
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2, 3])
     if a.out is None:
-        a.out = ROOT / 'docs' / 'bench_gym' / ('quick' if a.quick else 'full')
+        a.out = ROOT / 'runs' / 'bench_quick' if a.quick else ROOT / 'docs' / 'bench_gym' / 'full'
     if not a.report:
         # Seeds outermost: a run stopped early still holds whole seeds of every method.
         for seed in seeds:
