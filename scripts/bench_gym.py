@@ -197,31 +197,59 @@ def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', 
                   'per_seed_episodes_to_level': [first_reach(c, lvl, window) for c in p['curves']],
                   'best_running_mean': best, 'best_fraction_of_level': best / lvl if lvl > 0 else None,
                   'at_common_budget': float(mean_curve[common - window])}
-    ref = res.get(reference, {}).get('episodes_to_level')
-    for m, v in res.items():
-        if m == reference or ref is None:
-            v['ratio'] = None
-        elif v['episodes_to_level'] is None:
-            v['ratio'] = f'>{v["budget"] / ref:.2f}'
-        else:
-            v['ratio'] = round(v['episodes_to_level'] / ref, 2)
-    # The best baseline: the one that reaches the level first; if none does, the bound is the
-    # smallest budget_m / episodes_ref over the baselines (each would need more than its budget).
-    base = {m: v for m, v in res.items() if m != reference}
-    best_base = None
-    if ref is not None and base:
-        reached = {m: v['episodes_to_level'] for m, v in base.items() if v['episodes_to_level'] is not None}
-        if reached:
-            b = min(reached, key=reached.get)
-            # a baseline that did not reach the level within a budget below b's time could still beat b
-            unsettled = [m for m, v in base.items() if v['episodes_to_level'] is None and v['budget'] < reached[b]]
-            best_base = {'method': b, 'ratio': round(reached[b] / ref, 2), 'unsettled_by': unsettled}
-        else:
-            b = min(base, key=lambda m: base[m]['budget'])
-            best_base = {'method': None, 'ratio': f'>{base[b]["budget"] / ref:.2f}', 'unsettled_by': sorted(base)}
+    _ratios(res, reference, 'episodes_to_level', 'ratio')
+    best_base = _best_baseline(res, reference, 'episodes_to_level')
+    # A second reading: the level DLPG itself ends at (95 % of its own final), for every method.
+    ref_level = None
+    if reference in res:
+        f = res[reference]['final']
+        ref_level = f - (1.0 - level) * abs(f)
+        for m, p in per.items():
+            res[m]['episodes_to_ref_level'] = first_reach(p['curves'].mean(0), ref_level, window)
+        _ratios(res, reference, 'episodes_to_ref_level', 'ratio_ref_level')
     return {'best_final': best_final, 'level': lvl, 'window': window, 'common_budget': common,
-            'methods': res, 'best_baseline': best_base,
+            'ref_level': ref_level, 'methods': res, 'best_baseline': best_base,
+            'best_baseline_ref_level': _best_baseline(res, reference, 'episodes_to_ref_level') if ref_level else None,
             '_curves': {m: p['curves'] for m, p in per.items()}}
+
+
+def _ratio(e_m, b_m, e_ref, b_ref):
+    """e_m / e_ref; a bound when one side never reached the level within its budget b; None if neither did."""
+    if e_m is not None and e_ref is not None:
+        return round(e_m / e_ref, 2)
+    if e_ref is not None:
+        return f'>{b_m / e_ref:.2f}'          # m needs more than its budget
+    if e_m is not None:
+        return f'<{e_m / b_ref:.2f}'          # the reference needs more than its budget
+    return None
+
+
+def _ratios(res: dict, reference: str, key: str, out_key: str) -> None:
+    r = res.get(reference)
+    for m, v in res.items():
+        v[out_key] = None if (m == reference or r is None) else _ratio(v[key], v['budget'], r[key], r['budget'])
+
+
+def _best_baseline(res: dict, reference: str, key: str) -> dict | None:
+    """The baseline that reaches the level first, and its ratio to the reference.
+
+    If none does, the bound uses the smallest baseline budget (each needs more
+    than its own). ``unsettled_by``: baselines that stopped short of the level
+    before the best one reached it, so they could still have beaten it.
+    """
+    r = res.get(reference)
+    base = {m: v for m, v in res.items() if m != reference}
+    if r is None or not base:
+        return None
+    reached = {m: v[key] for m, v in base.items() if v[key] is not None}
+    if reached:
+        b = min(reached, key=reached.get)
+        unsettled = [m for m, v in base.items() if v[key] is None and v['budget'] < reached[b]]
+        return {'method': b, 'ratio': _ratio(reached[b], base[b]['budget'], r[key], r['budget']),
+                'unsettled_by': unsettled}
+    b = min(base, key=lambda m: base[m]['budget'])
+    return {'method': None, 'ratio': _ratio(None, base[b]['budget'], r[key], r['budget']),
+            'unsettled_by': sorted(base)}
 
 
 # --- report ---
@@ -276,10 +304,20 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
                          f'{str(v["ratio"] if v["ratio"] is not None else "-"):>7s} {v["best_running_mean"]:9.1f} '
                          f'{v["at_common_budget"]:8.1f} '
                          f'{(v["episodes_per_cpu_s"] or float("nan")):8.2f}')
-        if bb is not None:
-            lines.append(f'  best baseline / DLPG: {bb["ratio"]} ({bb["method"] or "no baseline reached the level"}'
-                         + (f'; not settled by {bb["unsettled_by"]}, whose budgets end before that' if bb['unsettled_by']
-                            and bb['method'] else '') + ')')
+        if bb is not None and met['methods'].get('dlpg', {}).get('episodes_to_level') is None:
+            lines.append('  (DLPG does not reach the level: ratios "<x" = episodes_m / DLPG\'s budget)')
+        for name, b_, lv in (('the level', bb, met['level']),
+                             ("DLPG's own 95 % level", met['best_baseline_ref_level'], met['ref_level'])):
+            if b_ is None:
+                continue
+            lines.append(f'  best baseline / DLPG at {name} ({lv:.1f}): {b_["ratio"]} '
+                         f'({b_["method"] or "no baseline reached it"}'
+                         + (f'; not settled by {b_["unsettled_by"]}, whose budgets end before that' if b_['unsettled_by']
+                            and b_['method'] else '') + ')')
+        if met['ref_level'] is not None:
+            lines.append("  episodes to DLPG's own level: " + ', '.join(
+                f'{LABELS[m]} {v["episodes_to_ref_level"] or "-"} (x {v["ratio_ref_level"] or "-"})'
+                for m, v in met['methods'].items()))
         _plot(task, curves, met, window, (docs or out) / f'dlpg_bench_{task}.png')
     text = '\n'.join(lines)
     print(text, flush=True)

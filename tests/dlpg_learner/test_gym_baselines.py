@@ -147,6 +147,7 @@ def test_metric_on_synthetic_curves():
     assert ppo['episodes_to_level'] is None and ppo['ratio'] == f'>{3000 / 395:.2f}'
     assert ppo['best_running_mean'] == pytest.approx(50.0) and ppo['best_fraction_of_level'] == pytest.approx(50 / 95)
     assert met['best_baseline'] == {'method': 'sac', 'ratio': round(990 / 395, 2), 'unsettled_by': []}
+    assert met['common_budget'] == 2000 and ppo['at_common_budget'] == pytest.approx(50.0)
 
 
 def test_metric_bounds_when_no_baseline_reaches_and_seeds_are_cut_to_the_shortest():
@@ -158,6 +159,23 @@ def test_metric_bounds_when_no_baseline_reaches_and_seeds_are_cut_to_the_shortes
     assert met['best_baseline']['ratio'].startswith('>')
     with pytest.raises(ValueError):
         bench.level_metric({'dlpg': [np.zeros(10)]}, window=50)
+
+
+def test_metric_when_a_baseline_beats_dlpg():
+    bench = load_bench()
+    # DLPG plateaus at 70 after 300 episodes; the baseline reaches 90 after 500 in a shorter run
+    rewards = {'dlpg': [step(70, 300, 3000)], 'sac': [step(90, 500, 1000)]}
+    met = bench.level_metric(rewards, window=100)
+    assert met['level'] == pytest.approx(85.5)
+    assert met['methods']['dlpg']['episodes_to_level'] is None
+    assert met['methods']['sac']['episodes_to_level'] == 595             # 95 of 100 episodes at 90
+    assert met['methods']['sac']['ratio'] == f'<{595 / 3000:.2f}'         # DLPG needs more than its 3000
+    assert met['best_baseline']['method'] == 'sac'
+    # at DLPG's own level (66.5) both are timed: 395 for DLPG, 574 for the baseline (74 x 90 / 100 >= 66.5)
+    assert met['ref_level'] == pytest.approx(66.5)
+    assert met['methods']['dlpg']['episodes_to_ref_level'] == 395
+    assert met['methods']['sac']['episodes_to_ref_level'] == 574
+    assert met['best_baseline_ref_level']['ratio'] == round(574 / 395, 2)
 
 
 def test_run_files_round_trip(tmp_path):
