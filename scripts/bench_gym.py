@@ -324,7 +324,30 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     (out / 'summary.txt').write_text(text + '\n')
+    (out / 'summary.md').write_text(markdown_table(summary))
     return summary
+
+
+def markdown_table(summary: dict) -> str:
+    """The docs' results table, per task and method, from the report's summary."""
+    rows = ['| task | method | seeds | budget (episodes) | final (mean +- std over seeds) | episodes to the level '
+            '(seed mean; per seed) | x DLPG | best running mean (% of the level) | at the shortest budget | '
+            "episodes to DLPG's own 95 % (x DLPG) |",
+            '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+    for task, met in summary.items():
+        first = True
+        for m, v in met['methods'].items():
+            head = f'{TASKS[task]} (level {met["level"]:.1f})' if first else ''
+            first = False
+            per = ', '.join(str(e) if e else '-' for e in v['per_seed_episodes_to_level'])
+            e = v['episodes_to_level']
+            frac = f'{100 * v["best_fraction_of_level"]:.0f} %' if v['best_fraction_of_level'] else '-'
+            own = v.get('episodes_to_ref_level')
+            rows.append(f'| {head} | {LABELS[m]} | {v["seeds"]} | {v["budget"]} | {v["final"]:.1f} +- {v["final_std"]:.1f} '
+                        f'| {e or "not reached"}; {per} | {v["ratio"] or "-"} | {v["best_running_mean"]:.1f} ({frac}) '
+                        f'| {v["at_common_budget"]:.1f} at {met["common_budget"]} '
+                        f'| {own or "-"} ({v.get("ratio_ref_level") or "-"}) |')
+    return '\n'.join(rows) + '\n'
 
 
 def _plot(task, curves: dict, met: dict, window: int, path: Path):
