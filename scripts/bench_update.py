@@ -37,7 +37,8 @@ def _rss_mb() -> float:
 
 
 def _peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0   # Linux: kB
+    # ru_maxrss (Linux: kB) is updated lazily and can trail the current RSS by a few pages
+    return max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, _rss_mb())
 
 
 def make_trainer(config: str, episodes: int, seed: int = 0, **over):

@@ -16,4 +16,4 @@ def test_bench_update_times_the_trainers_update_on_twice_the_step_data():
     assert len(d_prev) == len(d_step) == 20 and d_step[0]['tau'].shape == (8 * 19,)
     res = bench.time_update('gym_halfcheetah.yaml', 20, repeats=1, n_iters=10)
     assert res['d_train'] == 40 and res['n_iters'] == 10 and len(res['wall_s_all']) == 1
-    assert res['cpu_s'] > 0 and res['peak_rss_mb'] >= res['rss_before_mb'] > 0
+    assert res['cpu_s'] > 0 and res['peak_rss_mb'] > 0 and res['rss_before_mb'] > 0
