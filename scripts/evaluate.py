@@ -3,6 +3,7 @@
 
     source scripts/env.sh
     python scripts/evaluate.py RUN_DIR [--trials 5] [--out RUN_DIR/evaluation.json]
+    python scripts/evaluate.py ros2_ws/src/dlpg_learner/policies/snapbot_gaits --out /tmp/e.json
 
 Prints a table (d_fwd, heading change, path length, tilt, outcome, pass) per
 trial and context and writes it as JSON. Criteria and perturbations are in
@@ -20,7 +21,7 @@ from pathlib import Path
 from dlpg_learner.episode import episode_settings
 from dlpg_learner.evaluate import evaluate, load_evaluation, summary, table_text
 from dlpg_learner.rewards import load_contexts, reward_profile
-from dlpg_learner.trainer import Trainer
+from dlpg_learner.run import load_policy
 from snapbot_description import load_joint_table
 from snapbot_description.params import node_defaults
 
@@ -33,7 +34,7 @@ def main() -> int:
     ap.add_argument('--out', help='JSON file (default RUN_DIR/evaluation.json)')
     args = ap.parse_args()
     run_dir = Path(args.run_dir)
-    trainer = Trainer.load(run_dir / 'checkpoint.pt')
+    trainer = load_policy(run_dir)
     learner = node_defaults('dlpg_learner', 'learner_node.yaml')
     settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
     trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(learner['stage_profiles'][-1]),

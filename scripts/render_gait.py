@@ -34,9 +34,9 @@ def load_trajectory(args, table):
     if args.run:
         from dlpg_learner.rewards import load_contexts
         from dlpg_learner.run import policy_cycle
-        from dlpg_learner.trainer import Trainer
+        from dlpg_learner.run import load_policy
         from snapbot_description.params import node_defaults
-        trainer = Trainer.load(Path(args.run) / 'checkpoint.pt')
+        trainer = load_policy(args.run)
         rate = node_defaults('dlpg_learner', 'learner_node.yaml')['rate']
         return policy_cycle(trainer, load_contexts().index(args.context), table, rate)
     if args.trajectory:

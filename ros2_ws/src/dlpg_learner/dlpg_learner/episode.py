@@ -239,6 +239,8 @@ class EpisodeIO(Protocol):
 
     def now(self) -> float: ...
     def sleep(self, seconds: float) -> None: ...
+    def until(self, condition, timeout: float, what: str) -> None:
+        """Return once condition() holds; raise EpisodeFailed(what) after timeout s."""
     def ok(self) -> bool: ...
     def reset(self) -> None: ...
     def joints(self, timeout: float) -> np.ndarray: ...
@@ -310,14 +312,7 @@ class EpisodeRunner:
 
     def fresh_pose(self, after: float, timeout: float | None = None) -> tuple[float, ...]:
         """The first pose stamped after ``after`` (the IO's clock)."""
-        io = self.io
         timeout = self.s.pose_timeout if timeout is None else timeout
-        deadline = io.now() + timeout
-        while io.ok():
-            latest = io.poses.latest()
-            if latest is not None and latest[0] > after:
-                return latest
-            if io.now() >= deadline:
-                break
-            io.sleep(0.01)
-        raise EpisodeFailed(f'no pose for {timeout:.1f} s')
+        self.io.until(lambda: (self.io.poses.latest() or (-math.inf,))[0] > after, timeout,
+                      f'a pose (none for {timeout:.1f} s)')
+        return self.io.poses.latest()

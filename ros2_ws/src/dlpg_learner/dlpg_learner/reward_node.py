@@ -31,6 +31,11 @@ from snapbot_description.trajectory_server import SafeActionClient, plan_from_ms
 
 #: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
 CLOCK_STALL = 10.0
+#: s of wall time a wait for a condition lasts at least before it times out. In
+#: sim time far faster than real time a second of ROS time passes in a few
+#: milliseconds, less than a pose takes to arrive on a loaded machine; without
+#: this floor poses still on their way were taken as markers lost.
+MIN_WAIT_WALL = 0.5
 
 
 def stamp_s(stamp) -> float:
@@ -103,13 +108,14 @@ class GraphIO:
         """Poll `condition` until true or `timeout` s of ROS time; None = just wait."""
         deadline = self.now() + timeout
         last, moved = self.now(), time.monotonic()
+        wall_floor = moved + MIN_WAIT_WALL
         while True:
             if not self.ok():
                 raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
             if condition():
                 return
             now = self.now()
-            if now >= deadline:
+            if now >= deadline and (what is None or time.monotonic() >= wall_floor):
                 if what is None:
                     return
                 raise EpisodeFailed(f'timed out after {timeout:.1f} s waiting for {what}')

@@ -62,6 +62,17 @@ class Stage:
     prior_prob: float | None = None
 
 
+def load_policy(run_dir: str | Path) -> Trainer:
+    """The policy of a run directory: its checkpoint, or an exported policy.pt
+    (Trainer.export_policy: a shipped policy, weights and config only)."""
+    run_dir = Path(run_dir)
+    if (run_dir / 'checkpoint.pt').exists():
+        return Trainer.load(run_dir / 'checkpoint.pt')
+    if (run_dir / 'policy.pt').exists():
+        return Trainer.from_policy(run_dir / 'policy.pt')
+    raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
+
+
 def stages_from_params(p: dict) -> list[Stage]:
     """The curriculum from learner_node parameters: stage_profiles and stage_episodes
     have one entry a stage; stage_noise_std and stage_prior_prob one a stage, or
@@ -224,9 +235,7 @@ class TrainingRun:
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
         if read_only:
-            if not self.checkpoint.exists():
-                raise RunRefused(f'no checkpoint in {self.dir} (train first, or point run_dir at a run)')
-            self.trainer = Trainer.load(self.checkpoint)
+            self.trainer = load_policy(self.dir)
             self.resumed = True
             return
         self.dir.mkdir(parents=True, exist_ok=True)

@@ -44,6 +44,13 @@ class SimIO:
             self.sim.step(max(1, int(round(step / dt))))
             self._sample_now()
 
+    def until(self, condition, timeout: float, what: str) -> None:
+        end = self.now() + timeout
+        while not condition():
+            if self.now() >= end:
+                raise EpisodeFailed(f'timed out after {timeout:.1f} s waiting for {what}')
+            self.sleep(min(self.period, max(1e-3, end - self.now())))
+
     def reset(self) -> None:
         self._offset = self.now()
         self.sim.reset(*self.reset_pose)
