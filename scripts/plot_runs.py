@@ -14,7 +14,6 @@ held (RUN_DIR/evaluations.jsonl, written with --evaluate / evaluate_every_update
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import matplotlib
@@ -49,16 +48,13 @@ def curves(run_dir: Path, window: int) -> dict:
 
 
 def first_pass(run_dir: Path) -> dict:
-    path = run_dir / 'evaluations.jsonl'
     first = {}
-    if path.exists():
-        for line in path.read_text().splitlines():
-            ev = json.loads(line)
-            for c, s in ev['summary'].items():
-                if s['pass'] and c not in first:
-                    first[c] = ev['episodes']
-            if len(first) == len(ev['summary']) and 'all' not in first:
-                first['all'] = ev['episodes']
+    for ev in read_episodes(run_dir, 'evaluations.jsonl'):
+        for c, s in ev['summary'].items():
+            if s['pass'] and c not in first:
+                first[c] = ev['episodes']
+        if len(first) == len(ev['summary']) and 'all' not in first:
+            first['all'] = ev['episodes']
     return first
 
 

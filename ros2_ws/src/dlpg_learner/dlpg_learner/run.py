@@ -358,8 +358,15 @@ class TrainingRun:
                 'episodes_total': sum(s.episodes for s in self.stages), 'done': i is None}
 
 
-def read_episodes(run_dir: str | Path) -> list[dict]:
-    path = Path(run_dir) / 'episodes.jsonl'
-    if not path.exists():
+def read_episodes(run_dir: str | Path, name: str = 'episodes.jsonl') -> list[dict]:
+    """A run's log lines (episodes.jsonl, or evaluations.jsonl); also from NAME.gz
+    (a run kept in the repository, docs/gaits/runs)."""
+    path = Path(run_dir) / name
+    if path.exists():
+        text = path.read_text()
+    elif path.with_name(name + '.gz').exists():
+        import gzip
+        text = gzip.decompress(path.with_name(name + '.gz').read_bytes()).decode()
+    else:
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
