@@ -22,7 +22,7 @@ TABLE = load_joint_table()
 def rig(request):
     sim = SnapbotSim()
     bus = SimServoBus(sim, request.param).start()
-    driver = ServoBus(bus.port, 1_000_000, bus.cal.model, list(bus.cal.ids), latency_timer_ms=16)
+    driver = ServoBus(bus.port, 1_000_000, bus.cal.model, list(bus.cal.ids), latency_timer_ms=200)  # loaded hosts: replies can be late
     driver.open()  # pings every id and checks the model number
     yield sim, bus, driver
     driver.close()

@@ -41,5 +41,8 @@ servo_model: xl320      # the bus's control table: xl320 or xm430_w210 (snapbot_
 servo_calibration_file: ''  # '' = snapbot_driver's config/calibration.yaml, what the driver reads
 operator: false         # carry a fallen robot, or one outside operator_area, back to the
                         # origin once it rests 1 s (the person at the robot)
-operator_area: [-0.3, 0.3, -0.2, 0.2]  # m, xmin xmax ymin ymax: inside the reward node's workspace
+# m, xmin xmax ymin ymax: the reward node's workspace (config/reward_node.yaml),
+# so that the operator only picks up a robot the reward node will not start from
+# (a smaller area would race the reward node's own at-rest check)
+operator_area: [-0.4, 0.4, -0.3, 0.3]
 operator_tilt: 1.0472   # rad (60 deg): tilted further, the robot has fallen

@@ -177,8 +177,20 @@ class SimNode(Node):
         self.tilt_pub.publish(Float64(data=tilt))
 
     def sim_frame(self, sim):
+        frame = self.frame()
+        if self.bus is not None:
+            # The real-time world of the robot's stack waits for no camera: a
+            # frame the renderer cannot take now is dropped, as a camera's would be.
+            try:
+                self.frames.put_nowait(frame)
+            except queue.Full:
+                pass
+            return
+        sim.defer(lambda: self.queue_frame(frame))  # wait outside the sim's lock
+
+    def queue_frame(self, frame):
         try:  # waits for the renderer: frames in sim time are not dropped
-            self.frames.put(self.frame(), timeout=2.0)
+            self.frames.put(frame, timeout=2.0)
         except queue.Full:
             self.get_logger().warning('renderer stalled: camera frame dropped')
 
@@ -199,15 +211,16 @@ class SimNode(Node):
             return self.stamp(), self.sim.snapshot()[1]
 
     def render_loop(self):
+        from snapbot_sim.render_process import RenderProcess
+        renderer = RenderProcess(self.sim.config)  # drawing holds the GIL: not in this process
+        h, w, c = self.sim.config.image_height, self.sim.config.image_width, self.cam
         while (item := self.frames.get()) is not None:
             stamp, qpos = item
-            img = self.sim.render_camera(qpos)
+            data = renderer.render(qpos)
             header = Header(stamp=stamp, frame_id='ceiling_camera')
-            h, w = img.shape[:2]
-            c = self.cam
             try:
                 self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
-                                             step=3 * w, data=img.tobytes()))
+                                             step=3 * w, data=data))
                 self.info_pub.publish(CameraInfo(
                     header=header, height=h, width=w, distortion_model='plumb_bob', d=[0.0] * 5,
                     k=c.K.ravel().tolist(), r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
@@ -216,7 +229,7 @@ class SimNode(Node):
                 if self.context.ok():
                     raise
                 break  # shut down while this frame was drawn
-        self.sim.close()
+        renderer.close()
 
     def on_reset(self, _request, response):
         if self.sim.running:

@@ -266,6 +266,7 @@ class SnapbotSim:
         self._kp = m.actuator_gainprm[self._act, 0].copy()
         self._driving = np.ones(len(self.table), dtype=bool)
         self._observers: list[_Observer] = []
+        self._deferred: list[Callable[[], None]] = []
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
         self._render_thread: int | None = None
@@ -366,7 +367,17 @@ class SnapbotSim:
         to `real_time_factor` (the lock is not held while pacing)."""
         while n > 0:
             n -= self._chunk(n)
+            self._run_deferred()
             self._pacer.wait(self.clock)
+
+    def defer(self, fn: Callable[[], None]) -> None:
+        """From an observer: run fn in the stepping thread once the lock is
+        released (a wait there, e.g. for a renderer, must not block readers)."""
+        self._deferred.append(fn)
+
+    def _run_deferred(self) -> None:
+        while self._deferred:
+            self._deferred.pop(0)()
 
     def idle(self, duration: float) -> bool:
         """Advance `duration` s with the servos holding their goals, as the
@@ -377,6 +388,7 @@ class SnapbotSim:
                 if self._running:
                     return False
                 n -= self._chunk(n)
+            self._run_deferred()
             self._pacer.wait(self.clock)
         return True
 
