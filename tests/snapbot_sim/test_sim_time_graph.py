@@ -45,7 +45,9 @@ def episode(ros, procs, factor):
 
 
 def test_an_episode_scores_the_same_at_any_real_time_factor(ros, procs):
-    results = [episode(ros, procs, f) for f in (2.0, 20.0)]
+    # Not far faster: a timeout in ROS time (5 s for a reset) is 5 s / factor of wall
+    # time, and a loaded host can take that long to answer a service.
+    results = [episode(ros, procs, f) for f in (1.0, 8.0)]
     for r in results:
         assert r.success and r.result.valid, r.message
     a, b = (r.result for r in results)
