@@ -12,7 +12,7 @@
 #                   camera and no localizer. Without it the sim renders the
 #                   camera for the localizer.
 #   --real-time-factor F  sim only: how much faster than real time the sim may
-#                   run (default 50 with --ground-truth, 10 with the camera;
+#                   run (default 50 with --ground-truth, 5 with the camera;
 #                   0 = as fast as it can, docs/sim.md). Every node runs on the
 #                   sim's /clock (use_sim_time), so the localizer's speed checks
 #                   and the reward node's waits hold at any factor.
@@ -77,7 +77,7 @@ reward_args=()
 clock=()
 if [[ $target == sim && $wall_clock == 0 ]]; then
   clock=(-p use_sim_time:=true)
-  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 50.0 || echo 10.0)
+  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 50.0 || echo 5.0)
 elif [[ $target == sim ]]; then
   [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 0.0 || echo 1.0)
 fi
