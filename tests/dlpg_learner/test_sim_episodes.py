@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dlpg_learner.episode import EpisodeRunner, EpisodeSettings, episode_settings
+from dlpg_learner.episode import EpisodeLimits, EpisodeRunner, EpisodeSettings, episode_settings
 from dlpg_learner.evaluate import evaluate, load_evaluation, meets, summary
 from dlpg_learner.rewards import load_mirror_contexts, reward_profile
 from dlpg_learner.sim_io import SimIO
@@ -66,7 +66,7 @@ def test_walking_out_of_the_view_is_truncated_not_lost():
 
 
 def test_a_run_with_a_tight_fall_limit_calls_the_walk_a_fall():
-    tight = EpisodeSettings(limits=SETTINGS.limits.__class__(fall_tilt=math.radians(1.0)))
+    tight = EpisodeSettings(limits=EpisodeLimits(fall_tilt=math.radians(1.0)))
     t, q = gaits.trot(table=TABLE)
     sim = SnapbotSim()
     s = EpisodeRunner(SimIO(sim), TABLE, tight).run(PROFILE, 'go_straight', t, q, 3).score
