@@ -33,8 +33,7 @@ from snapbot_sim.simulator import SnapbotSim
 def load_trajectory(args, table):
     if args.run:
         from dlpg_learner.rewards import load_contexts
-        from dlpg_learner.run import policy_cycle
-        from dlpg_learner.run import load_policy
+        from dlpg_learner.run import load_policy, policy_cycle
         from snapbot_description.params import node_defaults
         trainer = load_policy(args.run)
         rate = node_defaults('dlpg_learner', 'learner_node.yaml')['rate']

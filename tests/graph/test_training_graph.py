@@ -265,6 +265,8 @@ def test_deploy_plays_where_the_robot_stands_and_queues_or_replaces_a_command_mi
     pub.publish(String(data='go_straight'))
     pub.publish(String(data='turn_right'))
     ros.spin_until(lambda: len(episodes) >= 2, 120, 'two gaits played')
+    # The learner logs an answer after the reward node has published its episode.
+    ros.spin_until(lambda: 'turn_left: reward' in deploy.output(), 30, 'the first gait logged')
     out = deploy.output()
     assert out.index(note) < out.index('turn_left: reward')     # decided while the first played
     ros.spin_until(lambda: f'{played[1]}: reward' in deploy.output(), 30, 'the second gait logged')

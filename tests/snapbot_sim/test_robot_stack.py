@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
-from snapbot_interfaces.srv import RunEpisode
 from sensor_msgs.msg import JointState
+from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 

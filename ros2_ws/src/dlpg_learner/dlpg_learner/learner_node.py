@@ -14,7 +14,7 @@ import threading
 import time
 
 import rclpy
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
@@ -71,7 +71,10 @@ class LearnerNode(Node):
         if p['mode'] == 'deploy':
             self.commands = threading.Condition()
             self.pending: tuple | None = None   # (command, times, positions): the queue of one
-            self.create_subscription(String, 'snapbot/command', self.on_command, 10, callback_group=group)
+            # One at a time, in arrival order: in the reentrant group two commands sent
+            # back to back were taken by two threads and could be queued the other way round.
+            self.create_subscription(String, 'snapbot/command', self.on_command, 10,
+                                     callback_group=MutuallyExclusiveCallbackGroup())
             threading.Thread(target=self.player, daemon=True).start()
         else:
             self.failures, self.active = 0, len(self.clients_)

@@ -28,6 +28,7 @@ import queue
 import threading
 import time
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
@@ -35,7 +36,6 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from builtin_interfaces.msg import Time
 from std_msgs.msg import Float64, Header, String
 from std_srvs.srv import Trigger
 
