@@ -152,8 +152,8 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
                   limits: EpisodeLimits | None = None) -> Score:
     """Score one episode from its pose track (N, 4: stamp, x, y, yaw).
 
-    ``tilts`` (M, 2: stamp, rad) come from the sim's physics or the camera's
-    foreshortening; ``end_time`` is when the robot was last asked to be seen
+    ``tilts`` (M, 2: stamp, rad) come from the sim's physics; None where there
+    is no tilt source (the robot: falls are then judged from the markers); ``end_time`` is when the robot was last asked to be seen
     (the settle after the motion), so that markers lost before the end count.
     Whatever goes wrong, a Score comes back with its outcome and reason.
     """
