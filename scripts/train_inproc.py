@@ -55,34 +55,30 @@ def main() -> None:
     overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()
-    run = TrainingRun(args.run_dir, config, stages_from_params({**learner, **stage_overrides(args.stages)}), load_contexts(), table,
-                      learner['rate'])
+    stages = stages_from_params({**learner, **stage_overrides(args.stages)})
+    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
     profiles = load_reward_profiles()
     settings = episode_settings(reward)
     runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, settings)
-    t0 = time.time()
+    t0, outcomes = time.time(), []
     while not run.done():
         ep = run.next_episode()
         try:
             r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'])
             stats = run.record(ep, r.score.reward.total, r.score.valid, r.score.log())
+            outcomes.append(r.score.outcome)
         except EpisodeFailed as e:
             stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
+            outcomes.append('invalid')
         if stats is not None and args.evaluate:
             ev = evaluate_run(run, profiles, settings, learner['repeats'])
             print(json.dumps({'evaluation': {c: f"{v['passed']}/{v['trials']}" for c, v in ev['summary'].items()}}))
         if stats is not None:
-            recent = [e for e in run_log(run)[-config.rollouts_per_update:]]
-            falls = sum(e.get('outcome') == 'fall' for e in recent)
+            falls = outcomes[-config.rollouts_per_update:].count('fall')
             print(json.dumps({'step': stats['step'], 'episodes': stats['episodes'],
                               'reward_mean': round(stats['reward_mean'], 1), 'falls': falls,
                               'noise': round(stats['noise_std'], 3), 'kl': round(stats.get('kl', math.nan), 3),
                               'wall_s': round(time.time() - t0, 1)}), flush=True)
-
-
-def run_log(run: TrainingRun) -> list[dict]:
-    from dlpg_learner.run import read_episodes
-    return read_episodes(run.dir)
 
 
 if __name__ == '__main__':
