@@ -55,9 +55,9 @@ def main() -> None:
     overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()
-    stages = stages_from_params({**learner, **stage_overrides(args.stages)})
-    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
     profiles = load_reward_profiles()
+    stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
+    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
     settings = episode_settings(reward)
     runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, settings)
     t0, outcomes = time.time(), []

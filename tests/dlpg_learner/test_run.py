@@ -129,6 +129,8 @@ def test_stage_exploration_settings_repeat_their_last_value_and_refuse_extra_ent
         stages_from_params({**p, 'stage_profiles': ['scratch'], 'stage_episodes': [5]})
     with pytest.raises(ValueError, match=r'\[0, 1\]'):
         stages_from_params({**p, 'stage_noise_std': [1.5]})
+    with pytest.raises(ValueError, match=r"\['curriculum_2'\] are not reward profiles"):
+        stages_from_params(p, known_profiles={'curriculum_1': None})
 
 
 def record_some(run, n):

@@ -38,13 +38,9 @@ class LearnerNode(Node):
             raise ValueError(f"mode must be 'train' or 'deploy', got {p['mode']!r}")
         if p['on_busy'] not in ('queue', 'replace'):
             raise ValueError(f"on_busy must be 'queue' or 'replace', got {p['on_busy']!r}")
-        profiles = self.profiles = load_reward_profiles()
+        self.profiles = load_reward_profiles()
         self.episode_settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
-        unknown = [n for n in p['stage_profiles'] if n not in profiles]
-        if unknown or len(p['stage_profiles']) != len(p['stage_episodes']):
-            raise ValueError(f'stage_profiles {p["stage_profiles"]} must name known profiles '
-                             f'({sorted(profiles)}), one per entry of stage_episodes')
-        stages = stages_from_params(p)
+        stages = stages_from_params(p, self.profiles)
         self.table = load_joint_table()
         if p['seed'] < -1:
             raise ValueError(f"seed must be -1 (the DLPG config's) or a non-negative integer, got {p['seed']}")

@@ -73,7 +73,7 @@ def load_policy(run_dir: str | Path) -> Trainer:
     raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
 
 
-def stages_from_params(p: dict) -> list[Stage]:
+def stages_from_params(p: dict, known_profiles=None) -> list[Stage]:
     """The curriculum from learner_node parameters: stage_profiles and stage_episodes
     have one entry a stage; stage_noise_std and stage_prior_prob one a stage, or
     fewer, the last repeated for the stages after it (none: the DLPG config's)."""
@@ -89,6 +89,9 @@ def stages_from_params(p: dict) -> list[Stage]:
         extra.append(values or [None] * n)
     if len(p['stage_episodes']) != n:
         raise ValueError(f"stage_profiles {p['stage_profiles']} needs one entry of stage_episodes each")
+    unknown = [name for name in p['stage_profiles'] if known_profiles is not None and name not in known_profiles]
+    if unknown:
+        raise ValueError(f'stage_profiles {unknown} are not reward profiles (known: {sorted(known_profiles)})')
     return [Stage(str(a), int(b), c, d) for a, b, c, d in zip(p['stage_profiles'], p['stage_episodes'], *extra)]
 
 
