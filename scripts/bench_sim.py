@@ -55,7 +55,7 @@ def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
 
     from harness.processes import ProcessGroup
     from harness.ros_client import RosClient
-    from snapbot_description.trajectory_server import trajectory_msg
+    from snapbot_ros.trajectory_server import trajectory_msg
 
     table = load_joint_table()
     t, q = gaits.trot()

@@ -23,7 +23,7 @@ from dlpg_learner.evaluate import evaluate, load_evaluation, summary, table_text
 from dlpg_learner.rewards import load_contexts, reward_profile
 from dlpg_learner.run import load_policy
 from snapbot_description import load_joint_table
-from snapbot_description.params import node_defaults
+from snapbot_ros.params import node_defaults
 
 
 def main() -> int:

@@ -34,7 +34,7 @@ def load_trajectory(args, table):
     if args.run:
         from dlpg_learner.rewards import load_contexts
         from dlpg_learner.run import load_policy, policy_cycle
-        from snapbot_description.params import node_defaults
+        from snapbot_ros.params import node_defaults
         trainer = load_policy(args.run)
         rate = node_defaults('dlpg_learner', 'learner_node.yaml')['rate']
         return policy_cycle(trainer, load_contexts().index(args.context), table, rate)

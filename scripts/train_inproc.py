@@ -26,7 +26,7 @@ from dlpg_learner.run import TrainingRun, stages_from_params
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
-from snapbot_description.params import node_defaults
+from snapbot_ros.params import node_defaults
 from snapbot_sim.simulator import SnapbotSim
 
 

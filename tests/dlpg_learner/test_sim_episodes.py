@@ -13,7 +13,7 @@ from dlpg_learner.rewards import load_mirror_contexts, reward_profile
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import Trainer, load_config
 from snapbot_description import load_joint_table
-from snapbot_description.params import node_defaults
+from snapbot_ros.params import node_defaults
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 

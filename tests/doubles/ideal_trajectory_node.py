@@ -10,8 +10,8 @@ import numpy as np
 from rclpy.node import Node
 
 from snapbot_description import ExecutionResult, Progress, load_joint_table
-from snapbot_description.node_main import run_node
-from snapbot_description.trajectory_server import TrajectoryActionServer
+from snapbot_ros.node_main import run_node
+from snapbot_ros.trajectory_server import TrajectoryActionServer
 
 
 class IdealExecutor:

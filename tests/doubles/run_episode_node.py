@@ -9,7 +9,7 @@ from rclpy.node import Node
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 
-from snapbot_description.node_main import run_node
+from snapbot_ros.node_main import run_node
 
 CONTEXTS = ('turn_left', 'go_straight', 'turn_right')
 PROFILES = ('scratch', 'curriculum_1', 'curriculum_2')

@@ -21,7 +21,7 @@ from dlpg_learner.rewards import load_contexts
 from dlpg_learner.run import Stage, TrainingRun, read_episodes
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot, turn
 
 pytestmark = pytest.mark.integration

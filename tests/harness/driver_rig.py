@@ -17,10 +17,10 @@ from snapbot_interfaces.action import ExecuteTrajectory
 from harness.processes import ProcessGroup
 from harness.ros_client import RosClient
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_driver import protocol as p
 from snapbot_driver.emulator import BusEmulator
 from snapbot_driver.servo_models import calibration_path, get_model, load_calibration
+from snapbot_ros.trajectory_server import trajectory_msg
 
 TABLE = load_joint_table()
 NAMES = list(TABLE.names)

@@ -15,7 +15,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from harness.driver_rig import IDS, NAMES, START_TICKS, TABLE, XL, driver_rig, sine_trajectory, ticks
 from snapbot_description import make_plan
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
 

@@ -5,9 +5,9 @@ import pytest
 from snapbot_interfaces.action import ExecuteTrajectory
 
 from harness.driver_rig import IDS, NAMES, SERVO_SPEED, TABLE, sine_trajectory, ticks
-from snapbot_description.trajectory_server import trajectory_msg
 from snapbot_driver.emulator import BusEmulator
 from snapbot_driver.servo_models import get_model, load_calibration
+from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
 

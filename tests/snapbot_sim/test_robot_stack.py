@@ -15,7 +15,7 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot, turn
 
 pytestmark = pytest.mark.integration

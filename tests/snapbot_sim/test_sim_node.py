@@ -17,7 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 

@@ -11,7 +11,7 @@ from geometry_msgs.msg import PoseStamped
 from snapbot_interfaces.srv import RunEpisode
 
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot
 
 pytestmark = pytest.mark.integration

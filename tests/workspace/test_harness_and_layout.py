@@ -12,7 +12,7 @@ from harness.domain import claim_domain_id
 from harness.processes import ProcessGroup
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
-# Modules that are the thin ROS layer by design.
+# Modules of snapbot_ros that are the thin ROS layer by design.
 ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose'}
 
 
@@ -159,3 +159,19 @@ def test_core_modules_import_without_rclpy(modules):
             f'for m in {modules!r}: importlib.import_module(m)\n')
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_the_description_holds_facts_only():
+    """snapbot_description imports with no ROS module at all (no rclpy, no messages):
+    the ROS glue lives in snapbot_ros."""
+    ros = ('rclpy', 'builtin_interfaces', 'geometry_msgs', 'trajectory_msgs', 'sensor_msgs',
+           'std_msgs', 'snapbot_interfaces', 'snapbot_ros')
+    pkg = SRC / 'snapbot_description' / 'snapbot_description'
+    modules = ['snapbot_description'] + [f'snapbot_description.{f.stem}' for f in sorted(pkg.glob('*.py'))
+                                         if f.stem != '__init__']
+    code = ('import importlib, sys\n'
+            f'for m in {ros!r}: sys.modules[m] = None\n'
+            f'for m in {modules!r}: importlib.import_module(m)\n')
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+

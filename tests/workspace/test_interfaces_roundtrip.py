@@ -12,7 +12,7 @@ from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 
 from snapbot_description import load_joint_table
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
 DOUBLES = Path(__file__).resolve().parents[1] / 'doubles'

@@ -100,7 +100,7 @@ PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
 
 
 def test_every_python_package_is_checked():
-    assert set(PYTHON_PACKAGES) == {'dlpg_learner', 'snapbot_description', 'snapbot_driver',
+    assert set(PYTHON_PACKAGES) == {'dlpg_learner', 'snapbot_description', 'snapbot_driver', 'snapbot_ros',
                                     'snapbot_localizer', 'snapbot_sim'}
 
 

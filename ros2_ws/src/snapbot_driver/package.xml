@@ -12,6 +12,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>snapbot_interfaces</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
+  <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>dynamixel_sdk</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

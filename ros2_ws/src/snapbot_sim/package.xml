@@ -17,6 +17,7 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>snapbot_interfaces</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
+  <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>snapbot_driver</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -24,9 +24,9 @@ from dlpg_learner.rewards import load_contexts, load_reward_profiles
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
-from snapbot_description.node_main import run_node
-from snapbot_description.params import node_defaults
-from snapbot_description.trajectory_server import trajectory_msg
+from snapbot_ros.node_main import run_node
+from snapbot_ros.params import node_defaults
+from snapbot_ros.trajectory_server import trajectory_msg
 
 
 class LearnerNode(Node):

@@ -24,10 +24,10 @@ from std_srvs.srv import Trigger
 from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, Executed, Track, episode_settings
 from dlpg_learner.rewards import load_reward_profiles
 from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_description.floor_pose import floor_pose, floor_pose_msg
-from snapbot_description.node_main import run_node
-from snapbot_description.params import node_defaults
-from snapbot_description.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
+from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
+from snapbot_ros.node_main import run_node
+from snapbot_ros.params import node_defaults
+from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
 #: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
 CLOCK_STALL = 10.0

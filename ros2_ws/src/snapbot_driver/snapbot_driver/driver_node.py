@@ -13,10 +13,10 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from snapbot_description import load_joint_table
-from snapbot_description.node_main import run_node
-from snapbot_description.trajectory_server import TrajectoryActionServer
 from snapbot_driver.executor import default_params, executor_from_params
 from snapbot_driver.servo_models import ConfigError
+from snapbot_ros.node_main import run_node
+from snapbot_ros.trajectory_server import TrajectoryActionServer
 
 
 class DriverNode(Node):

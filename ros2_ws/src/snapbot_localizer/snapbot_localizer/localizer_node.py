@@ -23,10 +23,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from snapbot_description.floor_pose import floor_pose_msg
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
+from snapbot_ros.floor_pose import floor_pose_msg
 
 _ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}
 

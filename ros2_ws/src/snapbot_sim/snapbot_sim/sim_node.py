@@ -39,9 +39,9 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Header, String
 from std_srvs.srv import Trigger
 
-from snapbot_description.floor_pose import floor_pose_msg
-from snapbot_description.node_main import run_node
-from snapbot_description.trajectory_server import TrajectoryActionServer
+from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.node_main import run_node
+from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_sim.simulator import (
     SnapbotSim,
     config_from_dict,
