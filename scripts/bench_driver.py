@@ -61,6 +61,18 @@ def baseline(seconds):
     return stamps
 
 
+def timed_writes(bus) -> list[float]:
+    """The time of every goal write on this bus, kept by the benchmark alone."""
+    stamps, write = [], bus.write_goals
+
+    def timed(goals):
+        result = write(goals)
+        stamps.append(time.monotonic())
+        return result
+    bus.write_goals = timed
+    return stamps
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seconds', type=float, default=10.0, help='per scenario')
@@ -82,7 +94,9 @@ def main():
     port = emu.stdout.readline().strip()
     table = load_joint_table()
     ex = executor_from_params({'port': port, 'servo_model': args.model,
-                               'latency_timer_ms': args.latency_timer_ms}, table).start()
+                               'latency_timer_ms': args.latency_timer_ms}, table)
+    writes = timed_writes(ex.bus)
+    ex.start()
     try:
         end = time.monotonic() + 10
         while not (ex.status()[0] is State.READY and ex.status()[2]):
@@ -96,10 +110,10 @@ def main():
         e0 = cpu_of(emu.pid)
 
         def run():
-            n = len(ex.command_log)
+            n = len(writes)
             r = ex.execute(plan, lambda _p: None, lambda: False)
             assert r.success, r.message
-            return list(ex.command_log)[n:]
+            return writes[n:]
         stamps, cpu, wall = measure(run)
         results['driver'] = stats(stamps, cpu, wall)
         results['driver']['emulator_cpu_percent'] = 100.0 * (cpu_of(emu.pid) - e0) / wall

@@ -22,10 +22,11 @@ import numpy as np
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 
+from dlpg_learner.rewards import load_contexts  # noqa: E402
 from dlpg_learner.run import read_episodes  # noqa: E402
 
 TERMS = ('reward', 'r_fwd', 'r_rot', 'r_mov', 'r_track')
-CONTEXTS = ('turn_left', 'go_straight', 'turn_right')
+CONTEXTS = tuple(load_contexts())
 
 
 def running_mean(x: np.ndarray, w: int = 50) -> np.ndarray:

@@ -25,6 +25,7 @@ import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
+from dlpg_learner.rewards import load_contexts
 from snapbot_description import load_joint_table, make_plan
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
@@ -32,7 +33,6 @@ from snapbot_sim.simulator import SnapbotSim
 
 def load_trajectory(args, table):
     if args.run:
-        from dlpg_learner.rewards import load_contexts
         from dlpg_learner.run import load_policy, policy_cycle
         from snapbot_ros.params import node_defaults
         trainer = load_policy(args.run)
@@ -72,7 +72,7 @@ def main() -> None:
     ap.add_argument('--gait', choices=['trot', 'turn_left', 'turn_right'], default='trot')
     ap.add_argument('--trajectory', help='.npz with t (N,) s and q (N, 8) rad in joint-table order')
     ap.add_argument('--run', help="a run directory: play its policy's trajectory for --context")
-    ap.add_argument('--context', default='go_straight', choices=['turn_left', 'go_straight', 'turn_right'])
+    ap.add_argument('--context', default='go_straight', choices=load_contexts())
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--snapshots', type=int, default=6, help='images in each strip')
     ap.add_argument('--fps', type=float, default=10.0, help='animation frames per sim second')

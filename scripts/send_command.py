@@ -10,12 +10,12 @@ import rclpy
 from rclpy.node import Node
 from std_msgs.msg import String
 
-CONTEXTS = ('turn_left', 'go_straight', 'turn_right')
+from dlpg_learner.rewards import load_contexts
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('context', choices=CONTEXTS)
+    ap.add_argument('context', choices=load_contexts())
     ap.add_argument('--wait', type=float, default=30.0, help='s to wait for a subscriber')
     ap.add_argument('--result', type=float, default=0.0, metavar='S',
                     help='wait up to S s for the episode it plays (/dlpg/episode) and print it')

@@ -9,10 +9,11 @@ from rclpy.node import Node
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 
+from dlpg_learner.rewards import load_contexts, load_reward_profiles
 from snapbot_ros.node_main import run_node
 
-CONTEXTS = ('turn_left', 'go_straight', 'turn_right')
-PROFILES = ('scratch', 'curriculum_1', 'curriculum_2')
+CONTEXTS = load_contexts()
+PROFILES = sorted(load_reward_profiles())
 
 
 class RunEpisodeDouble(Node):

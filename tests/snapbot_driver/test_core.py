@@ -40,6 +40,9 @@ def test_xl320_control_table():
     assert (r['present_position'].address, r['present_position'].size) == (37, 2)
     assert (r['moving'].address, r['hardware_error_status'].address) == (49, 50)
     assert XL.rad_per_tick == pytest.approx(math.radians(300) / 1023)
+    # The register scale of the servo whose resolution the description states (the
+    # paper's 1024 over 300 deg, which the sim and the reward count in): 0.1 % apart.
+    assert XL.rad_per_tick == pytest.approx(load_joint_table().servo_tick, rel=1.1e-3)
 
 
 def test_xm430_w210_control_table():

@@ -9,10 +9,13 @@ import cv2
 import numpy as np
 import pytest
 
+from snapbot_description.markers import marker_geometry
+
 W, H = 640, 480
 YELLOW_RGB = (235, 200, 20)
 BLUE_RGB = (25, 60, 210)
 FLOOR_RGB = (110, 110, 105)
+MARKERS = marker_geometry()
 
 
 class PinholeCamera:
@@ -51,8 +54,8 @@ def draw_disc(img, uv, r_px, rgb):
                rgb, -1, cv2.LINE_AA, 4)
 
 
-def render_robot(cam, x, y, yaw, dist=0.07, height=0.1364, radius=0.025, show=('yellow', 'blue'),
-                 floor=FLOOR_RGB):
+def render_robot(cam, x, y, yaw, dist=MARKERS.distance, height=0.1364, radius=MARKERS.radius,
+                 show=('yellow', 'blue'), floor=FLOOR_RGB):
     """RGB image of the two markers of a robot at (x, y, yaw); returns it and
     the floor xy of the yellow (front) and blue (back) centres."""
     img = np.zeros((cam.size[1], cam.size[0], 3), np.uint8)

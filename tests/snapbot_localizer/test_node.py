@@ -11,6 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Image
 
+from snapbot_ros.stamps import seconds, time_msg
+
 pytestmark = pytest.mark.integration
 sim_mod = pytest.importorskip('snapbot_sim.simulator')
 CONFIG = Path(__file__).resolve().parents[2] / 'ros2_ws/src/snapbot_localizer/config/localizer.yaml'
@@ -26,13 +28,13 @@ def sim():
 def image_msg(img, t):
     msg = Image(height=img.shape[0], width=img.shape[1], encoding='rgb8', step=img.shape[1] * 3,
                 data=img.tobytes())
-    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
+    msg.header.stamp = time_msg(t)
     msg.header.frame_id = 'ceiling_camera'
     return msg
 
 
 def stamp_s(msg):
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+    return seconds(msg.header.stamp)
 
 
 def yaw_of(pose):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from snapbot_description import load_joint_table
-from snapbot_sim.simulator import SERVO_RESOLUTION, SnapbotSim
+from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()
 
@@ -112,8 +112,10 @@ def test_markers_stay_saturated_under_the_scene_lights(sim):
 
 def test_goals_are_quantised_to_servo_ticks(sim):
     q = sim.quantize(np.full(8, 0.1234))
-    np.testing.assert_allclose(q / SERVO_RESOLUTION, np.round(q / SERVO_RESOLUTION), atol=1e-9)
-    assert np.all(np.abs(q - 0.1234) <= SERVO_RESOLUTION / 2)
+    tick = load_joint_table().servo_tick
+    assert tick == pytest.approx(math.radians(300.0) / 1024)  # the paper's servo
+    np.testing.assert_allclose(q / tick, np.round(q / tick), atol=1e-9)
+    assert np.all(np.abs(q - 0.1234) <= tick / 2)
     np.testing.assert_allclose(sim.quantize(np.full(8, 5.0)), TABLE.upper)
 
 

@@ -15,6 +15,7 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
 from snapbot_description import load_joint_table
+from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot, turn
 
@@ -40,9 +41,6 @@ def request(context, times, positions, repeats=3):
     return RunEpisode.Request(context=context, trajectory=trajectory_msg(TABLE.names, times, positions),
                               repeats=repeats, reward_profile='curriculum_1')
 
-
-def stamp_s(stamp):
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 def floor(msg):

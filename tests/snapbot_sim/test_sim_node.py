@@ -17,6 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from snapbot_description import load_joint_table
+from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
@@ -209,9 +210,6 @@ def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
     # The back disc enters the view with the torso about 8.6 cm right of the origin.
     assert path[0, 0] > 0.07 and path[-1, 0] > path[0, 0] + 0.02
 
-
-def stamp_s(stamp):
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(ros, procs):

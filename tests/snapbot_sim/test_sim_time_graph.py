@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseStamped
 from snapbot_interfaces.srv import RunEpisode
 
 from snapbot_description import load_joint_table
+from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot
 
@@ -18,9 +19,6 @@ pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
 SIM_TIME = {'use_sim_time': True}
 
-
-def stamp_s(stamp):
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 def floor(msg):

@@ -11,10 +11,8 @@ contexts: [turn_left, go_straight, turn_right]
 # every profile); going straight stays going straight (|dtheta|).
 mirror_contexts: {turn_left: turn_right, go_straight: go_straight, turn_right: turn_left}
 
-# The paper's servo: positions 0..1024 over 300 degrees, whatever servo is
-# fitted; tracking errors arrive in rad and are converted with this.
-servo_ticks: 1024
-servo_range_deg: 300.0
+# dq: tracking errors arrive in rad and are counted in ticks of the paper's
+# servo, snapbot_description's servo_resolution (config/joints.yaml).
 mov_gain: 0.01
 track_gain: -10.0
 track_threshold: 100.0

@@ -27,6 +27,7 @@ from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.node_main import run_node
 from snapbot_ros.params import node_defaults
+from snapbot_ros.stamps import seconds
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
 #: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
@@ -36,10 +37,6 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
-
-
-def stamp_s(stamp) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 class GraphIO:
@@ -84,7 +81,7 @@ class GraphIO:
         self.node.destroy_node()
 
     def on_pose(self, msg: PoseStamped):
-        self.poses.add(stamp_s(msg.header.stamp), *floor_pose(msg))
+        self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
 
     def on_tilt(self, msg: Float64):
         # Float64 has no stamp: the tilt is taken as of its arrival, in ROS time.

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from snapbot_description import share_dir
+from snapbot_description import load_joint_table, share_dir
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProf
     with open(_profiles_path(path)) as f:
         cfg = yaml.safe_load(f)
     contexts = list(cfg['contexts'])
-    ticks_per_rad = cfg['servo_ticks'] / math.radians(cfg['servo_range_deg'])
+    ticks_per_rad = 1.0 / load_joint_table().servo_tick
     profiles = {}
     for name, p in cfg['profiles'].items():
         for key in ('alpha', 'beta'):

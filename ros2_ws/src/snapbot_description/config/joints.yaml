@@ -17,6 +17,13 @@ joints:
   - {name: rr_hip,  lower: -0.7505, upper: 0.7505, velocity: 11.94, effort: 0.39}
   - {name: rr_knee, lower: -0.6981, upper: 0.6981, velocity: 11.94, effort: 0.39}
 
+# Position resolution of Snapbot's servos as the paper counts it: the XL-320,
+# 0..1024 over 300 degrees. The sim quantises goals to it and the reward's
+# tracking term counts tracking errors in it, whatever servo is fitted; the
+# driver encodes goals with each model's own register scale
+# (snapbot_driver/config/servo_models.yaml: the XL-320's 1023 ticks over 300 deg).
+servo_resolution: {ticks: 1024, range_deg: 300.0}
+
 # All joints at zero: legs straight out, the pose the robot stands in and the
 # start of every episode.
 home: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

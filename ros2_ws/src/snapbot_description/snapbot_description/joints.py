@@ -1,6 +1,7 @@
 """The joint table: names, order and limits of Snapbot's eight joints."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -37,6 +38,7 @@ class JointTable:
     home: np.ndarray      # rad, the start pose of every episode
     mirror_index: np.ndarray | None = None  # joint i's mirror image is joint mirror_index[i] ...
     mirror_sign: np.ndarray | None = None   # ... with its angle times mirror_sign[i]
+    servo_tick: float | None = None         # rad, one tick of the paper's servo (servo_resolution)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -75,12 +77,18 @@ def _table_from_dict(data: dict) -> JointTable:
         raise ValueError('joint table: velocity and effort limits must be positive')
     if np.any(home < arr['lower']) or np.any(home > arr['upper']):
         raise ValueError('joint table: the home pose is outside the joint limits')
+    tick = None
+    if data.get('servo_resolution'):
+        r = data['servo_resolution']
+        tick = math.radians(float(r['range_deg'])) / float(r['ticks'])
+        if not (math.isfinite(tick) and tick > 0):
+            raise ValueError(f'joint table: servo_resolution must be positive ticks over degrees, got {r}')
     index = sign = None
     if data.get('mirror'):
         index, sign = _mirror_map(data['mirror'], names, arr['lower'], arr['upper'], home)
     for v in (*arr.values(), home, *((index, sign) if index is not None else ())):
         v.setflags(write=False)
-    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home, index, sign)
+    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home, index, sign, tick)
 
 
 def _mirror_map(mirror: dict, names, lower, upper, home) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,6 @@ import logging
 import queue
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
@@ -88,7 +87,6 @@ class ServoExecutor:
         self._cancel_why = 'canceled'        # what stopped the plan: the client, torque off, shutdown
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.command_log: deque[float] = deque(maxlen=100_000)  # time of each goal write
 
     # -- public API (any thread) ------------------------------------------------------
     def start(self) -> 'ServoExecutor':
@@ -309,7 +307,6 @@ class ServoExecutor:
             return  # never read a servo: no safe goal for it, write nothing
         try:
             self.bus.write_goals(ticks)
-            self.command_log.append(time.monotonic())
         except BusError as e:
             log.error('hold failed: %s', e)
 
@@ -392,7 +389,6 @@ class ServoExecutor:
                 self._hold()
                 return self._fail(f'write failed at command {k - first}: {e}', False, err,
                                   time.monotonic() - t0, max(0, k - first))
-            self.command_log.append(time.monotonic())
             res = self._read()
             if not res.ok and not any('hardware error' in r for r in res.faults.values()):
                 # One retry: a lone lost or garbled reply (noise on the bus, a

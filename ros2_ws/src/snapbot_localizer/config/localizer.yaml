@@ -25,13 +25,13 @@
     min_fill: 0.6             # share of the found circle the colour must fill
     open_kernel: 3            # px, removes noise speckles from the masks
 
-    # --- robot facts: snapbot_description/mjcf/snapbot.xml --------------
-    # Discs (radius 0.025 m) at torso x = +0.035 (yellow, front) and -0.035
-    # (blue, back): 0.07 m apart, midpoint the torso centre. Their top faces
-    # stand 0.1364 m above the floor in the home pose (SnapbotSim
-    # marker_positions_3d); an error of 1 cm here moves a pose at the edge
+    # --- robot facts ----------------------------------------------------
+    # The discs' size and places on the torso are snapbot_description's
+    # (mjcf/snapbot.xml, read by snapbot_description.markers): 0.07 m apart,
+    # midpoint the torso centre. Their top faces stand 0.1364 m above the
+    # floor in the home pose (the sim's physics, SnapbotSim marker_positions_3d;
+    # measure it on the robot); an error of 1 cm here moves a pose at the edge
     # of the view by about 7 mm (parallax).
-    marker_distance: 0.07
     marker_height: 0.1364
     center_offset: [0.0, 0.0]   # body frame, from the markers' midpoint to the robot's origin
 

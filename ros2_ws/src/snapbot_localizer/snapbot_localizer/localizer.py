@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 import yaml
 
+from snapbot_description.markers import marker_geometry
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import DetectorConfig, HsvRange, Marker, MarkerDetector
 
@@ -43,8 +44,8 @@ class LocalizerSettings:
     hough_vote_share: float = _DET.hough_vote_share
     min_fill: float = _DET.min_fill
     open_kernel: int = _DET.open_kernel
-    # Robot facts (snapbot_description's MJCF, see config/localizer.yaml).
-    marker_distance: float = 0.07
+    # Robot facts: the height of the discs' faces standing (see config/localizer.yaml);
+    # their distance is the MJCF's (marker_distance).
     marker_height: float = 0.1364
     center_offset: list = field(default_factory=lambda: [0.0, 0.0])
     # Plausibility.
@@ -54,6 +55,11 @@ class LocalizerSettings:
     jump_margin: float = 0.02
     yaw_margin: float = 0.15
     reacquire_frames: int = 3
+
+    @property
+    def marker_distance(self) -> float:
+        """m between the disc centres: snapbot_description's MJCF."""
+        return marker_geometry().distance
 
     def detector_config(self) -> DetectorConfig:
         return DetectorConfig(

@@ -27,6 +27,7 @@ from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.stamps import seconds
 
 _ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}
 
@@ -104,7 +105,7 @@ class LocalizerNode(Node):
         self.process_frame(frame, 'bgr', self.get_clock().now().to_msg(), None)
 
     def process_frame(self, img, order, stamp, header) -> None:
-        est = self.localizer.process(img, stamp.sec + 1e-9 * stamp.nanosec, order)
+        est = self.localizer.process(img, seconds(stamp), order)
         self.counts['frames'] += 1
         if est.ok:
             self.counts['poses'] += 1

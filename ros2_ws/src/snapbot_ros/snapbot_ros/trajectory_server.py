@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import threading
 
-from builtin_interfaces.msg import Duration
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
@@ -26,21 +25,20 @@ from snapbot_description.trajectory import (
     TrajectoryExecutor,
     make_plan,
 )
+from snapbot_ros.stamps import duration_msg, seconds
 
 
 def trajectory_msg(joint_names, times, positions) -> JointTrajectory:
     """A JointTrajectory from names, times (s) and positions (points x joints, rad)."""
     msg = JointTrajectory(joint_names=list(joint_names))
     for t, q in zip(times, positions):
-        sec, nanosec = divmod(int(round(float(t) * 1e9)), 1_000_000_000)
-        msg.points.append(JointTrajectoryPoint(
-            positions=[float(v) for v in q], time_from_start=Duration(sec=sec, nanosec=nanosec)))
+        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q], time_from_start=duration_msg(t)))
     return msg
 
 
 def plan_from_msg(trajectory: JointTrajectory, repeats: int, table: JointTable) -> Plan:
     """Validate a JointTrajectory message into a Plan (raises TrajectoryError)."""
-    times = [p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in trajectory.points]
+    times = [seconds(p.time_from_start) for p in trajectory.points]
     positions = [list(p.positions) for p in trajectory.points]
     return make_plan(list(trajectory.joint_names), times, positions, repeats, table)
 

@@ -41,6 +41,7 @@ from std_srvs.srv import Trigger
 
 from snapbot_ros.floor_pose import floor_pose_msg
 from snapbot_ros.node_main import run_node
+from snapbot_ros.stamps import time_msg
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_sim.simulator import (
     SnapbotSim,
@@ -127,8 +128,7 @@ class SimNode(Node):
         """Now: the sim's clock (use_sim_time) or the wall clock."""
         if not self.sim_time:
             return self.get_clock().now().to_msg()
-        sec, nsec = divmod(int(round(self.sim.clock * 1e9)), 1_000_000_000)
-        return Time(sec=sec, nanosec=nsec)
+        return time_msg(self.sim.clock)
 
     def carry_back(self, sim):
         carried = self.carry.carried

@@ -10,8 +10,9 @@ Joints (index = joint-table order, `load_joint_table()`):
            rl_hip rl_knee rr_hip rr_knee
 
 Servo model (why: the real servos, not ideal joints, limit a gait):
-    * the goal is quantised like a 0..1024 servo over 300 degrees
-      (`SERVO_RESOLUTION` rad a tick) and clipped to the joint limits;
+    * the goal is quantised to the servo resolution of the joint table
+      (`table.servo_tick` rad a tick: the paper's 0..1024 over 300 degrees)
+      and clipped to the joint limits;
     * the goal the position loop sees moves towards it at most at the
       table's joint velocity (rate limit every physics step);
     * MJCF position actuators with torque clipped at the table's effort
@@ -50,9 +51,6 @@ from snapbot_description import (
     share_dir,
 )
 
-#: One servo tick: 300 degrees over 1024 ticks, in rad.
-SERVO_RESOLUTION = math.radians(300.0) / 1024.0
-
 MARKERS = ('yellow', 'blue')
 
 #: s of wall time between feedback calls of execute().
@@ -79,7 +77,7 @@ class SimConfig:
     timestep: float = 0.002
     """Physics step, s."""
     quantize: bool = True
-    """Quantise goals to servo ticks (SERVO_RESOLUTION)."""
+    """Quantise goals to servo ticks (the joint table's servo_tick)."""
     rate_limit: bool = True
     """Move each servo's goal at most at the joint velocity limit."""
     real_time_factor: float = 0.0
@@ -331,7 +329,7 @@ class SnapbotSim:
         """Clip to the limits and round to servo ticks (if configured)."""
         q = self.table.clip(q)
         if self.config.quantize:
-            q = self.table.clip(np.round(q / SERVO_RESOLUTION) * SERVO_RESOLUTION)
+            q = self.table.clip(np.round(q / self.table.servo_tick) * self.table.servo_tick)
         return q
 
     def set_command(self, q: np.ndarray) -> None:
