@@ -1,12 +1,23 @@
-"""The reward node's ROS-free core: lead-in, pose track, episode score."""
+"""The reward node's ROS-free core: lead-in, pose track, episode score, the runner."""
 import math
 
 import numpy as np
 import pytest
 
-from dlpg_learner.episode import EpisodeLimits, PoseTrack, lead_in, score_episode
+from dlpg_learner.episode import (
+    STAGES,
+    EpisodeFailed,
+    EpisodeLimits,
+    EpisodeRunner,
+    Executed,
+    PoseTrack,
+    Track,
+    lead_in,
+    score_episode,
+)
 from dlpg_learner.rewards import reward_profile
 from snapbot_description import load_joint_table, make_plan
+from snapbot_sim.gaits import trot
 
 TABLE = load_joint_table()
 PROFILE = reward_profile('curriculum_1')
@@ -110,3 +121,57 @@ def test_no_pose_at_all_gives_an_invalid_zero_episode():
     s = score_episode(PROFILE, 'turn_right', np.zeros((0, 4)), 0.0, True)
     assert not s.valid
     assert s.reward.total == 0.0
+
+
+class BacklogIO:
+    """An IO whose clock runs ahead of its poses: the play's poses are still
+    queued when the motion ends and trickle in one per 10 ms of the clock,
+    as on a loaded host with the sim far faster than real time."""
+
+    has_tilt = False
+
+    def __init__(self):
+        self.t, self.queue = 0.0, []
+        self.poses, self.tilts = Track(4), Track(2)
+
+    def now(self):
+        return self.t
+
+    def ok(self):
+        return True
+
+    def sleep(self, seconds):
+        self.t += seconds
+
+    def until(self, condition, timeout, what):
+        end = self.t + timeout
+        while not condition():
+            if self.t >= end:
+                raise EpisodeFailed(f'timed out waiting for {what}')
+            self.t += 0.01
+            if self.queue:
+                self.poses.add(*self.queue.pop(0))
+
+    def reset(self):
+        self.poses.add(self.t, 0.0, 0.0, 0.0)
+
+    def joints(self, timeout):
+        return TABLE.home.copy()
+
+    def execute(self, times, positions, repeats, what):
+        t0, duration = self.t, repeats * float(times[-1])
+        if what == 'episode':   # 0.1 m forward, then 1 s at rest, every 1/30 s of the clock
+            stamps = t0 + np.arange(1, int((duration + 1.0) * 30) + 1) / 30
+            self.queue += [(s, 0.1 * min(1.0, (s - t0) / duration), 0.0, 0.0) for s in stamps]
+        else:
+            self.queue.append((t0 + duration + 1 / 30, 0.0, 0.0, 0.0))
+        self.t = t0 + duration
+        return Executed(True, '', 0.01, duration)
+
+
+def test_poses_queued_behind_the_clock_are_late_not_lost():
+    t, q = trot()
+    run = EpisodeRunner(BacklogIO(), TABLE).run(PROFILE, 'go_straight', t, q, 3)
+    assert run.score.outcome == 'valid', run.score.message
+    assert run.score.measurement.d_fwd == pytest.approx(0.1, abs=1e-6)
+    assert set(run.timing) == set(STAGES)

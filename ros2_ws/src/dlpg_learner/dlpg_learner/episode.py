@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -273,6 +274,32 @@ def episode_settings(p: dict) -> EpisodeSettings:
 class EpisodeRun:
     score: Score
     executed: Executed
+    timing: dict = field(default_factory=dict)
+    """Wall seconds of each stage (STAGES), for profiling only: nothing is decided on them."""
+
+
+#: The stages of an episode, in order, as EpisodeRun.timing names them.
+STAGES = ('reset', 'joints', 'lead_in', 'start_pose', 'play', 'settle', 'end_pose', 'score')
+
+
+class _Stopwatch:
+    """Wall time between laps (perf_counter): where an episode's time goes."""
+
+    def __init__(self):
+        self.times: dict[str, float] = {}
+        self._last = time.perf_counter()
+
+    def lap(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.times[stage] = self.times.get(stage, 0.0) + now - self._last
+        self._last = now
+
+
+def _until_first_after(track: np.ndarray, t: float) -> np.ndarray:
+    """The rows of a track stamped up to t, and the first one stamped after it."""
+    later = track[track[:, 0] > t]
+    first = later[[int(np.argmin(later[:, 0]))]] if len(later) else later
+    return np.vstack([track[track[:, 0] <= t], first])
 
 
 class EpisodeRunner:
@@ -286,33 +313,51 @@ class EpisodeRunner:
             repeats: int, skip_reset: bool = False) -> EpisodeRun:
         """Raises EpisodeFailed when nothing could be run; otherwise a scored run."""
         io, s = self.io, self.s
+        watch = _Stopwatch()
         if not skip_reset:
             io.reset()
+        watch.lap('reset')
         q0 = io.joints(s.pose_timeout)
+        watch.lap('joints')
         # From where the joints are, clipped: a joint pressed a hair past its
         # limit must not make the executor refuse the whole lead-in.
         t, q = lead_in(self.table.clip(q0), positions[0], self.table.velocity, s.lead_in_time)
         lead = io.execute(t, q, 1, 'lead-in')
         if not lead.ok:
             raise EpisodeFailed(f'lead-in failed: {lead.message}')
-        start = self.fresh_pose(io.now())
+        watch.lap('lead_in')
+        start = self.pose_after(io.now(), s.pose_timeout)
         t_start = start[0]
+        watch.lap('start_pose')
         executed = io.execute(times, positions, repeats, 'episode')
+        watch.lap('play')
         io.sleep(s.settle_time)
         end_time = io.now()
+        watch.lap('settle')
         try:
-            self.fresh_pose(end_time - 1e-9, s.limits.max_pose_gap)
+            self.pose_after(end_time - 1e-9, s.limits.max_pose_gap)
         except EpisodeFailed:
             pass  # the score says why (lost markers, a fall, out of view)
-        poses = io.poses.array(since=t_start)
-        tilts = io.tilts.array(since=t_start) if io.has_tilt else None
+        watch.lap('end_pose')
+        # The episode ends at its end pose, the first one stamped settle_time after
+        # the motion; what arrived after it (the world goes on) is not part of it.
+        poses = _until_first_after(io.poses.array(since=t_start), end_time - 1e-9)
+        tilts = _until_first_after(io.tilts.array(since=t_start), end_time - 1e-9) if io.has_tilt else None
         score = score_episode(profile, context, poses, executed.max_tracking_error, executed.ok,
                               executed.message, tilts=tilts, end_time=end_time, limits=s.limits)
-        return EpisodeRun(score, executed)
+        watch.lap('score')
+        return EpisodeRun(score, executed, watch.times)
 
-    def fresh_pose(self, after: float, timeout: float | None = None) -> tuple[float, ...]:
-        """The first pose stamped after ``after`` (the IO's clock)."""
-        timeout = self.s.pose_timeout if timeout is None else timeout
-        self.io.until(lambda: (self.io.poses.latest() or (-math.inf,))[0] > after, timeout,
-                      f'a pose (none for {timeout:.1f} s)')
-        return self.io.poses.latest()
+    def pose_after(self, after: float, gap: float) -> tuple[float, ...]:
+        """The latest pose once one stamped after ``after`` (the IO's clock) has arrived.
+
+        Fails only after ``gap`` s in which no pose arrived at all: poses still
+        on their way (a loaded host, the clock running ahead of a queue of
+        poses) are late, not lost."""
+        def stamp():
+            return (self.io.poses.latest() or (-math.inf,))[0]
+        while True:
+            last = stamp()
+            if last > after:
+                return self.io.poses.latest()
+            self.io.until(lambda: stamp() != last, gap, f'a pose (none for {gap:.1f} s)')

@@ -6,6 +6,7 @@ graph: the node's clock (ROS time, so ``use_sim_time`` works), the pose and
 tilt topics, /joint_states, the ExecuteTrajectory action and the reset hook.
 It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml.
 """
+import json
 import math
 import threading
 import time
@@ -89,7 +90,7 @@ class GraphIO:
 
     def on_joints(self, msg: JointState):
         if list(msg.name) == list(self.table.names):
-            self._joints = np.array(msg.position)
+            self._joints = (seconds(msg.header.stamp), np.array(msg.position))
 
     # --- EpisodeIO ---------------------------------------------------------
     def now(self) -> float:
@@ -127,8 +128,12 @@ class GraphIO:
         return future.result()
 
     def joints(self, timeout: float) -> np.ndarray:
-        self.until(lambda: self._joints is not None, timeout, '/joint_states (is the driver or the sim running?)')
-        return self._joints
+        """The first joint state stamped after now: one from before a reset just
+        done would start the lead-in where the last episode ended."""
+        after = self.now()
+        self.until(lambda: self._joints is not None and self._joints[0] > after, timeout,
+                   'fresh /joint_states (is the driver or the sim running?)')
+        return self._joints[1]
 
     def execute(self, times, positions, repeats: int, what: str) -> Executed:
         if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
@@ -186,6 +191,7 @@ class RewardNode(Node):
         self.io = GraphIO(self, self.p, self.table)
         self.runner = EpisodeRunner(self.io, self.table, episode_settings(self.p))
         self.episodes, self.busy = 0, threading.Lock()
+        self.last_timing: dict | None = None   # wall s by stage of the episode just run
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
         self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode)
@@ -199,6 +205,7 @@ class RewardNode(Node):
         if not self.busy.acquire(timeout=self.p['reset_timeout']):
             response.success, response.message = False, 'an episode is already running'
             return response
+        start = time.perf_counter()
         try:
             response.result = self.episode(request)
             response.success = response.result.valid
@@ -210,6 +217,11 @@ class RewardNode(Node):
             self.get_logger().warning(f'episode failed: {e}')
         finally:
             self.busy.release()
+        if self.last_timing is not None:
+            # Where the wall time went (scripts/bench_graph.py reads this line).
+            self.get_logger().debug('timing ' + json.dumps(
+                {**self.last_timing, 'service': time.perf_counter() - start}))
+            self.last_timing = None
         return response
 
     def episode(self, req) -> EpisodeResult:
@@ -228,6 +240,7 @@ class RewardNode(Node):
         run = self.runner.run(profile, req.context, plan.times[first], plan.positions[first],
                               req.repeats, skip_reset=req.skip_reset)
         self.episodes += 1
+        self.last_timing = run.timing
         msg = self.result_msg(req.context, profile_name, run)
         s = run.score
         self.reward_pub.publish(Float64(data=float(s.reward.total)))

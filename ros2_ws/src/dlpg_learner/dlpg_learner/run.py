@@ -237,6 +237,7 @@ class TrainingRun:
         self.in_flight = 0   # proposed, not yet recorded
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
+        self.timing: dict[str, float] = {}   # wall s of the last record(), by part
         if read_only:
             self.trainer = load_policy(self.dir)
             self.resumed = True
@@ -337,8 +338,10 @@ class TrainingRun:
         if self.read_only or self.lock is None:
             raise RuntimeError(f'{self.dir} is not open for training')
         self.in_flight = max(0, self.in_flight - 1)
+        t0 = time.perf_counter()
         stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
                                                                     group=episode.profile))
+        t1 = time.perf_counter()
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,
                 'reward': float(reward), 'valid': bool(valid),
@@ -347,7 +350,11 @@ class TrainingRun:
         if stats is not None:
             self._append('updates.jsonl', json.dumps(
                 {k: v for k, v in stats.items() if isinstance(v, (int, float, str))}))
+        t2 = time.perf_counter()
         self._save()
+        # Wall s of this record (profiling only, scripts/bench_graph.py): the trainer
+        # (an update every rollouts_per_update episodes), the log lines, the checkpoint.
+        self.timing = {'learn': t1 - t0, 'log': t2 - t1, 'checkpoint': time.perf_counter() - t2}
         return stats
 
     def _append(self, name: str, line: str) -> None:
