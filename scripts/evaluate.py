@@ -18,12 +18,11 @@ import dataclasses
 import json
 from pathlib import Path
 
-from dlpg_learner.episode import episode_settings
 from dlpg_learner.evaluate import evaluate, load_evaluation, summary, table_text
 from dlpg_learner.rewards import load_contexts, reward_profile
 from dlpg_learner.run import load_policy
+from dlpg_learner.settings import LearnerSettings, RewardSettings
 from snapbot_description import load_joint_table
-from snapbot_ros.params import node_defaults
 
 
 def main() -> int:
@@ -35,8 +34,8 @@ def main() -> int:
     args = ap.parse_args()
     run_dir = Path(args.run_dir)
     trainer = load_policy(run_dir)
-    learner = node_defaults('dlpg_learner', 'learner_node.yaml')
-    settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
+    learner = LearnerSettings.from_values()
+    settings = RewardSettings.from_values().episode_settings()
     trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(learner['stage_profiles'][-1]),
                       settings, learner['repeats'], learner['rate'], load_evaluation(), args.trials, args.seed)
     print(f'{run_dir}: {trainer.n_episodes} episodes, {trainer.step} updates')

@@ -34,9 +34,9 @@ from snapbot_sim.simulator import SnapbotSim
 def load_trajectory(args, table):
     if args.run:
         from dlpg_learner.run import load_policy, policy_cycle
-        from snapbot_ros.params import node_defaults
+        from dlpg_learner.settings import LearnerSettings
         trainer = load_policy(args.run)
-        rate = node_defaults('dlpg_learner', 'learner_node.yaml')['rate']
+        rate = LearnerSettings.from_values().rate
         return policy_cycle(trainer, load_contexts().index(args.context), table, rate)
     if args.trajectory:
         data = np.load(args.trajectory)

@@ -19,14 +19,14 @@ import time
 
 import yaml
 
-from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, episode_settings
+from dlpg_learner.episode import EpisodeFailed, EpisodeRunner
 from dlpg_learner.evaluate import evaluate_run
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
 from dlpg_learner.run import TrainingRun, stages_from_params
+from dlpg_learner.settings import LearnerSettings, RewardSettings
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
-from snapbot_ros.params import node_defaults
 from snapbot_sim.simulator import SnapbotSim
 
 
@@ -50,15 +50,14 @@ def main() -> None:
                     help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
     args = ap.parse_args()
 
-    learner = node_defaults('dlpg_learner', 'learner_node.yaml')
-    reward = node_defaults('dlpg_learner', 'reward_node.yaml')
+    learner = LearnerSettings.from_values().as_dict()
     overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()
     profiles = load_reward_profiles()
     stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
     run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
-    settings = episode_settings(reward)
+    settings = RewardSettings.from_values().episode_settings()
     runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, settings)
     t0, outcomes = time.time(), []
     while not run.done():

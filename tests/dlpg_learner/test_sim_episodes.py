@@ -7,19 +7,19 @@ import mujoco
 import numpy as np
 import pytest
 
-from dlpg_learner.episode import EpisodeLimits, EpisodeRunner, EpisodeSettings, episode_settings
+from dlpg_learner.episode import EpisodeLimits, EpisodeRunner, EpisodeSettings
 from dlpg_learner.evaluate import evaluate, load_evaluation, meets, summary
 from dlpg_learner.rewards import load_mirror_contexts, reward_profile
+from dlpg_learner.settings import RewardSettings
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import Trainer, load_config
 from snapbot_description import load_joint_table
-from snapbot_ros.params import node_defaults
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()
 PROFILE = reward_profile('curriculum_1')
-SETTINGS = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
+SETTINGS = RewardSettings.from_values().episode_settings()
 
 
 def run(sim, gait=gaits.trot, **io):

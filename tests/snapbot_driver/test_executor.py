@@ -38,7 +38,7 @@ def make(request):
             emu.set_silent(i)
         cal = load_calibration(TABLE, m)
         ex = ServoExecutor(ServoBus(emu.port, 1_000_000, m, IDS, latency_timer_ms=50), cal, TABLE,
-                           ExecutorConfig(**cfg)).start()
+                           ExecutorConfig.from_values(cfg)).start()
         made.append((ex, emu))
         return ex, emu, cal
 

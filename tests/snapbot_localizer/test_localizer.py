@@ -17,10 +17,15 @@ def loc(cam_calibration):
     return Localizer(cam_calibration, LocalizerSettings.from_params_file(CONFIG))
 
 
-def test_config_yaml_holds_every_setting_with_the_code_defaults():
+def test_config_yaml_is_the_settings_and_bad_values_are_refused():
     params = yaml.safe_load(CONFIG.read_text())['/**']['ros__parameters']
-    defaults = LocalizerSettings().as_dict()
-    assert {k: params[k] for k in defaults} == defaults
+    settings = LocalizerSettings.from_values()  # every field from the YAML, nothing else in it
+    assert settings.as_dict() == params
+    assert settings.marker_distance == pytest.approx(0.07)  # the MJCF's discs
+    with pytest.raises(ValueError, match='must not exceed yellow_hsv_high'):
+        settings.replace(yellow_hsv_low=[40, 90, 50])
+    with pytest.raises(ValueError, match='open_kernel must be an odd number'):
+        settings.replace(open_kernel=4)
 
 
 @pytest.mark.parametrize('x, y, yaw', [(0.0, 0.0, 0.0), (0.4, -0.3, 1.0), (-0.5, 0.6, -2.5), (0.7, 0.8, math.pi)])

@@ -119,9 +119,17 @@ def test_goals_are_quantised_to_servo_ticks(sim):
     np.testing.assert_allclose(sim.quantize(np.full(8, 5.0)), TABLE.upper)
 
 
-def test_sim_yaml_defaults_are_the_simconfig_defaults():
-    from snapbot_sim.simulator import SimConfig, config_from_dict, load_sim_yaml
-    assert config_from_dict(load_sim_yaml()) == SimConfig()
+def test_sim_yaml_holds_every_simconfig_field_and_bad_values_are_refused():
+    from snapbot_sim.simulator import SimConfig
+    config = SimConfig.from_values()  # refuses a YAML that misses a field or has an unknown one
+    assert config.camera_height == 1.2 and config.operator_area == (-0.4, 0.4, -0.3, 0.3)
+    with pytest.raises(ValueError, match='pose_rate must be >= 0, got -5.0'):
+        config.replace(pose_rate=-5)
+    with pytest.raises(ValueError, match="image_width must be an integer, got 6.5"):
+        SnapbotSim(image_width=6.5)
+    # The view the reward node judges walking out by: at the markers' height, 1.48 m x 1.10 m.
+    x0, x1, y0, y1 = config.floor_view(0.1364)
+    assert (x1 - x0, y1 - y0) == (pytest.approx(1.477, abs=1e-3), pytest.approx(1.107, abs=1e-3))
 
 
 def _set_body(sim, x=0.0, y=0.0, roll=0.0):

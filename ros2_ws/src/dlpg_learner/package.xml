@@ -16,6 +16,7 @@
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>snapbot_sim</exec_depend>
+  <exec_depend>snapbot_localizer</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-torch</exec_depend>

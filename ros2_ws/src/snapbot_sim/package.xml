@@ -12,7 +12,6 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>snapbot_interfaces</exec_depend>
@@ -20,7 +19,6 @@
   <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>snapbot_driver</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <test_depend>action_msgs</test_depend>
   <test_depend>python3-imageio</test_depend>

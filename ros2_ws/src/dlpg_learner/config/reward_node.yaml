@@ -1,5 +1,7 @@
-# reward_node parameters (dlpg_learner). SI units: m, s, rad.
-# Defaults run the simulation with the localizer in the loop.
+# reward_node parameters (dlpg_learner.settings.RewardSettings). SI units: m, s, rad.
+# Defaults run the simulation with the localizer in the loop. Checked at
+# start-up and at every change; the topics, the action and the reset service
+# are read-only while the node runs, the rest applies from the next episode.
 /**:
   ros__parameters:
     # Names are relative: a reward node started in a namespace (a rollout
@@ -14,7 +16,9 @@
     # 'none' starts where the last episode ended.
     reset: sim
     reset_service: snapbot_sim/reset
-    workspace: [-0.4, 0.4, -0.3, 0.3]   # xmin, xmax, ymin, ymax of the floor frame, m
+    # xmin, xmax, ymin, ymax of the floor frame, m; [] = the sim's operator_area
+    # (snapbot_sim config/sim.yaml), where the sim's operator puts the robot back.
+    workspace: []
     reset_timeout: 120.0                # s to wait for a reset
     default_profile: curriculum_1       # used when a request names none
     lead_in_time: 0.5                   # s, at least, to move to the first point
@@ -24,10 +28,13 @@
     max_pose_gap: 1.0                   # s without a pose: markers lost
     # Outcomes (docs/graph.md): tilting past fall_tilt is a fall; markers lost
     # within view_margin of the edge of `view` (the floor the camera sees, at
-    # marker height; the sim's default camera: about 1.48 m x 1.10 m) mean the
-    # robot walked out (scored on the poses seen); lost elsewhere mid-view is a
-    # fall without a tilt source and invalid with one that says upright.
+    # marker height) mean the robot walked out (scored on the poses seen); lost
+    # elsewhere mid-view is a fall without a tilt source and invalid with one
+    # that says upright.
     fall_tilt: 1.0472                   # rad (60 deg)
-    view: [-0.74, 0.74, -0.55, 0.55]    # xmin, xmax, ymin, ymax of the floor frame, m
+    # xmin, xmax, ymin, ymax of the floor frame, m; [] = what the sim's ceiling
+    # camera sees at the localizer's marker_height (sim.yaml's camera: about
+    # 1.48 m x 1.10 m). On the robot: the real camera's.
+    view: []
     view_margin: 0.08                   # m
     action_timeout_margin: 30.0         # s on top of the trajectory's duration

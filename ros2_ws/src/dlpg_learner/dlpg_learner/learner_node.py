@@ -7,47 +7,44 @@ each std_msgs/String on /snapbot/command (turn_left | go_straight |
 turn_right), play the policy's trajectory for it from where the robot stands
 (no reset); a command that arrives during a gait waits in a queue of one
 (`on_busy`). Progress: /dlpg/status (JSON).
-Parameters: config/learner_node.yaml.
+Parameters: config/learner_node.yaml (settings.LearnerSettings); what shapes
+the run is read-only.
 """
 import json
 import threading
 import time
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
-from dlpg_learner.episode import LOG_FIELDS, episode_settings
+from dlpg_learner.episode import LOG_FIELDS
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
+from dlpg_learner.settings import LearnerSettings, RewardSettings
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
 from snapbot_ros.node_main import run_node
-from snapbot_ros.params import node_defaults
+from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.trajectory_server import trajectory_msg
 
 
 class LearnerNode(Node):
     def __init__(self):
         super().__init__('learner')
-        defaults = node_defaults('dlpg_learner', 'learner_node.yaml')
-        p = self.p = {k: self.declare_parameter(k, v).value for k, v in defaults.items()}
-        if p['mode'] not in ('train', 'deploy'):
-            raise ValueError(f"mode must be 'train' or 'deploy', got {p['mode']!r}")
-        if p['on_busy'] not in ('queue', 'replace'):
-            raise ValueError(f"on_busy must be 'queue' or 'replace', got {p['on_busy']!r}")
+        # Read where used (self.p['name']): on_busy, episode_timeout,
+        # max_failures_in_a_row and evaluate_every_update apply at once.
+        self.p = ParameterSettings(self, LearnerSettings)
+        p = self.p.value.as_dict()
         self.profiles = load_reward_profiles()
-        self.episode_settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
+        self.episode_settings = RewardSettings.from_values().episode_settings()
         stages = stages_from_params(p, self.profiles)
         self.table = load_joint_table()
-        if p['seed'] < -1:
-            raise ValueError(f"seed must be -1 (the DLPG config's) or a non-negative integer, got {p['seed']}")
         config = load_config(p['dlpg_config'] or None, **({'seed': p['seed']} if p['seed'] >= 0 else {}))
         deploy = p['mode'] == 'deploy'
-        if deploy and not p['run_dir']:
-            raise ValueError('deploy: run_dir is required (the run whose policy to play)')
         run_dir = p['run_dir'] or str(fresh_run_dir(config.seed))
         self.run = TrainingRun(run_dir, config, stages, load_contexts(), self.table, p['rate'],
                                resume=p['resume'], read_only=deploy)
@@ -159,7 +156,13 @@ class LearnerNode(Node):
     # --- helpers -----------------------------------------------------------
     def call(self, client, context, times, positions, profile, skip_reset=False):
         """RunEpisode, or None when no reward node answers in time."""
-        if not client.wait_for_service(timeout_sec=self.p['episode_timeout']):
+        try:
+            ready = client.wait_for_service(timeout_sec=self.p['episode_timeout'])
+        except RCLError:  # stopped while waiting (the context went away under the wait)
+            if self.context.ok():
+                raise
+            return None
+        if not ready:
             self.get_logger().warning(f'{client.srv_name} is not available')
             return None
         request = RunEpisode.Request(context=context, repeats=int(self.p['repeats']), reward_profile=profile,

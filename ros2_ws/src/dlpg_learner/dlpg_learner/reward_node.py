@@ -4,7 +4,8 @@ The episode itself (reset, lead-in, play, settle, score with its outcome:
 valid, invalid or fall) is episode.EpisodeRunner; this node gives it the
 graph: the node's clock (ROS time, so ``use_sim_time`` works), the pose and
 tilt topics, /joint_states, the ExecuteTrajectory action and the reset hook.
-It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml.
+It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml
+(settings.RewardSettings); the topics and the action are read-only.
 """
 import json
 import math
@@ -22,12 +23,13 @@ from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, Executed, Track, episode_settings
+from dlpg_learner.episode import EpisodeFailed, EpisodeRunner, Executed, Track
 from dlpg_learner.rewards import load_reward_profiles
+from dlpg_learner.settings import RewardSettings
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.node_main import run_node
-from snapbot_ros.params import node_defaults
+from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
@@ -180,21 +182,20 @@ class GraphIO:
 class RewardNode(Node):
     def __init__(self):
         super().__init__('reward')
-        defaults = node_defaults('dlpg_learner', 'reward_node.yaml')
-        self.p = {k: self.declare_parameter(k, v).value for k, v in defaults.items()}
-        if self.p['reset'] not in ('sim', 'workspace', 'none'):
-            raise ValueError(f"reset must be 'sim', 'workspace' or 'none', got {self.p['reset']!r}")
+        # Read where used (self.p['name']); the episode's limits are rebuilt on a change.
+        self.p = ParameterSettings(self, RewardSettings, self.on_settings)
         self.table = load_joint_table()
         self.profiles = load_reward_profiles()
-        if self.p['default_profile'] not in self.profiles:
-            raise ValueError(f"unknown default_profile {self.p['default_profile']!r}")
         self.io = GraphIO(self, self.p, self.table)
-        self.runner = EpisodeRunner(self.io, self.table, episode_settings(self.p))
+        self.runner = EpisodeRunner(self.io, self.table, self.p.value.episode_settings())
         self.episodes, self.busy = 0, threading.Lock()
         self.last_timing: dict | None = None   # wall s by stage of the episode just run
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
         self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode)
+
+    def on_settings(self, _old: RewardSettings, new: RewardSettings) -> None:
+        self.runner.s = new.episode_settings()  # from the next episode on
 
     def shutdown(self):
         self.io.shutdown()

@@ -1,11 +1,13 @@
-# driver_node parameters (the node declares these, with these defaults,
-# and `ids`; pass another file with --params-file or override with -p).
+# driver_node parameters (snapbot_driver.executor.ExecutorConfig): the node
+# declares these with these defaults; pass another file with --params-file or
+# override with -p. The bus, the calibration, state_rate and torque_on_start
+# are read-only while it runs; the rest can change.
 snapbot_driver:
   ros__parameters:
     port: /dev/ttyUSB0           # U2D2 / USB2Dynamixel
     baudrate: 1000000
     servo_model: xl320           # a key of config/servo_models.yaml (xl320, xm430_w210)
-    # ids: [1, 2, 3, 4, 5, 6, 7, 8]  # unset: the calibration file's; else 8 ids in joint-table order
+    ids: []                      # []: the calibration file's; else 8 ids in joint-table order
     calibration_file: ''         # '': this package's config/calibration.yaml
     # The SDK's packet timeout is 2 x this + 2 ms. Keep it >= the USB adapter's
     # latency timer (FTDI default 16 ms; set /sys/bus/usb-serial/devices/ttyUSB0/latency_timer

@@ -1,6 +1,6 @@
 """driver_node: the servo executor behind /snapbot/execute_trajectory.
 
-Only wiring: parameters (defaults in config/driver.yaml), the shared action
+Only wiring: parameters (config/driver.yaml, executor.ExecutorConfig), the shared action
 server, /joint_states, and two services, ~/set_torque (std_srvs/SetBool) and
 ~/go_home (std_srvs/Trigger, slow move to the joint table's home pose).
 """
@@ -8,22 +8,21 @@ server, /joint_states, and two services, ~/set_torque (std_srvs/SetBool) and
 import numpy as np
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from snapbot_description import load_joint_table
-from snapbot_driver.executor import default_params, executor_from_params
-from snapbot_driver.servo_models import ConfigError
+from snapbot_driver.executor import ExecutorConfig, executor_from_params
 from snapbot_ros.node_main import run_node
+from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 
 
 class DriverNode(Node):
     def __init__(self):
         super().__init__('snapbot_driver')
-        params = {k: self.declare_parameter(k, v).value for k, v in default_params().items()}
-        params['ids'] = self.declare_parameter('ids', Parameter.Type.INTEGER_ARRAY).value
+        self.p = ParameterSettings(self, ExecutorConfig, self.on_settings)
+        params = self.p.value
         self.table = load_joint_table()
         self.servos = executor_from_params(params, self.table).start()
         group = ReentrantCallbackGroup()
@@ -35,6 +34,9 @@ class DriverNode(Node):
         self._last_status = None
         self.get_logger().info(f"servo bus {params['port']} ({params['servo_model']}, "
                                f"ids {list(self.servos.cal.ids)})")
+
+    def on_settings(self, _old: ExecutorConfig, new: ExecutorConfig) -> None:
+        self.servos.cfg = new  # speeds, fault handling: from the next use on
 
     def publish_joint_state(self):
         state, message, torque = self.servos.status()
@@ -62,7 +64,7 @@ class DriverNode(Node):
 
 
 def main():
-    run_node(DriverNode, threads=4, config_errors=(ConfigError,))
+    run_node(DriverNode, threads=4)  # a refused setting or calibration: ValueError, exit 2
 
 
 if __name__ == '__main__':

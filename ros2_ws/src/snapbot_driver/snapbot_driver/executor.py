@@ -26,6 +26,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -39,6 +40,7 @@ from snapbot_description.trajectory import (
 )
 from snapbot_driver.bus import BusError, ReadResult
 from snapbot_driver.servo_models import Calibration
+from snapbot_ros.params import NodeSettings, require
 
 log = logging.getLogger('snapbot_driver')
 
@@ -50,26 +52,54 @@ class State(enum.Enum):
 
 
 @dataclass(frozen=True)
-class ExecutorConfig:
-    state_rate: float = 25.0            # Hz, idle position reads (and /joint_states)
-    torque_on_start: bool = True        # after the first good read, goals = present
-    torque_off_on_shutdown: bool = True
-    torque_off_on_fault: bool = True
-    max_read_failures: int = 10         # consecutive failed reads -> FAULT
-    approach_speed: float = 0.5         # rad/s, to reach a plan's first point
-    approach_tolerance: float = 0.02    # rad, closer than this: no approach
-    home_speed: float = 0.3             # rad/s, go_home()
-    command_period: float = 0.05        # s, spacing of generated (approach, home) commands
+class ExecutorConfig(NodeSettings):
+    """driver_node's settings, the executor's among them, as config/driver.yaml
+    (what each means: that file's comments). No defaults here: the YAML holds
+    them (ExecutorConfig.from_values())."""
+
+    CONFIG = ('snapbot_driver', 'driver.yaml')
+    # The bus, the calibration and the state loop's rate are set up at start-up.
+    READ_ONLY = frozenset({'port', 'baudrate', 'servo_model', 'ids', 'calibration_file', 'latency_timer_ms',
+                           'state_rate', 'torque_on_start'})
+    #: rad: closer than this to a plan's first point, no approach.
+    approach_tolerance: ClassVar[float] = 0.02
+    #: s, spacing of generated (approach, home) commands.
+    command_period: ClassVar[float] = 0.05
+
+    port: str                      # the serial device (U2D2, USB2Dynamixel)
+    baudrate: int
+    servo_model: str               # a key of config/servo_models.yaml
+    ids: tuple[int, ...]           # () = the calibration file's; else one per joint, joint-table order
+    calibration_file: str          # '' = this package's config/calibration.yaml
+    latency_timer_ms: float        # the USB adapter's; the SDK's packet timeout is 2x this + 2 ms
+    state_rate: float              # Hz, idle bus reads and /joint_states
+    torque_on_start: bool          # after the first good read, goals = present positions
+    torque_off_on_shutdown: bool
+    torque_off_on_fault: bool
+    max_read_failures: int         # consecutive failed reads before FAULT
+    approach_speed: float          # rad/s, move to a trajectory's first point
+    home_speed: float              # rad/s, ~/go_home
+
+    def check(self) -> None:
+        from snapbot_driver.servo_models import get_model
+        get_model(self.servo_model)  # ConfigError (a ValueError) names the known models
+        require(bool(self.port), 'port must name the serial device')
+        for name in ('baudrate', 'latency_timer_ms', 'state_rate', 'approach_speed', 'home_speed'):
+            require(getattr(self, name) > 0, f'parameter {name} must be a positive number, got {getattr(self, name)!r}')
+        require(self.state_rate >= 20, 'state_rate must be at least 20 Hz (/joint_states)')
+        require(self.max_read_failures >= 1, 'max_read_failures must be at least 1')
 
 
 class ServoExecutor:
     """Implements snapbot_description's TrajectoryExecutor on a ServoBus."""
 
     def __init__(self, bus, calibration: Calibration, table: JointTable,
-                 config: ExecutorConfig = ExecutorConfig()):
+                 config: ExecutorConfig | None = None):
         if tuple(calibration.joint_names) != tuple(table.names):
             raise ValueError('calibration and joint table disagree on the joints')
-        self.bus, self.cal, self.table, self.cfg = bus, calibration, table, config
+        # Replaced whole by the node when a setting changes; read where used.
+        self.bus, self.cal, self.table = bus, calibration, table
+        self.cfg = config or ExecutorConfig.from_values()
         n = len(table)
         self._lock = threading.Lock()        # guards the cached state below
         self._q = np.full(n, np.nan)
@@ -439,36 +469,17 @@ def _describe(faults: dict[int, str]) -> str:
     return '; '.join(f'servo {i}: {r}' for i, r in sorted(faults.items()))
 
 
-def default_params() -> dict:
-    """config/driver.yaml: the one place the node's parameter defaults live."""
-    import yaml
-
-    from snapbot_description.joints import share_dir
-    with open(share_dir('snapbot_driver') / 'config' / 'driver.yaml') as f:
-        return dict(yaml.safe_load(f)['snapbot_driver']['ros__parameters'])
-
-
-def executor_from_params(params: dict, table: JointTable) -> ServoExecutor:
+def executor_from_params(params: dict | ExecutorConfig, table: JointTable) -> ServoExecutor:
     """Validate the whole configuration (model, calibration, ids) and build an
     unstarted executor; raises ConfigError before any bus I/O."""
     from snapbot_driver.bus import ServoBus
     from snapbot_driver.servo_models import ConfigError, get_model, load_calibration
 
-    p = {**default_params(), **{k: v for k, v in params.items() if v is not None}}
-    model = get_model(str(p['servo_model']))
-    cal = load_calibration(table, model, p.get('calibration_file') or None, p.get('ids') or None)
-    for k in ('baudrate', 'latency_timer_ms', 'state_rate', 'approach_speed', 'home_speed'):
-        v = float(p[k])
-        if not (np.isfinite(v) and v > 0):
-            raise ConfigError(f'parameter {k} must be a positive number, got {p[k]!r}')
-    if float(p['state_rate']) < 20:
-        raise ConfigError('state_rate must be at least 20 Hz (/joint_states)')
-    if int(p['max_read_failures']) < 1:
-        raise ConfigError('max_read_failures must be at least 1')
-    cfg = ExecutorConfig(state_rate=float(p['state_rate']), torque_on_start=bool(p['torque_on_start']),
-                         torque_off_on_shutdown=bool(p['torque_off_on_shutdown']),
-                         torque_off_on_fault=bool(p['torque_off_on_fault']),
-                         max_read_failures=int(p['max_read_failures']),
-                         approach_speed=float(p['approach_speed']), home_speed=float(p['home_speed']))
-    bus = ServoBus(str(p['port']), int(p['baudrate']), model, list(cal.ids), float(p['latency_timer_ms']))
+    try:
+        cfg = params if isinstance(params, ExecutorConfig) else ExecutorConfig.from_values(params)
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    model = get_model(cfg.servo_model)
+    cal = load_calibration(table, model, cfg.calibration_file or None, list(cfg.ids) or None)
+    bus = ServoBus(cfg.port, cfg.baudrate, model, list(cal.ids), cfg.latency_timer_ms)
     return ServoExecutor(bus, cal, table, cfg)

@@ -208,7 +208,7 @@ Compute the pixel->floor calibration YAML.
 def _detector_from_params(path):
     from snapbot_localizer.localizer import LocalizerSettings
     if not path:
-        return LocalizerSettings().detector_config()
+        return LocalizerSettings.from_values().detector_config()
     return LocalizerSettings.from_params_file(path).detector_config()
 
 

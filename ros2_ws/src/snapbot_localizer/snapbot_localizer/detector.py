@@ -14,7 +14,7 @@ OpenCV's hue runs 0..179 (degrees / 2).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -35,21 +35,22 @@ class HsvRange:
 
 @dataclass
 class DetectorConfig:
-    """Colour thresholds and the size of a marker in the image."""
+    """Colour thresholds and the size of a marker in the image (values:
+    config/localizer.yaml, through LocalizerSettings.detector_config())."""
 
-    yellow: HsvRange = field(default_factory=lambda: HsvRange((18, 90, 50), (38, 255, 255)))
-    blue: HsvRange = field(default_factory=lambda: HsvRange((100, 90, 40), (130, 255, 255)))
+    yellow: HsvRange
+    blue: HsvRange
     #: Marker radius in the image (px); blobs far outside are not markers.
-    min_radius_px: float = 3.0
-    max_radius_px: float = 40.0
+    min_radius_px: float
+    max_radius_px: float
     #: HOUGH_GRADIENT accumulator threshold as a share of the blob's
     #: circumference (its edge pixels): 0.2 found discs of radius 3.5..20 px
     #: under noise and rejected lines, triangles and most squares.
-    hough_vote_share: float = 0.2
+    hough_vote_share: float
     #: Share of the found circle the mask must fill (a ring or a crescent is no marker).
-    min_fill: float = 0.6
+    min_fill: float
     #: Opening kernel (px, odd; 1 disables): removes speckles from noise.
-    open_kernel: int = 3
+    open_kernel: int
 
     def range_for(self, colour: str) -> HsvRange:
         return getattr(self, colour)
@@ -77,7 +78,10 @@ class MarkerDetector:
     """Finds every round blob of each marker colour; choosing the pair is the localizer's job."""
 
     def __init__(self, config: DetectorConfig | None = None):
-        self.config = config or DetectorConfig()
+        if config is None:  # the node's defaults
+            from snapbot_localizer.localizer import LocalizerSettings
+            config = LocalizerSettings.from_values().detector_config()
+        self.config = config
         k = max(1, int(self.config.open_kernel))
         self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)) if k > 1 else None
 

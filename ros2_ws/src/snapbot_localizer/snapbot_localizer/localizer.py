@@ -17,7 +17,7 @@ After a real teleport (a sim reset, the operator carrying the robot)
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 import yaml
@@ -25,36 +25,78 @@ import yaml
 from snapbot_description.markers import marker_geometry
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import DetectorConfig, HsvRange, Marker, MarkerDetector
+from snapbot_ros.params import NodeSettings, require
 
-_DET = DetectorConfig()
+
+def _hsv(name: str, v: tuple) -> None:
+    require(len(v) == 3 and 0 <= v[0] <= 179 and 0 <= v[1] <= 255 and 0 <= v[2] <= 255,
+            f'{name} must be [H, S, V] with H in 0..179 and S, V in 0..255 (OpenCV HSV), got {list(v)}')
 
 
-@dataclass
-class LocalizerSettings:
-    """Every parameter of the node, flat as in config/localizer.yaml (SI units)."""
+@dataclass(frozen=True)
+class LocalizerSettings(NodeSettings):
+    """Every parameter of the node, flat as in config/localizer.yaml (SI units;
+    what each means: that file's comments). No defaults here: the YAML holds them."""
 
-    # Detector: colour thresholds (OpenCV HSV), marker size in pixels;
-    # defaults and meaning in detector.DetectorConfig.
-    yellow_hsv_low: list = field(default_factory=lambda: list(_DET.yellow.low))
-    yellow_hsv_high: list = field(default_factory=lambda: list(_DET.yellow.high))
-    blue_hsv_low: list = field(default_factory=lambda: list(_DET.blue.low))
-    blue_hsv_high: list = field(default_factory=lambda: list(_DET.blue.high))
-    min_radius_px: float = _DET.min_radius_px
-    max_radius_px: float = _DET.max_radius_px
-    hough_vote_share: float = _DET.hough_vote_share
-    min_fill: float = _DET.min_fill
-    open_kernel: int = _DET.open_kernel
+    CONFIG = ('snapbot_localizer', 'localizer.yaml')
+    # The image source (subscription and its QoS, or the device and its timer),
+    # the calibration and the debug publisher are set up at start-up.
+    READ_ONLY = frozenset({'calibration_file', 'camera_device', 'camera_rate', 'publish_debug_image',
+                           'image_reliability'})
+
+    # Sources.
+    calibration_file: str          # '' = share/snapbot_localizer/config/calibration_sim.yaml
+    camera_device: str             # '' = subscribe /camera/image_raw; '0' = /dev/video0; a path or URL
+    camera_rate: float             # Hz, polling a camera_device
+    frame_id: str                  # of the published pose
+    publish_debug_image: bool      # /snapbot_localizer/debug_image
+    image_reliability: str         # 'reliable' or 'best_effort' (a camera driver that only offers that)
+    # Detector: colour thresholds (OpenCV HSV), marker size in pixels (detector.DetectorConfig).
+    yellow_hsv_low: tuple[int, ...]   # H 0..179, S, V 0..255
+    yellow_hsv_high: tuple[int, ...]
+    blue_hsv_low: tuple[int, ...]
+    blue_hsv_high: tuple[int, ...]
+    min_radius_px: float
+    max_radius_px: float
+    hough_vote_share: float        # Hough accumulator threshold / blob circumference
+    min_fill: float                # share of the found circle the colour must fill
+    open_kernel: int               # px, odd: removes noise speckles from the masks
     # Robot facts: the height of the discs' faces standing (see config/localizer.yaml);
     # their distance is the MJCF's (marker_distance).
-    marker_height: float = 0.1364
-    center_offset: list = field(default_factory=lambda: [0.0, 0.0])
-    # Plausibility.
-    marker_distance_tolerance: float = 0.012
-    max_speed: float = 0.5
-    max_yaw_rate: float = 6.0
-    jump_margin: float = 0.02
-    yaw_margin: float = 0.15
-    reacquire_frames: int = 3
+    marker_height: float           # m, the discs' faces above the floor, standing
+    center_offset: tuple[float, ...]  # m, body frame, from the markers' midpoint to the robot's origin
+    # Plausibility: no pose rather than a wrong one.
+    marker_distance_tolerance: float  # m on the floor
+    max_speed: float               # m/s
+    max_yaw_rate: float            # rad/s
+    jump_margin: float             # m, allowed on top of max_speed * dt
+    yaw_margin: float              # rad, allowed on top of max_yaw_rate * dt
+    reacquire_frames: int          # consistent frames that confirm a teleport (a reset)
+
+    def check(self) -> None:
+        require(self.image_reliability in ('reliable', 'best_effort'),
+                f"image_reliability must be 'reliable' or 'best_effort', got {self.image_reliability!r}")
+        require(self.camera_rate > 0, f'camera_rate must be positive, got {self.camera_rate}')
+        require(bool(self.frame_id), 'frame_id must not be empty')
+        for colour in ('yellow', 'blue'):
+            low, high = getattr(self, f'{colour}_hsv_low'), getattr(self, f'{colour}_hsv_high')
+            _hsv(f'{colour}_hsv_low', low)
+            _hsv(f'{colour}_hsv_high', high)
+            require(all(a <= b for a, b in zip(low, high)),
+                    f'{colour}_hsv_low {list(low)} must not exceed {colour}_hsv_high {list(high)}')
+        require(0 < self.min_radius_px < self.max_radius_px,
+                f'0 < min_radius_px < max_radius_px must hold, got {self.min_radius_px}, {self.max_radius_px}')
+        require(0 < self.hough_vote_share <= 1, f'hough_vote_share must be in (0, 1], got {self.hough_vote_share}')
+        require(0 <= self.min_fill <= 1, f'min_fill must be in [0, 1], got {self.min_fill}')
+        require(self.open_kernel >= 1 and self.open_kernel % 2 == 1,
+                f'open_kernel must be an odd number of pixels >= 1, got {self.open_kernel}')
+        require(self.marker_height >= 0, f'marker_height must be >= 0, got {self.marker_height}')
+        require(len(self.center_offset) == 2, f'center_offset must be [x, y], got {list(self.center_offset)}')
+        for name in ('marker_distance_tolerance', 'max_speed', 'max_yaw_rate'):
+            require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
+        for name in ('jump_margin', 'yaw_margin'):
+            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+        require(self.reacquire_frames >= 1, f'reacquire_frames must be at least 1, got {self.reacquire_frames}')
 
     @property
     def marker_distance(self) -> float:
@@ -69,24 +111,13 @@ class LocalizerSettings:
             float(self.min_fill), int(self.open_kernel))
 
     @classmethod
-    def from_dict(cls, d: dict) -> 'LocalizerSettings':
-        names = {f.name for f in fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise ValueError(f'unknown localizer settings: {sorted(unknown)}')
-        return cls(**d)
-
-    @classmethod
     def from_params_file(cls, path) -> 'LocalizerSettings':
-        """The core's settings out of a ROS parameter YAML (other node keys ignored)."""
+        """The settings out of a ROS parameter YAML on top of the defaults (other node keys ignored)."""
         with open(path) as f:
             doc = yaml.safe_load(f)
         params = next(iter(doc.values()))['ros__parameters']
-        names = {f.name for f in fields(cls)}
-        return cls.from_dict({k: v for k, v in params.items() if k in names})
-
-    def as_dict(self) -> dict:
-        return asdict(self)
+        names = set(cls.types())
+        return cls.from_values({k: v for k, v in params.items() if k in names})
 
 
 @dataclass
@@ -112,7 +143,7 @@ def _wrap(a: float) -> float:
 class Localizer:
     def __init__(self, calibration: Calibration, settings: LocalizerSettings | None = None):
         self.calibration = calibration
-        self.settings = settings or LocalizerSettings()
+        self.settings = settings or LocalizerSettings.from_values()
         self.detector = MarkerDetector(self.settings.detector_config())
         self.reset()
 

@@ -14,19 +14,18 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from snapbot_localizer.calibration import Calibration
-from snapbot_localizer.detector import draw_markers
+from snapbot_localizer.detector import MarkerDetector, draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.node_main import run_node
+from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
 
 _ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}
@@ -46,46 +45,39 @@ def default_calibration() -> str:
 class LocalizerNode(Node):
     def __init__(self):
         super().__init__('localizer')
-        defaults = LocalizerSettings().as_dict()
-        loose = ParameterDescriptor(dynamic_typing=True)  # 1 or 1.0 for a float from YAML
-        for name, value in defaults.items():
-            self.declare_parameter(name, value, loose)
-        self.declare_parameter('calibration_file', '')
-        self.declare_parameter('frame_id', 'floor')
-        self.declare_parameter('camera_device', '', loose)  # -p camera_device:=0 parses as an int
-        self.declare_parameter('camera_rate', 30.0, loose)
-        self.declare_parameter('publish_debug_image', False)
-        self.declare_parameter('image_reliability', 'reliable')
-        p = {n: self.get_parameter(n).value for n in defaults}
-        cal_file = self.get_parameter('calibration_file').value or default_calibration()
-        self.localizer = Localizer(Calibration.load(cal_file), LocalizerSettings.from_dict(p))
-        self.frame_id = self.get_parameter('frame_id').value
+        self.p = ParameterSettings(self, LocalizerSettings, self.on_settings)
+        p = self.p.value
+        cal_file = p.calibration_file or default_calibration()
+        self.localizer = Localizer(Calibration.load(cal_file), p)
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot/pose', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.debug_pub = (self.create_publisher(Image, 'snapbot_localizer/debug_image', 1)
-                          if self.get_parameter('publish_debug_image').value else None)
+                          if p.publish_debug_image else None)
         self.counts = {'frames': 0, 'poses': 0}
         self.last_reason = ''
         self.create_timer(1.0, self.publish_diagnostics)
-        device = str(self.get_parameter('camera_device').value)
+        device = p.camera_device
         if device:
             self.cap = cv2.VideoCapture(int(device) if device.isdigit() else device)
             if not self.cap.isOpened():
                 raise RuntimeError(f'cannot open camera device {device!r}')
-            self.create_timer(1.0 / float(self.get_parameter('camera_rate').value), self.on_device)
+            self.create_timer(1.0 / p.camera_rate, self.on_device)
         else:
             self.cap = None
             self.create_subscription(Image, 'camera/image_raw', self.on_image, self.image_qos())
         self.get_logger().info(f'calibration {cal_file}; images from {device or "/camera/image_raw"}')
 
+    def on_settings(self, _old: LocalizerSettings, new: LocalizerSettings) -> None:
+        """Detector thresholds and plausibility limits apply from the next frame
+        (images and parameters are served by one thread)."""
+        self.localizer.settings = new
+        self.localizer.detector = MarkerDetector(new.detector_config())
+
     def image_qos(self) -> QoSProfile:
         """Reliable by default: a best-effort 640x480 frame travels as many UDP
         fragments, and on a loaded host about a third of the sim's frames were
         lost that way. 'best_effort' for a camera driver that only offers it."""
-        mode = self.get_parameter('image_reliability').value
-        if mode not in ('reliable', 'best_effort'):
-            raise ValueError(f"image_reliability must be 'reliable' or 'best_effort', got {mode!r}")
-        if mode == 'best_effort':
+        if self.p['image_reliability'] == 'best_effort':
             return qos_profile_sensor_data
         return QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -109,7 +101,7 @@ class LocalizerNode(Node):
         self.counts['frames'] += 1
         if est.ok:
             self.counts['poses'] += 1
-            self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, self.frame_id, stamp))
+            self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, self.p['frame_id'], stamp))
         if est.reason != self.last_reason:
             self.report(est.reason, ok=est.ok)
         if self.debug_pub is not None:
@@ -119,6 +111,10 @@ class LocalizerNode(Node):
                         step=dbg.shape[1] * 3, data=dbg.tobytes())
             out.header.stamp, out.header.frame_id = stamp, header.frame_id if header else 'camera'
             self.debug_pub.publish(out)
+
+    def shutdown(self) -> None:
+        if self.cap is not None:
+            self.cap.release()
 
     def report(self, reason: str, ok: bool = False) -> None:
         if not ok:
@@ -137,20 +133,8 @@ class LocalizerNode(Node):
         self.diag_pub.publish(msg)
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = LocalizerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            if node.cap is not None:
-                node.cap.release()
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main():
+    run_node(LocalizerNode)
 
 
 if __name__ == '__main__':

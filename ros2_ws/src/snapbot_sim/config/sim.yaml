@@ -1,48 +1,50 @@
-# Defaults of the Snapbot simulation: SnapbotSim(SimConfig) fields and the
-# sim_node's parameters (same names; `--ros-args -p name:=value` overrides).
+# Defaults of the Snapbot simulation: the fields of snapbot_sim.simulator.SimConfig,
+# which are SnapbotSim's settings and sim_node's parameters (same names;
+# `--ros-args -p name:=value` or `--params-file` override them).
 # SI units, angles of the camera in degrees (MuJoCo's fovy).
+/**:
+  ros__parameters:
+    # Ceiling camera: straight down from camera_height; with 55 deg vertical field
+    # of view a 640x480 image covers about 1.67 m x 1.25 m of floor.
+    camera_height: 1.2      # m
+    camera_fovy: 55.0       # deg, vertical
+    camera_x: 0.0           # m, world position above the floor
+    camera_y: 0.0
+    image_width: 640
+    image_height: 480
+    render_samples: 0       # MSAA samples; 4 smooths edges, ~2x render time on a CPU
 
-# Ceiling camera: straight down from camera_height; with 55 deg vertical field
-# of view a 640x480 image covers about 1.67 m x 1.25 m of floor.
-camera_height: 1.2      # m
-camera_fovy: 55.0       # deg, vertical
-camera_x: 0.0           # m, world position above the floor
-camera_y: 0.0
-image_width: 640
-image_height: 480
-render_samples: 0       # MSAA samples; 4 smooths edges, ~2x render time on a CPU
+    # Physics and servos
+    timestep: 0.002         # s
+    quantize: true          # goals in ticks of a 0..1024 servo over 300 deg
+    rate_limit: true        # goals move at most at the joint table's velocity
+    # Pacing of the physics to the wall clock: 1 = real time, r = r times real
+    # time at most (slower when the CPU cannot keep up), 0 = as fast as possible.
+    # With use_sim_time (the sim publishes /clock, physics runs between goals)
+    # 0 keeps a core busy even while idle: set a factor (scripts/start_graph.sh).
+    real_time_factor: 0.0
+    settle_time: 0.5        # s of physics after a reset
+    reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
+    marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
+    seed: 0
 
-# Physics and servos
-timestep: 0.002         # s
-quantize: true          # goals in ticks of a 0..1024 servo over 300 deg
-rate_limit: true        # goals move at most at the joint table's velocity
-# Pacing of the physics to the wall clock: 1 = real time, r = r times real
-# time at most (slower when the CPU cannot keep up), 0 = as fast as possible.
-# With use_sim_time (the sim publishes /clock, physics runs between goals)
-# 0 keeps a core busy even while idle: set a factor (scripts/start_graph.sh).
-real_time_factor: 0.0
-settle_time: 0.5        # s of physics after a reset
-reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
-marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
-seed: 0
+    # sim_node only
+    camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
+    joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_sim_time); 0 disables
+    pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt; 0 disables
+    clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
+    frame_id: floor         # frame of the ground-truth pose
 
-# sim_node only
-camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
-joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_sim_time); 0 disables
-pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt; 0 disables
-clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
-frame_id: floor         # frame of the ground-truth pose
-
-# The robot's stack against the sim (scripts/start_graph.sh robot-sim)
-servo_bus: ''           # '' = the sim offers the action and /joint_states; a path = the
-                        # eight servos as a Dynamixel bus on a pty linked at that path,
-                        # for driver_node (its port); the sim then runs in real time
-servo_model: xl320      # the bus's control table: xl320 or xm430_w210 (snapbot_driver)
-servo_calibration_file: ''  # '' = snapbot_driver's config/calibration.yaml, what the driver reads
-operator: false         # carry a fallen robot, or one outside operator_area, back to the
-                        # origin once it rests 1 s (the person at the robot)
-# m, xmin xmax ymin ymax: the reward node's workspace (config/reward_node.yaml),
-# so that the operator only picks up a robot the reward node will not start from
-# (a smaller area would race the reward node's own at-rest check)
-operator_area: [-0.4, 0.4, -0.3, 0.3]
-operator_tilt: 1.0472   # rad (60 deg): tilted further, the robot has fallen
+    # The robot's stack against the sim (scripts/start_graph.sh robot-sim)
+    servo_bus: ''           # '' = the sim offers the action and /joint_states; a path = the
+                            # eight servos as a Dynamixel bus on a pty linked at that path,
+                            # for driver_node (its port); the sim then runs in real time
+    servo_model: xl320      # the bus's control table: xl320 or xm430_w210 (snapbot_driver)
+    servo_calibration_file: ''  # '' = snapbot_driver's config/calibration.yaml, what the driver reads
+    operator: false         # carry a fallen robot, or one outside operator_area, back to the
+                            # origin once it rests 1 s (the person at the robot)
+    # m, xmin xmax ymin ymax; also the reward node's workspace by default
+    # (dlpg_learner config/reward_node.yaml), so that the operator only picks up a
+    # robot the reward node will not start from
+    operator_area: [-0.4, 0.4, -0.3, 0.3]
+    operator_tilt: 1.0472   # rad (60 deg): tilted further, the robot has fallen

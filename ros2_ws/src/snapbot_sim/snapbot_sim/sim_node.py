@@ -3,7 +3,9 @@
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/tilt (rad, always), /camera/image_raw (+ camera_info)
-and /snapbot_sim/reset. Parameters: config/sim.yaml.
+and /snapbot_sim/reset. Parameters: config/sim.yaml (simulator.SimConfig); a
+rate, frame_id, settle_time, reset_noise and marker_view_limit can change
+while it runs, the rest is read-only.
 
 Two ways to keep time:
 - ``use_sim_time: false`` (default): the physics runs only inside a goal, as
@@ -23,17 +25,16 @@ robot back (carry_back.CarryBack), as the person at the robot would.
 Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 """
-import math
 import queue
 import threading
 import time
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64, Header, String
@@ -41,28 +42,24 @@ from std_srvs.srv import Trigger
 
 from snapbot_ros.floor_pose import floor_pose_msg
 from snapbot_ros.node_main import run_node
+from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.params import require
 from snapbot_ros.stamps import time_msg
 from snapbot_ros.trajectory_server import TrajectoryActionServer
-from snapbot_sim.simulator import (
-    SnapbotSim,
-    config_from_dict,
-    load_sim_yaml,
-)
+from snapbot_sim.simulator import SimConfig, SnapbotSim
 
 
 class SimNode(Node):
     def __init__(self):
         super().__init__('sim')
-        loose = ParameterDescriptor(dynamic_typing=True)  # 2 or 2.0 for a float
-        p = {k: self.declare_parameter(k, v, loose).value for k, v in load_sim_yaml().items()}
-        self.frame_id = str(p['frame_id'])
+        self.p = ParameterSettings(self, SimConfig, self.on_settings, self.check_settings)
+        p = self.p.value
         self.sim_time = bool(self.get_parameter('use_sim_time').value)
-        check_rates(p)
-        bus = str(p['servo_bus'])
-        if bus and (self.sim_time or float(p['real_time_factor']) != 1.0):
+        bus = p.servo_bus
+        if bus and self.sim_time:
             raise ValueError('servo_bus: driver_node plays trajectories on the wall clock; '
-                             'run the sim with real_time_factor 1 and without use_sim_time')
-        self.sim = SnapbotSim(config_from_dict(p))
+                             'run the sim without use_sim_time')
+        self.sim = SnapbotSim(p)
         self.cam = self.sim.camera_model()
         # Physics between goals: the world goes on (sim time, a bus), or stands still.
         self.free_running = self.sim_time or bool(bus)
@@ -70,14 +67,13 @@ class SimNode(Node):
         self.bus = None
         if bus:
             from snapbot_sim.servo_bus import SimServoBus
-            self.bus = SimServoBus(self.sim, str(p['servo_model']), str(p['servo_calibration_file']),
-                                   bus).start()
+            self.bus = SimServoBus(self.sim, p.servo_model, p.servo_calibration_file, bus).start()
             self.create_subscription(String, 'snapbot_sim/servo_fault', self.on_servo_fault, 10)
-            self.get_logger().info(f'servo bus ({p["servo_model"]}) on {self.bus.emulator.port}, linked at {bus}')
+            self.get_logger().info(f'servo bus ({p.servo_model}) on {self.bus.emulator.port}, linked at {bus}')
         self.carry = None
-        if bool(p['operator']):
+        if p.operator:
             from snapbot_sim.carry_back import CarryBack
-            self.carry = CarryBack(p['operator_area'], float(p['operator_tilt']))
+            self.carry = CarryBack(p.operator_area, p.operator_tilt)
             self.sim.add_observer(0.25, self.carry_back)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
@@ -88,27 +84,33 @@ class SimNode(Node):
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         # With a servo bus, driver_node offers the action and the joint states.
         self.server = TrajectoryActionServer(self, self.sim, self.sim.table) if not bus else None
+        # What each rate paces (sim-time observers, wall-clock timers): changed with it.
+        self.paced: dict[str, list] = {k: [] for k in RATES}
+
+        def every(rate: str, callback, timer: bool = False):
+            period = 1.0 / getattr(p, rate)
+            self.paced[rate].append(self.create_timer(period, callback, timers) if timer
+                                    else self.sim.add_observer(period, callback))
         if self.sim_time:
             self.clock_pub = self.create_publisher(Clock, 'clock', 10)
-            self.sim.add_observer(1.0 / float(p['clock_rate']), lambda _sim: self.publish_clock())
+            every('clock_rate', lambda _sim: self.publish_clock())
             self.last_clock = self.last_joints = 0.0
-        if float(p['joint_state_rate']) > 0 and not bus:
+        if p.joint_state_rate > 0 and not bus:
             if self.free_running:
-                self.sim.add_observer(1.0 / float(p['joint_state_rate']), lambda _sim: self.fast_joints())
+                every('joint_state_rate', lambda _sim: self.fast_joints())
             else:
-                self.create_timer(1.0 / float(p['joint_state_rate']), self.publish_joints, timers)
-        if float(p['pose_rate']) > 0:
+                every('joint_state_rate', self.publish_joints, timer=True)
+        if p.pose_rate > 0:
             # Sim time while running, so a fast episode still has a full path.
-            self.sim.add_observer(1.0 / float(p['pose_rate']), lambda _sim: self.publish_pose())
+            every('pose_rate', lambda _sim: self.publish_pose())
             if not self.free_running:
-                self.create_timer(1.0 / float(p['pose_rate']), self.idle_pose, timers)
+                every('pose_rate', self.idle_pose, timer=True)
         self.frames: queue.Queue = queue.Queue(maxsize=1)
         self.renderer = None
-        if float(p['camera_rate']) > 0:
-            period = 1.0 / float(p['camera_rate'])
-            self.sim.add_observer(period, self.sim_frame)
+        if p.camera_rate > 0:
+            every('camera_rate', self.sim_frame)
             if not self.free_running:
-                self.create_timer(period, self.idle_frame, timers)
+                every('camera_rate', self.idle_frame, timer=True)
             self.renderer = threading.Thread(target=self.render_loop, name='render', daemon=True)
             self.renderer.start()
         self.stopping = threading.Event()
@@ -116,6 +118,24 @@ class SimNode(Node):
         if self.free_running:
             self.physics = threading.Thread(target=self.physics_loop, name='physics', daemon=True)
             self.physics.start()
+
+    def check_settings(self, old: SimConfig, new: SimConfig) -> None:
+        """A rate can change while running, not start or stop what it paces."""
+        for rate in RATES:
+            was, now = getattr(old, rate), getattr(new, rate)
+            require((was > 0) == (now > 0), f'{rate}: {was} -> {now} would start or stop its publisher, '
+                    'which is set up at start-up; restart the sim for that')
+
+    def on_settings(self, old: SimConfig, new: SimConfig) -> None:
+        with self.sim.lock:
+            self.sim.config = new  # settle_time, reset_noise, marker_view_limit: read where used
+            for rate in RATES:
+                if getattr(new, rate) != getattr(old, rate):
+                    for paced in self.paced[rate]:
+                        if isinstance(paced, Timer):
+                            paced.timer_period_ns = int(round(1e9 / getattr(new, rate)))
+                        else:
+                            paced.period = 1.0 / getattr(new, rate)
 
     def physics_loop(self):
         """Between goals the world goes on: servos hold their last goal, a robot
@@ -173,7 +193,7 @@ class SimNode(Node):
         with self.sim.lock:
             pose, visible, tilt = self.sim.body_pose(), self.sim.markers_visible(), self.sim.tilt()
         if visible:
-            self.pose_pub.publish(floor_pose_msg(*pose, self.frame_id, self.stamp()))
+            self.pose_pub.publish(floor_pose_msg(*pose, self.p['frame_id'], self.stamp()))
         self.tilt_pub.publish(Float64(data=tilt))
 
     def sim_frame(self, sim):
@@ -264,16 +284,8 @@ class SimNode(Node):
 IDLE_CHUNK = 0.05
 #: s of wall time at least between /clock (and, under use_sim_time, /joint_states) messages.
 WALL_PERIOD = 0.0025
-
-
-def check_rates(p: dict) -> None:
-    """Refuse rates and the real-time factor that would stall or flood the graph."""
-    for k in ('camera_rate', 'joint_state_rate', 'pose_rate', 'clock_rate', 'real_time_factor'):
-        v = float(p[k])
-        if not (math.isfinite(v) and v >= 0):
-            raise ValueError(f'{k} must be a finite number >= 0, got {p[k]!r}')
-    if float(p['clock_rate']) <= 0:
-        raise ValueError('clock_rate must be positive (the /clock of use_sim_time)')
+#: The settings that pace a publisher.
+RATES = ('camera_rate', 'joint_state_rate', 'pose_rate', 'clock_rate')
 
 
 def main():

@@ -36,7 +36,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -50,6 +50,7 @@ from snapbot_description import (
     load_joint_table,
     share_dir,
 )
+from snapbot_ros.params import NodeSettings, require
 
 MARKERS = ('yellow', 'blue')
 
@@ -58,40 +59,75 @@ FEEDBACK_PERIOD = 0.05
 
 
 @dataclass(frozen=True)
-class SimConfig:
-    """Constructor parameters of SnapbotSim (mirrored by config/sim.yaml)."""
+class SimConfig(NodeSettings):
+    """Every setting of the simulation, as config/sim.yaml (its comments say
+    what each means): SnapbotSim reads the physics, camera and servo ones,
+    sim_node the rates, the bus and the operator. No defaults here: the YAML
+    holds them (SimConfig.from_values(), or SnapbotSim(**overrides))."""
 
-    camera_height: float = 1.2
-    """m above the floor; with the default field of view the image covers
-    about 1.67 m x 1.25 m of floor."""
-    camera_fovy: float = 55.0
-    """Vertical field of view, degrees."""
-    camera_x: float = 0.0
-    camera_y: float = 0.0
-    """World position of the camera above the floor, m."""
-    image_width: int = 640
-    image_height: int = 480
-    render_samples: int = 0
-    """Multisample anti-aliasing samples; 4 smooths edges at about twice the
-    render time (llvmpipe: ~6 ms vs ~14 ms for 640x480)."""
-    timestep: float = 0.002
-    """Physics step, s."""
-    quantize: bool = True
-    """Quantise goals to servo ticks (the joint table's servo_tick)."""
-    rate_limit: bool = True
-    """Move each servo's goal at most at the joint velocity limit."""
-    real_time_factor: float = 0.0
-    """Pace the physics to the wall clock: 1 real time, r r times faster than
-    real time (a cap: slower when the CPU cannot keep up), 0 as fast as possible."""
-    settle_time: float = 0.5
-    """s of physics after reset() so the robot rests on its feet."""
-    reset_noise: float = 0.0
-    """Std of uniform noise (rad) on the joints and yaw at reset, drawn from seed."""
-    marker_view_limit: float = 70.0
-    """Degrees: a disc whose face turns further than this from the camera is not
-    seen (an ellipse that thin defeats the Hough detector). A fallen robot's
-    markers face away, so what the sim reports as seen goes quiet like the camera."""
-    seed: int = 0
+    CONFIG = ('snapbot_sim', 'sim.yaml')
+    # The compiled model, the pacing, the bus and the operator are made at start-up.
+    READ_ONLY = frozenset({
+        'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
+        'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed',
+        'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
+        'operator_tilt'})
+
+    # The ceiling camera (a straight-down pinhole) and its images.
+    camera_height: float           # m above the floor
+    camera_fovy: float             # deg, vertical field of view
+    camera_x: float                # m, world position above the floor
+    camera_y: float
+    image_width: int               # px
+    image_height: int
+    render_samples: int            # MSAA samples; 4 smooths edges at about twice the render time
+    # Physics and servos.
+    timestep: float                # s, physics step
+    quantize: bool                 # goals in servo ticks (the joint table's servo_tick)
+    rate_limit: bool               # goals move at most at the joint velocity limit
+    real_time_factor: float        # pace to the wall clock: 1 real time, r at most r times, 0 as fast as possible
+    settle_time: float             # s of physics after reset() so the robot rests on its feet
+    reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
+    marker_view_limit: float       # deg: a disc turned further from the camera is not seen
+    seed: int
+    # sim_node: rates (Hz; 0 disables, except the clock's) and the pose frame.
+    camera_rate: float             # /camera/image_raw
+    joint_state_rate: float        # /joint_states
+    pose_rate: float               # /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt
+    clock_rate: float              # /clock of sim time, under use_sim_time
+    frame_id: str                  # of the ground-truth pose
+    # sim_node: the robot's stack against the sim.
+    servo_bus: str                 # '' or the path of a pty where the servos answer as a Dynamixel bus
+    servo_model: str               # that bus's control table (snapbot_driver: xl320, xm430_w210)
+    servo_calibration_file: str    # '' = snapbot_driver's config/calibration.yaml
+    operator: bool                 # carry a fallen or escaped robot back, as the person at it would
+    operator_area: tuple[float, ...]  # m, xmin xmax ymin ymax: outside it the operator carries it back
+    operator_tilt: float           # rad: tilted further, the robot has fallen
+
+    def check(self) -> None:
+        for name in ('camera_height', 'timestep', 'image_width', 'image_height', 'clock_rate'):
+            require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
+        require(0 < self.camera_fovy < 180, f'camera_fovy must be in (0, 180) deg, got {self.camera_fovy}')
+        for name in ('render_samples', 'settle_time', 'reset_noise', 'real_time_factor', 'camera_rate',
+                     'joint_state_rate', 'pose_rate'):
+            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+        require(0 <= self.marker_view_limit <= 90,
+                f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
+        require(bool(self.frame_id), 'frame_id must not be empty')
+        require(not self.servo_bus or self.real_time_factor == 1.0,
+                'servo_bus: driver_node plays trajectories on the wall clock; '
+                'run the sim with real_time_factor 1 and without use_sim_time')
+        require(len(self.operator_area) == 4 and self.operator_area[0] < self.operator_area[1]
+                and self.operator_area[2] < self.operator_area[3],
+                f'operator_area must be [xmin, xmax, ymin, ymax] with min < max, got {list(self.operator_area)}')
+        require(0 < self.operator_tilt <= math.pi, f'operator_tilt must be in (0, pi] rad, got {self.operator_tilt}')
+
+    def floor_view(self, height: float) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) m of the plane at `height` that the ceiling
+        camera sees (straight down, vertical field of view camera_fovy)."""
+        half_y = (self.camera_height - height) * math.tan(math.radians(self.camera_fovy) / 2)
+        half_x = half_y * self.image_width / self.image_height
+        return (self.camera_x - half_x, self.camera_x + half_x, self.camera_y - half_y, self.camera_y + half_y)
 
 
 @dataclass(frozen=True)
@@ -188,25 +224,6 @@ class _Observer:
     next_time: float = 0.0
 
 
-def load_sim_yaml(path: str | Path | None = None) -> dict:
-    """config/sim.yaml (or another file) as a dict: SimConfig fields and node parameters."""
-    import yaml
-    if path is None:
-        path = Path(__file__).resolve().parent.parent / 'config' / 'sim.yaml'
-        if not path.exists():
-            path = share_dir('snapbot_sim') / 'config' / 'sim.yaml'
-    with open(path) as f:
-        return yaml.safe_load(f) or {}
-
-
-def config_from_dict(values: dict) -> SimConfig:
-    """A SimConfig from the dict's SimConfig fields (other keys are ignored)."""
-    names = {f.name: f.type for f in fields(SimConfig)}
-    defaults = SimConfig()
-    kw = {k: type(getattr(defaults, k))(v) for k, v in values.items() if k in names}
-    return SimConfig(**kw)
-
-
 def scene_xml() -> str:
     """The scene MJCF with the robot's include resolved to the description's file."""
     robot = share_dir('snapbot_description') / 'mjcf' / 'snapbot.xml'
@@ -232,7 +249,7 @@ def build_model(config: SimConfig) -> mujoco.MjModel:
 class SnapbotSim:
     """MuJoCo Snapbot with servo-like joints and a ceiling camera.
 
-    >>> sim = SnapbotSim()            # or SnapbotSim(SimConfig(...)) / SnapbotSim(camera_height=2.0)
+    >>> sim = SnapbotSim()            # or SnapbotSim(SimConfig.from_values({...})) / SnapbotSim(camera_height=2.0)
     >>> sim.reset(x=0.1, y=0.0, yaw=0.5)
     >>> img = sim.render_camera()      # (H, W, 3) uint8 RGB
     >>> x, y, yaw = sim.body_pose()
@@ -240,7 +257,7 @@ class SnapbotSim:
     """
 
     def __init__(self, config: SimConfig | None = None, table: JointTable | None = None, **overrides):
-        self.config = replace(config or SimConfig(), **overrides)
+        self.config = config.replace(**overrides) if config else SimConfig.from_values(overrides)
         self.table = table or load_joint_table()
         self.model = build_model(self.config)
         self.data = mujoco.MjData(self.model)
@@ -417,12 +434,15 @@ class SnapbotSim:
                     o.callback(self)
             return k
 
-    def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> None:
-        """Call callback(sim) every `period` s of sim time while stepping (e.g. camera frames)."""
+    def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> '_Observer':
+        """Call callback(sim) every `period` s of sim time while stepping (e.g. camera
+        frames); the returned observer's `period` may be changed under `lock`."""
         if period <= 0:
             raise ValueError('observer period must be positive')
         with self.lock:
-            self._observers.append(_Observer(period, callback, self.data.time))
+            observer = _Observer(period, callback, self.data.time)
+            self._observers.append(observer)
+            return observer
 
     @property
     def time(self) -> float:

@@ -1,0 +1,181 @@
+"""Every node's parameters through the real rclpy parameter services, from
+this process to a node in its own: a bad value is refused with its reason and
+changes nothing, a read-only one is refused, an accepted change takes effect;
+`--params-file` with the node's own config/ file works; a bad value at
+start-up stops the node with exit code 2 and the reason."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter, parameter_value_to_python
+from snapbot_interfaces.srv import RunEpisode
+
+from dlpg_learner.rewards import load_contexts
+from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.trainer import load_config
+from harness.driver_rig import IDS, START_TICKS, XL
+from snapbot_description import load_joint_table
+from snapbot_driver.emulator import BusEmulator
+from snapbot_ros.trajectory_server import trajectory_msg
+from snapbot_sim.gaits import trot
+
+pytestmark = pytest.mark.integration
+SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
+TABLE = load_joint_table()
+
+
+def deploy_run(tmp_path) -> dict:
+    """A learner in deploy mode on a fresh small run: it starts quickly on a loaded
+    machine and sends no episodes (there is no reward node here)."""
+    config = tmp_path / 'dlpg.yaml'
+    config.write_text('dlpg:\n  hidden: [32, 32]\n  latent_dim: 4\n')
+    run = tmp_path / 'run'
+    TrainingRun(run, load_config(str(config)), [Stage('curriculum_2', 10)], load_contexts(), TABLE).close()
+    return {'mode': 'deploy', 'run_dir': str(run), 'dlpg_config': str(config),
+            'stage_profiles': ['curriculum_2'], 'stage_episodes': [10]}
+
+
+class Params:
+    """A node's parameter services, called as `ros2 param set/get` would."""
+
+    def __init__(self, ros, node: str):
+        self.ros = ros
+        self.set_client = ros.wait_for_service(SetParameters, f'/{node}/set_parameters', timeout=60)
+        self.get_client = ros.wait_for_service(GetParameters, f'/{node}/get_parameters', timeout=60)
+
+    def set(self, name: str, value):
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.ros.call(self.set_client, req, timeout=30).results[0]
+
+    def get(self, name: str):
+        res = self.ros.call(self.get_client, GetParameters.Request(names=[name]), timeout=30)
+        value = parameter_value_to_python(res.values[0])
+        return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+
+    def refused(self, name: str, value, reason: str) -> None:
+        """Refused with the reason, and the node keeps its old value."""
+        before = self.get(name)
+        res = self.set(name, value)
+        assert not res.successful, f'{name} := {value!r} was accepted'
+        assert reason in res.reason, res.reason
+        assert self.get(name) == before
+
+    def accepted(self, name: str, value) -> None:
+        res = self.set(name, value)
+        assert res.successful, res.reason
+        assert self.get(name) == value
+
+
+def test_sim(ros, procs):
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+    p = Params(ros, 'sim')
+    p.refused('pose_rate', -5.0, 'pose_rate must be >= 0, got -5.0')
+    p.refused('pose_rate', 'fast', "pose_rate must be a number, got 'fast'")
+    p.refused('camera_rate', 10.0, 'would start or stop its publisher')
+    p.refused('timestep', 0.001, 'read-only')
+    p.refused('marker_view_limit', 120.0, 'marker_view_limit must be in [0, 90] deg, got 120.0')
+    p.accepted('frame_id', 'arena')
+    p.accepted('pose_rate', 10)  # an integer for a float: as `ros2 param set` sends "10"
+    ros.wait_for_message(PoseStamped, '/snapbot_sim/ground_truth_pose', timeout=30,
+                         predicate=lambda m: m.header.frame_id == 'arena')
+
+
+def test_reward_node(ros, procs):
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+    procs.launch('dlpg_learner', 'reward_node', params={
+        'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
+    p = Params(ros, 'reward')
+    p.refused('min_poses', -5, 'min_poses must be >= 2, got -5')
+    p.refused('default_profile', 'bogus',
+              "default_profile must be 'curriculum_1', 'curriculum_2' or 'scratch', got 'bogus'")
+    p.refused('reset', 'sometimes', "reset must be 'sim', 'workspace' or 'none', got 'sometimes'")
+    p.refused('view', [0.5, -0.5, 0.0, 1.0], 'view must be [xmin, xmax, ymin, ymax]')
+    p.refused('pose_topic', '/elsewhere', 'read-only')
+    p.accepted('default_profile', 'scratch')
+    # An episode that names no profile is scored with the new default.
+    t, q = trot()
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    resp = ros.call(client, RunEpisode.Request(context='go_straight', repeats=1, reward_profile='',
+                                               trajectory=trajectory_msg(TABLE.names, t, q)), timeout=120)
+    assert resp.success, resp.message
+    assert resp.result.reward_profile == 'scratch'
+
+
+def test_localizer(ros, procs):
+    procs.launch('snapbot_localizer', 'localizer_node')
+    p = Params(ros, 'localizer')
+    p.refused('yellow_hsv_low', [40, 90, 50], 'must not exceed yellow_hsv_high')
+    p.refused('open_kernel', 4, 'open_kernel must be an odd number')
+    p.refused('max_speed', 0.0, 'max_speed must be positive')
+    p.refused('image_reliability', 'best_effort', 'read-only')
+    p.accepted('max_speed', 0.8)
+
+
+def test_learner(ros, procs, tmp_path):
+    procs.launch('dlpg_learner', 'learner_node', params=deploy_run(tmp_path))
+    p = Params(ros, 'learner')
+    p.refused('on_busy', 'sometimes', "on_busy must be 'queue' or 'replace', got 'sometimes'")
+    p.refused('episode_timeout', -1.0, 'episode_timeout must be positive')
+    p.refused('seed', 3, 'read-only')
+    p.accepted('max_failures_in_a_row', 5)
+
+
+def test_driver(ros, procs):
+    emu = BusEmulator(XL, IDS, speed_rad_s=2.0, initial_ticks=START_TICKS).start()
+    try:
+        procs.launch('snapbot_driver', 'driver_node', params={'port': emu.port})
+        p = Params(ros, 'snapbot_driver')
+        p.refused('home_speed', -0.3, 'home_speed must be a positive number')
+        p.refused('max_read_failures', 0, 'max_read_failures must be at least 1')
+        p.refused('port', '/dev/ttyUSB9', 'read-only')
+        p.accepted('home_speed', 0.6)
+    finally:
+        procs.stop_all()
+        emu.close()
+
+
+# (package, executable, node name, config file, what the node needs besides)
+NODES = [
+    ('snapbot_sim', 'sim_node', 'sim', 'sim.yaml', {'camera_rate': 0.0}),
+    ('dlpg_learner', 'reward_node', 'reward', 'reward_node.yaml', {}),
+    ('snapbot_localizer', 'localizer_node', 'localizer', 'localizer.yaml', {}),
+    ('dlpg_learner', 'learner_node', 'learner', 'learner_node.yaml', {}),
+    ('snapbot_driver', 'driver_node', 'snapbot_driver', 'driver.yaml', {}),
+]
+
+
+@pytest.mark.parametrize('package, exe, node, config, extra', NODES, ids=[n[1] for n in NODES])
+def test_params_file_of_the_node_s_own_config(ros, procs, tmp_path, package, exe, node, config, extra):
+    emu = BusEmulator(XL, IDS).start() if exe == 'driver_node' else None
+    try:
+        if emu is not None:
+            extra = {**extra, 'port': emu.port}
+        if exe == 'learner_node':
+            extra = {**extra, **deploy_run(tmp_path)}
+        path = SRC / package / 'config' / config
+        procs.launch(package, exe, args=['--ros-args', '--params-file', str(path)], params=extra)
+        import yaml
+        values = next(iter(yaml.safe_load(path.read_text()).values()))['ros__parameters']
+        name = next(k for k, v in values.items() if k not in extra and isinstance(v, (int, float)))
+        assert Params(ros, node).get(name) == values[name]
+    finally:
+        procs.stop_all()
+        if emu is not None:
+            emu.close()
+
+
+@pytest.mark.parametrize('package, exe, params, reason', [
+    ('snapbot_sim', 'sim_node', {'pose_rate': -5.0}, 'pose_rate must be >= 0'),
+    ('dlpg_learner', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
+    ('snapbot_localizer', 'localizer_node', {'open_kernel': 4}, 'open_kernel must be an odd number'),
+    ('dlpg_learner', 'learner_node', {'mode': 'deploy'}, 'deploy: run_dir is required'),
+    ('snapbot_driver', 'driver_node', {'state_rate': 5.0}, 'state_rate must be at least 20 Hz'),
+], ids=['sim_node', 'reward_node', 'localizer_node', 'learner_node', 'driver_node'])
+def test_a_bad_value_at_start_up_stops_the_node_with_its_reason(procs, package, exe, params, reason):
+    node = procs.launch(package, exe, params=params)
+    node.expected_codes.add(2)
+    assert node.proc.wait(120) == 2, node.output()
+    assert reason in node.output()
