@@ -30,14 +30,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))  # the process harness of the tests
 
-from dlpg_learner.episode import STAGES, EpisodeRunner, episode_settings  # noqa: E402
+from dlpg_learner.episode import STAGES, EpisodeRunner  # noqa: E402
 from dlpg_learner.rewards import load_contexts, load_reward_profiles  # noqa: E402
 from dlpg_learner.run import TrainingRun, stages_from_params  # noqa: E402
+from dlpg_learner.settings import LearnerSettings, RewardSettings  # noqa: E402
 from dlpg_learner.sim_io import SimIO  # noqa: E402
 from dlpg_learner.trainer import load_config  # noqa: E402
 from harness.domain import isolate_ros_environment  # noqa: E402
 from snapbot_description import load_joint_table, make_plan  # noqa: E402
-from snapbot_ros.params import node_defaults  # noqa: E402
 from snapbot_sim.simulator import SnapbotSim  # noqa: E402
 
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
@@ -102,8 +102,8 @@ def main() -> None:
     import torch
     torch.set_num_threads(1)
 
-    learner = node_defaults('dlpg_learner', 'learner_node.yaml')
-    settings = episode_settings(node_defaults('dlpg_learner', 'reward_node.yaml'))
+    learner = LearnerSettings.from_values().as_dict()
+    settings = RewardSettings.from_values().episode_settings()
     table, profiles = load_joint_table(), load_reward_profiles()
     tmp = Path(tempfile.mkdtemp(prefix='bench_graph_'))
     run = TrainingRun(tmp / 'run', load_config(None, seed=0), stages_from_params(learner, profiles),

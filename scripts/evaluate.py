@@ -34,7 +34,7 @@ def main() -> int:
     args = ap.parse_args()
     run_dir = Path(args.run_dir)
     trainer = load_policy(run_dir)
-    learner = LearnerSettings.from_values()
+    learner = LearnerSettings.from_values().as_dict()
     settings = RewardSettings.from_values().episode_settings()
     trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(learner['stage_profiles'][-1]),
                       settings, learner['repeats'], learner['rate'], load_evaluation(), args.trials, args.seed)
