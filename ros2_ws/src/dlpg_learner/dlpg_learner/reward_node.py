@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
@@ -40,48 +41,33 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
+#: s of wall time a wait for another node's reply lasts at least: at factor 50
+#: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
+#: load 16 a goal accepted later than that was abandoned while the sim played it.
+MIN_REPLY_WALL = 5.0
 
 
 class GraphIO:
-    """EpisodeIO over the graph, on a node of its own with its own executor thread.
+    """EpisodeIO over the graph, on the reward node.
 
-    The service callback blocks for a whole episode; what it waits on
-    (poses, tilts, joints, the action, the reset, /clock) is served by this
-    node's single-threaded executor, so it arrives on time (a multi-threaded
-    executor spun at a full core beside the blocked callback)."""
+    The episode runs in a worker thread of its own (RewardNode.run_episode)
+    that owns no executor: it polls what the node's one executor feeds in
+    (poses, tilts, joints, the action's and the reset's futures, /clock), so
+    no callback blocks the executor while an episode runs."""
 
-    def __init__(self, parent: Node, p: dict, table):
-        self.p, self.table = p, table
-        self.node = Node('reward_io', context=parent.context,
-                         parameter_overrides=[parent.get_parameter('use_sim_time')])
-        self.clock = self.node.get_clock()
+    def __init__(self, node: Node, p: dict, table):
+        self.p, self.table, self.node = p, table, node
+        self.clock = node.get_clock()
         self.poses, self.tilts = Track(4), Track(2)
         self.has_tilt = bool(p['tilt_topic'])
         self._joints = None
         # Deep: the fast sim sends a whole episode's path in a burst.
-        self.node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
+        node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
         if self.has_tilt:
-            self.node.create_subscription(Float64, p['tilt_topic'], self.on_tilt, 1000)
-        self.node.create_subscription(JointState, 'joint_states', self.on_joints, 10)
-        self.action = SafeActionClient(self.node, ExecuteTrajectory, p['action'])
-        self.reset_client = self.node.create_client(Trigger, p['reset_service'])
-        self.executor = SingleThreadedExecutor(context=parent.context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.spin, name='reward_io', daemon=True)
-        self.thread.start()
-
-    def spin(self):
-        try:
-            self.executor.spin()
-        except ExternalShutdownException:
-            pass  # SIGTERM/SIGINT: the context is shutting down, as it should
-
-    def shutdown(self):
-        # Joined before the node goes: destroying it under a spinning thread
-        # aborted the process ("terminate called without an active exception").
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(timeout=5.0)
-        self.node.destroy_node()
+            node.create_subscription(Float64, p['tilt_topic'], self.on_tilt, 1000)
+        node.create_subscription(JointState, 'joint_states', self.on_joints, 10)
+        self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
+        self.reset_client = node.create_client(Trigger, p['reset_service'])
 
     def on_pose(self, msg: PoseStamped):
         self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
@@ -104,11 +90,12 @@ class GraphIO:
     def sleep(self, seconds: float) -> None:
         self.until(lambda: False, seconds, None)
 
-    def until(self, condition, timeout: float, what: str | None):
-        """Poll `condition` until true or `timeout` s of ROS time; None = just wait."""
+    def until(self, condition, timeout: float, what: str | None, min_wall: float = MIN_WAIT_WALL):
+        """Poll `condition` until true or `timeout` s of ROS time, and at least
+        `min_wall` s of wall time; what=None: just wait the ROS time."""
         deadline = self.now() + timeout
         last, moved = self.now(), time.monotonic()
-        wall_floor = moved + MIN_WAIT_WALL
+        wall_floor = moved + min_wall
         while True:
             if not self.ok():
                 raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
@@ -126,7 +113,9 @@ class GraphIO:
             time.sleep(0.002 if now < deadline - 0.01 else 0.0005)
 
     def wait(self, future, timeout: float, what: str):
-        self.until(future.done, timeout, what)
+        """A reply (goal acceptance, result, reset): a node slow to answer on a
+        loaded host is not a dead one, so the wait lasts MIN_REPLY_WALL at least."""
+        self.until(future.done, timeout, what, MIN_REPLY_WALL)
         return future.result()
 
     def joints(self, timeout: float) -> np.ndarray:
@@ -192,15 +181,34 @@ class RewardNode(Node):
         self.last_timing: dict | None = None   # wall s by stage of the episode just run
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
-        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode)
+        # A group of its own: rclpy holds a callback's group until its coroutine
+        # returns, and what the episode waits on is served in the default group.
+        # Reentrant: a second request waits for the busy lock, as before.
+        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode,
+                            callback_group=ReentrantCallbackGroup())
 
     def on_settings(self, _old: RewardSettings, new: RewardSettings) -> None:
         self.runner.s = new.episode_settings()  # from the next episode on
 
-    def shutdown(self):
-        self.io.shutdown()
+    async def run_episode(self, request, response):
+        """A coroutine: the episode runs in a worker thread and this callback
+        awaits its future, so the node's one executor goes on serving what the
+        episode waits on (poses, joints, /clock, the action, the reset)."""
+        done = Future(executor=self.executor)
 
-    def run_episode(self, request, response):
+        def work():
+            try:
+                done.set_result(self.serve(request, response))
+            except BaseException as e:  # noqa: BLE001 - raised again in the awaiting callback
+                done.set_exception(e)
+            executor = self.executor
+            if executor is not None:
+                executor.wake()   # resume the callback now, not at the next message
+
+        threading.Thread(target=work, name='episode', daemon=True).start()
+        return await done
+
+    def serve(self, request, response):
         # Episodes queue up: one robot, one episode at a time (a restarted
         # learner may ask while its predecessor's last episode still runs).
         if not self.busy.acquire(timeout=self.p['reset_timeout']):
