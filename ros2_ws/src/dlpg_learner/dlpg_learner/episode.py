@@ -31,6 +31,7 @@ from typing import Protocol
 import numpy as np
 
 from dlpg_learner.rewards import EpisodeMeasurement, Reward, RewardProfile, measure
+from snapbot_description.motion import smooth_move
 
 OUTCOMES = ('valid', 'invalid', 'fall')
 
@@ -48,17 +49,12 @@ def lead_in(current: np.ndarray, target: np.ndarray, max_speed: np.ndarray,
     """A smooth move from the current joints to the trajectory's first point.
 
     Without it the first command of an episode could ask a servo for a jump
-    across its whole range. Cosine easing starts and ends at rest; the
-    duration is long enough that no joint exceeds half its speed limit.
-    Returns (times from 1/rate s, positions), ending exactly at ``target``.
+    across its whole range. The one planner of moves to a pose
+    (snapbot_description.motion): it starts and ends at rest, no joint faster
+    than half its speed limit, at least ``min_duration`` s. Returns (times
+    from 1/rate s, positions), ending exactly at ``target``.
     """
-    current, target = np.asarray(current, float), np.asarray(target, float)
-    peak = np.max(np.abs(target - current) * (math.pi / 2) / (0.5 * np.asarray(max_speed, float)))
-    duration = max(min_duration, float(peak))
-    n = max(2, int(math.ceil(duration * rate)))
-    t = np.arange(1, n + 1) / rate
-    s = 0.5 - 0.5 * np.cos(np.pi * t / t[-1])
-    return t, current + s[:, None] * (target - current)
+    return smooth_move(current, target, 0.5 * np.asarray(max_speed, float), rate, min_duration)
 
 
 class Track:

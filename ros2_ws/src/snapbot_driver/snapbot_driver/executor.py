@@ -31,6 +31,7 @@ from typing import ClassVar
 import numpy as np
 
 from snapbot_description.joints import JointTable
+from snapbot_description.motion import smooth_move
 from snapbot_description.trajectory import (
     ExecutionResult,
     Plan,
@@ -194,13 +195,8 @@ class ServoExecutor:
         if not np.all(np.isfinite(q)):
             return False, 'joint state unknown'
         q0 = q  # may be outside the calibrated range (moved by hand): the way home leads back in
-        dist = float(np.max(np.abs(self.table.home - q0)))
-        # Cosine profile: its peak speed, pi/2 x the mean, is home_speed.
-        dur = max(0.5 * np.pi * dist / self.cfg.home_speed, 2 * self.cfg.command_period)
-        n = int(np.ceil(dur / self.cfg.command_period))
-        t = np.arange(1, n + 1) * (dur / n)
-        s = 0.5 - 0.5 * np.cos(np.pi * t / dur)  # smooth start and stop
-        pos = q0 + s[:, None] * (self.table.home - q0)
+        # The one planner of moves to a pose: eased, no joint faster than home_speed.
+        t, pos = smooth_move(q0, self.table.home, self.cfg.home_speed, 1.0 / self.cfg.command_period)
         try:
             plan = make_plan(self.table.names, t, pos, 1, self.table)
         except TrajectoryError as e:
@@ -456,13 +452,11 @@ class ServoExecutor:
         dist = float(np.max(np.abs(q0 - q_now)))
         if dist <= self.cfg.approach_tolerance:
             return plan.times, plan.positions, 0
-        dur = dist / self.cfg.approach_speed
-        n = max(1, int(np.ceil(dur / self.cfg.command_period)))
-        ta = np.arange(1, n) * (dur / n)  # the last step lands on the plan's first point
-        qa = q_now + (ta / dur)[:, None] * (q0 - q_now)  # between here and a checked point
-        # The plan's first point is then due at dur + t_0.
-        return (np.concatenate([ta, dur + plan.times]),
-                np.concatenate([qa.reshape(-1, len(q0)), plan.positions]), len(ta))
+        # The one planner of moves to a pose, no joint faster than approach_speed;
+        # its last point is the plan's first, due at dur + t_0.
+        t, q = smooth_move(q_now, q0, self.cfg.approach_speed, 1.0 / self.cfg.command_period)
+        ta, qa, dur = t[:-1], q[:-1], float(t[-1])  # between here and a checked point
+        return (np.concatenate([ta, dur + plan.times]), np.concatenate([qa, plan.positions]), len(ta))
 
 
 def _describe(faults: dict[int, str]) -> str:
