@@ -1,6 +1,7 @@
 """The one main() of every node: the Jazzy start-up and shutdown idiom.
 
-Ctrl-C and SIGTERM end the spin cleanly; a node's optional shutdown() runs
+Ctrl-C and SIGTERM end the spin cleanly (also when they race the spin
+loop's next wait set); a node's optional shutdown() runs
 before it is destroyed (torque off, render thread joined); a configuration
 the node refuses in its constructor exits with code 2 and the reason, before
 anything has moved.
@@ -11,6 +12,7 @@ import sys
 from collections.abc import Callable
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import (
     ExternalShutdownException,
     MultiThreadedExecutor,
@@ -34,6 +36,11 @@ def run_node(make_node: Callable[[], Node], threads: int = 1,
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        # A signal or rclpy.try_shutdown() in another thread shut the context
+        # down between the spin loop's check and its next wait set: a shutdown.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             shutdown = getattr(node, 'shutdown', None)
