@@ -51,21 +51,15 @@ def cpu_seconds(pid: int) -> float:
 
 def graph_episodes(episodes, factor: float, log_dir: Path):
     """Round-trip wall s, the reward node's stage timings, and the results, for each episode."""
-    import rclpy
     from snapbot_interfaces.srv import RunEpisode
 
-    from harness.processes import ProcessGroup
-    from harness.ros_client import RosClient
+    from harness.ros_client import ros_session
     from snapbot_ros.trajectory_server import trajectory_msg
 
     table = load_joint_table()
-    context = rclpy.Context()
-    rclpy.init(context=context)
     log_dir.mkdir(parents=True, exist_ok=True)
-    procs = ProcessGroup(log_dir)
-    ros = RosClient(context, procs, name='bench')
     clock = {'use_sim_time': True}
-    try:
+    with ros_session(log_dir) as (procs, ros):
         procs.launch('snapbot_sim', 'sim_node', params={'real_time_factor': factor, 'camera_rate': 0.0, **clock})
         reward = procs.launch('dlpg_learner', 'reward_node', args=['--ros-args', '--log-level', 'reward:=debug'],
                               params={'reset': 'sim', 'pose_topic': GROUND_TRUTH, **clock})
@@ -86,10 +80,6 @@ def graph_episodes(episodes, factor: float, log_dir: Path):
         timings = [json.loads(line.split('timing ', 1)[1]) for line in reward.output(tail=10**7).splitlines()
                    if 'timing {' in line]
         return walls, timings, results, cpu
-    finally:
-        ros.destroy()
-        procs.stop_all()
-        context.try_shutdown()
 
 
 def main() -> None:

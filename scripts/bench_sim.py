@@ -48,23 +48,17 @@ def raw(episodes: int, camera_rate: float) -> float:
 
 
 def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
-    import rclpy
     from sensor_msgs.msg import Image
     from snapbot_interfaces.action import ExecuteTrajectory
     from std_srvs.srv import Trigger
 
-    from harness.processes import ProcessGroup
-    from harness.ros_client import RosClient
+    from harness.ros_client import ros_session
     from snapbot_ros.trajectory_server import trajectory_msg
 
     table = load_joint_table()
     t, q = gaits.trot()
     goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(table.names, t, q), repeats=3)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    procs = ProcessGroup(Path(tempfile.mkdtemp(prefix='bench_sim_')))
-    ros = RosClient(context, procs, name='bench')
-    try:
+    with ros_session(Path(tempfile.mkdtemp(prefix='bench_sim_'))) as (procs, ros):
         procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': camera_rate})
         client = ros.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
         reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
@@ -81,10 +75,6 @@ def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
             counts.append(len(frames))
             assert result.success, result.message
         return statistics.median(walls), int(statistics.median(counts))
-    finally:
-        ros.destroy()
-        procs.stop_all()
-        context.try_shutdown()
 
 
 def main() -> None:

@@ -1,17 +1,13 @@
 """scripts/bench_update.py measures the update the learner runs (structure only: no timing asserts)."""
-import importlib.util
-from pathlib import Path
-
 import torch
 
+from harness.scripts import load_script
+
 torch.set_num_threads(1)
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_bench_update_times_the_trainers_update_on_twice_the_step_data():
-    spec = importlib.util.spec_from_file_location('bench_update', ROOT / 'scripts' / 'bench_update.py')
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_script('bench_update')
     tr, d_prev, d_step = bench.make_trainer('gym_ant.yaml', 20)
     assert len(d_prev) == len(d_step) == 20 and d_step[0]['tau'].shape == (8 * 19,)
     res = bench.time_update('gym_halfcheetah.yaml', 20, repeats=1, n_iters=10)

@@ -1,6 +1,4 @@
 """Step-based baselines of the MuJoCo comparison: episode accounting, parameter-space noise, tuned settings, the metric."""
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,16 +7,9 @@ from torch import nn
 
 from dlpg_learner import gym_baselines as gb
 from dlpg_learner.gym_tasks import make_ppo_env
+from harness.scripts import load_script
 
 torch.set_num_threads(1)
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_bench():
-    spec = importlib.util.spec_from_file_location('bench_gym', ROOT / 'scripts' / 'bench_gym.py')
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    return bench
 
 
 # --- episode accounting ---
@@ -130,7 +121,7 @@ def step(top, at, n):
 
 
 def test_metric_on_synthetic_curves():
-    bench = load_bench()
+    bench = load_script('bench_gym')
     w = 100
     rewards = {'dlpg': [step(100, 300, 2000), step(100, 300, 2000)],
                'sac': [step(100, 700, 2000), step(100, 900, 2000)],
@@ -151,7 +142,7 @@ def test_metric_on_synthetic_curves():
 
 
 def test_metric_bounds_when_no_baseline_reaches_and_seeds_are_cut_to_the_shortest():
-    bench = load_bench()
+    bench = load_script('bench_gym')
     rewards = {'dlpg': [ramp(80, 400, 1500), ramp(80, 400, 1200)], 'sac': [ramp(40, 100, 1000)]}
     met = bench.level_metric(rewards, window=50)
     assert met['methods']['dlpg']['budget'] == 1200
@@ -162,7 +153,7 @@ def test_metric_bounds_when_no_baseline_reaches_and_seeds_are_cut_to_the_shortes
 
 
 def test_metric_when_a_baseline_beats_dlpg():
-    bench = load_bench()
+    bench = load_script('bench_gym')
     # DLPG plateaus at 70 after 300 episodes; the baseline reaches 90 after 500 in a shorter run
     rewards = {'dlpg': [step(70, 300, 3000)], 'sac': [step(90, 500, 1000)]}
     met = bench.level_metric(rewards, window=100)
@@ -179,7 +170,7 @@ def test_metric_when_a_baseline_beats_dlpg():
 
 
 def test_run_files_round_trip(tmp_path):
-    bench = load_bench()
+    bench = load_script('bench_gym')
     path = bench.run_path(tmp_path, 'ant', 'ddpg_pn', 3, 4)
     bench.write_run(path, {'rewards': [1.0, -2.5, 3.25, 99.99999], 'steps': [100, 37, 100, 100], 'cpu_s': 2.0})
     run = bench.read_run(path)

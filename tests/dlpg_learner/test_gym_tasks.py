@@ -1,7 +1,5 @@
 """The MuJoCo comparison tasks: actuator mapping, sub-step PD tracking, the paper's rewards, the benchmark script."""
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,9 +7,9 @@ import torch
 
 from dlpg_learner.grp import GRPSpace
 from dlpg_learner.gym_tasks import GymTask, TaskConfig, make_ppo_env
+from harness.scripts import load_script
 
 torch.set_num_threads(1)
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def sine_path(task, period, amplitude=0.5, seed=0):
@@ -71,9 +69,7 @@ def test_ppo_env_uses_the_paper_reward_and_5_s_episodes():
 
 
 def test_bench_gym_quick_path_runs_and_reports(tmp_path):
-    spec = importlib.util.spec_from_file_location('bench_gym', ROOT / 'scripts' / 'bench_gym.py')
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_script('bench_gym')
     methods = ['dlpg', 'reinforce', 'ppo', 'ddpg_pn']
     summary = bench.main(['--quick', '--tasks', 'halfcheetah', 'ant', '--episodes', '20', '--methods', *methods,
                           '--rollouts-per-update', '10', '--window', '10', '--out', str(tmp_path)])

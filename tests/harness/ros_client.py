@@ -7,13 +7,17 @@ under test are still alive (a dead node fails the wait with its log).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+
+from harness.processes import ProcessGroup
 
 
 class WaitTimeout(AssertionError):
@@ -131,3 +135,18 @@ def init_context():
     context = rclpy.Context()
     rclpy.init(context=context)
     return context
+
+
+@contextmanager
+def ros_session(log_dir: Path, name: str = 'bench') -> Iterator[tuple[ProcessGroup, RosClient]]:
+    """Nodes and a client outside pytest (the benchmarks): a private context, a
+    ProcessGroup logging under log_dir, a RosClient on both; all stopped on exit."""
+    context = init_context()
+    procs = ProcessGroup(Path(log_dir))
+    ros = RosClient(context, procs, name=name)
+    try:
+        yield procs, ros
+    finally:
+        ros.destroy()
+        procs.stop_all()
+        context.try_shutdown()
