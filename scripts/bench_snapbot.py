@@ -12,12 +12,12 @@ DLPG's runs are ``scripts/train_inproc.py RUN --seed S --evaluate``,
 imported into compact files with ``--import-dlpg``.
 
 Raw data, committed (OUT = docs/bench_snapbot):
-  OUT/runs/sac_seedS_epN.csv.gz   every SAC episode: reward, steps, simulated s, outcome, d_fwd, heading
-  OUT/runs/sac_seedS_epN.json     settings, CPU and wall s, every evaluation (trials passed, per trial)
+  OUT/sac/sac_PROFILE_seedS_epN.csv.gz   every SAC episode: reward, steps, simulated s, outcome, d_fwd, heading
+  OUT/sac/sac_PROFILE_seedS_epN.json     settings, CPU and wall s, every evaluation (trials passed, per trial)
   OUT/dlpg/NAME.csv.gz            every DLPG episode: context, profile, reward, outcome, d_fwd, heading
   OUT/dlpg/NAME.evaluations.jsonl.gz   the run's evaluations.jsonl
 
-  nice -n 10 env OMP_NUM_THREADS=1 python scripts/bench_snapbot.py --seeds 0 --episodes 600
+  nice -n 10 env OMP_NUM_THREADS=1 python scripts/bench_snapbot.py --seeds 0 --episodes 2000 --robot-minutes 50
   python scripts/bench_snapbot.py --import-dlpg /work/exp/dr-s0 dr-seed0
   python scripts/bench_snapbot.py --report           # OUT/summary.md and the curves from those files
 
@@ -43,7 +43,9 @@ os.environ.setdefault('MPLBACKEND', 'Agg')
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / 'docs' / 'bench_snapbot'
 CONTEXT = 'go_straight'
-PROFILE = 'curriculum_2'
+#: go_straight's reward: the profile DLPG's go_straight episodes are paid with until the criterion
+#: first holds (the curriculum's first 600 episodes; learner_node.yaml).
+PROFILE = 'curriculum_1'
 EVAL_EVERY = 25
 #: SB3 SAC as the zoo runs it on MuJoCo (sac.yml HalfCheetah-v4 / Ant-v4: SB3's defaults and
 #: learning_starts 10000). learning_starts is the zoo's 10 MuJoCo episodes, here 10 of 120 steps:
@@ -54,9 +56,10 @@ ZOO_SOURCE = 'DLR-RM/rl-baselines3-zoo hyperparams/sac.yml @ 22e3ff2450fd92033f7
 #: any first point within the limits takes less at half the speed limit), 3 cycles of 2 s, the settle.
 DLPG_EPISODE_S = 0.5 + 6.0 + 0.3
 RESET_S = 0.0
-EPISODE_FIELDS = ('episode', 'reward', 'steps', 'sim_s', 'outcome', 'd_fwd', 'heading_deg')
+EPISODE_FIELDS = ('episode', 'reward', 'steps', 'sim_s', 'outcome', 'd_fwd', 'heading_deg',
+                  'r_fwd', 'r_rot', 'r_mov', 'r_track', 'tracking_error', 'max_tilt')
 DLPG_FIELDS = ('episode', 'context', 'profile', 'reward', 'outcome', 'd_fwd', 'heading_deg')
-RUN_RE = re.compile(r'^sac_seed(?P<seed>\d+)_ep(?P<episodes>\d+)\.json$')
+RUN_RE = re.compile(r'^sac_(?P<profile>[a-z0-9_]+)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)\.json$')
 
 
 # --- SAC ------------------------------------------------------------------
@@ -70,9 +73,10 @@ def make_env(seed: int, profile: str = PROFILE, sim: dict | None = None):
 
 def run_sac(seed: int, episodes: int, eval_every: int = EVAL_EVERY, profile: str = PROFILE,
             settings: dict | None = None, trials: int | None = None, sim: dict | None = None,
-            progress=print, checkpoint=None) -> dict:
-    """Train SAC until ``episodes`` episodes have finished; ``checkpoint(result so far)`` after
-    every evaluation (so an interrupted run keeps what it did)."""
+            progress=print, checkpoint=None, robot_minutes: float | None = None) -> dict:
+    """Train SAC until ``episodes`` episodes have finished, or (``robot_minutes``) the first
+    episode that brings the simulated robot time to that; ``checkpoint(result so far)`` after
+    every evaluation (so an interrupted run keeps what it did). The last episode is evaluated too."""
     import gymnasium as gym
     import torch
     from stable_baselines3 import SAC
@@ -90,7 +94,8 @@ def run_sac(seed: int, episodes: int, eval_every: int = EVAL_EVERY, profile: str
             if term or trunc:
                 rows.append({'episode': len(rows) + 1, 'reward': info['reward'], 'steps': info['steps'],
                              'sim_s': round(info['sim_seconds'], 4), 'outcome': info['outcome'],
-                             'd_fwd': info['d_fwd'], 'heading_deg': float(np.degrees(info['heading_change']))})
+                             'd_fwd': info['d_fwd'], 'heading_deg': float(np.degrees(info['heading_change'])),
+                             **{k: info[k] for k in EPISODE_FIELDS[7:]}})
             return obs, r, term, trunc, info
 
     env = Record(make_env(seed, profile, sim))
@@ -112,16 +117,24 @@ def run_sac(seed: int, episodes: int, eval_every: int = EVAL_EVERY, profile: str
         return {'method': 'sac', 'seed': seed, 'episodes': rows[:episodes], 'evaluations': evals,
                 'cpu_s': time.process_time() - c0, 'wall_s': time.time() - t0,
                 'config': {'class': 'SAC', 'kwargs': kw, 'context': CONTEXT, 'profile': profile,
-                           'sim': {'config': 'snapbot_sim sim.yaml', **(sim or {})}, 'eval_every': eval_every},
+                           'sim': {'config': 'snapbot_sim sim.yaml', **(sim or {})}, 'eval_every': eval_every,
+                           'episodes_cap': episodes, 'robot_minutes_cap': robot_minutes},
                 'source': ZOO_SOURCE}
+
+    def finished() -> bool:
+        return len(rows) >= episodes or (robot_minutes is not None
+                                         and sum(r['sim_s'] for r in rows) >= 60.0 * robot_minutes)
 
     class Callback(BaseCallback):
         def _on_step(self) -> bool:
-            if self.locals['dones'][0] and len(rows) % eval_every == 0:
+            if not self.locals['dones'][0]:
+                return True
+            stop = finished()
+            if len(rows) % eval_every == 0 or stop:
                 evaluate_now()
                 if checkpoint is not None:
                     checkpoint(result())
-            return len(rows) < episodes
+            return not stop
 
     model.learn(total_timesteps=episodes * env.unwrapped.max_steps * 10, callback=Callback())
     return result()
@@ -146,10 +159,11 @@ def read_csv_gz(path: Path) -> list[dict]:
 
 
 def write_run(out: Path, res: dict, partial: bool = False) -> Path:
-    """OUT/runs/sac_seedS_epN.{csv.gz,json}; ``partial``: sac_seedS_partial.* (a run under way)."""
-    runs = out / 'runs'
+    """OUT/sac/sac_PROFILE_seedS_epN.{csv.gz,json}; ``partial``: ..._partial.* (a run under way)."""
+    runs = out / 'sac'
     runs.mkdir(parents=True, exist_ok=True)
-    stem = runs / f"sac_seed{res['seed']}_{'partial' if partial else 'ep%d' % len(res['episodes'])}"
+    n = 'partial' if partial else 'ep%d' % len(res['episodes'])
+    stem = runs / f"sac_{res['config']['profile']}_seed{res['seed']}_{n}"
     write_csv_gz(stem.with_suffix('.csv.gz'), res['episodes'], EPISODE_FIELDS)
     meta = {k: v for k, v in res.items() if k != 'episodes'}
     stem.with_suffix('.json').write_text(json.dumps(meta, indent=1) + '\n')
@@ -190,16 +204,16 @@ def first_pass(evals: list[dict], key='passed', full=None) -> dict | None:
     return None
 
 
-def load_sac(out: Path) -> dict[int, dict]:
-    """Per seed, the longest SAC run."""
+def load_sac(out: Path) -> dict[tuple[str, int], dict]:
+    """Per (reward profile, seed), the longest SAC run."""
     runs = {}
-    for p in sorted((out / 'runs').glob('sac_seed*_ep*.json')):
+    for p in sorted((out / 'sac').glob('sac_*_ep*.json')):
         m = RUN_RE.match(p.name)
         meta = json.loads(p.read_text())
         rows = read_csv_gz(p.with_name(p.name[:-5] + '.csv.gz'))
-        seed = int(m['seed'])
-        if seed not in runs or len(rows) > len(runs[seed]['episodes']):
-            runs[seed] = {**meta, 'episodes': rows}
+        key = (m['profile'], int(m['seed']))
+        if key not in runs or len(rows) > len(runs[key]['episodes']):
+            runs[key] = {**meta, 'episodes': rows}
     return runs
 
 
@@ -244,12 +258,13 @@ def _stats(vals):
 
 
 def report(out: Path = OUT, reset_s: float = RESET_S) -> str:
-    sac = {f'sac-seed{s}': sac_curve(r, reset_s) for s, r in sorted(load_sac(out).items())}
+    sac = {f'sac-{p}-seed{s}': sac_curve(r, reset_s) for (p, s), r in sorted(load_sac(out).items())}
     dlpg = {n: dlpg_curve(r, reset_s) for n, r in load_dlpg(out).items()}
     groups = {}
     for name in dlpg:
         groups.setdefault('DLPG (' + name.rsplit('-seed', 1)[0] + ')', []).append(name)
-    groups['SAC'] = list(sac)
+    for name in sac:
+        groups.setdefault('SAC (' + name[4:].rsplit('-seed', 1)[0] + ')', []).append(name)
     curves = {**sac, **dlpg}
     lines = ['| method | seed | episodes run | go_straight 5/5 first at: episode | go_straight episodes | '
              'robot time, min | evaluations passing after it | final evaluation | falls (all / last 100) |',
@@ -304,8 +319,8 @@ def _running(x, w=25):
 
 def _plot(groups, curves, path: Path) -> None:
     import matplotlib.pyplot as plt
-    colors = {'SAC': 'tab:purple'}
-    palette = iter(['tab:red', 'tab:orange', 'tab:green'])
+    colors = {}
+    palette = iter(['tab:red', 'tab:orange', 'tab:purple', 'tab:blue', 'tab:green', 'tab:brown'])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for label, names in groups.items():
         col = colors.setdefault(label, next(palette))
@@ -337,6 +352,8 @@ def main(argv=None):
     ap.add_argument('--seeds', nargs='+', type=int, default=[])
     ap.add_argument('--episodes', type=int, default=600)
     ap.add_argument('--eval-every', type=int, default=EVAL_EVERY)
+    ap.add_argument('--robot-minutes', type=float, default=None,
+                    help='stop once the episodes have taken this much simulated robot time')
     ap.add_argument('--profile', default=PROFILE)
     ap.add_argument('--learning-starts', type=int, default=None, help='override (probes, smoke tests)')
     ap.add_argument('--sim', action='append', default=[], metavar='KEY=VALUE',
@@ -353,9 +370,9 @@ def main(argv=None):
         import yaml
         sim = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.sim)}
         res = run_sac(seed, args.episodes, args.eval_every, args.profile, settings, sim=sim,
-                      checkpoint=lambda r: write_run(args.out, r, partial=True))
+                      checkpoint=lambda r: write_run(args.out, r, partial=True), robot_minutes=args.robot_minutes)
         stem = write_run(args.out, res)
-        for p in (args.out / 'runs').glob(f'sac_seed{seed}_partial.*'):
+        for p in (args.out / 'sac').glob(f'sac_{args.profile}_seed{seed}_partial.*'):
             p.unlink()
         print(json.dumps({'wrote': str(stem), 'cpu_s': round(res['cpu_s'], 1), 'wall_s': round(res['wall_s'], 1),
                           'cpu_s_per_episode': round(res['cpu_s'] / max(1, len(res['episodes'])), 3)}), flush=True)

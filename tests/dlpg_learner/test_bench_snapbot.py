@@ -39,8 +39,8 @@ def test_a_sac_run_and_a_dlpg_run_make_the_report(bench, tmp_path):
                for e in res['episodes'])
     out = tmp_path / 'out'
     stem = bench.write_run(out, res)
-    assert stem.name == 'sac_seed0_ep4'
-    back = bench.load_sac(out)[0]
+    assert stem.name == 'sac_curriculum_1_seed0_ep4'
+    back = bench.load_sac(out)[('curriculum_1', 0)]
     assert [r['reward'] for r in back['episodes']] == pytest.approx([r['reward'] for r in res['episodes']], rel=1e-5)
     fake_dlpg_run(tmp_path / 'dlpg-run')
     bench.import_dlpg(tmp_path / 'dlpg-run', 'base-seed0', out)
@@ -51,7 +51,7 @@ def test_a_sac_run_and_a_dlpg_run_make_the_report(bench, tmp_path):
     # 50 of them go_straight, 151 x 6.8 s of robot time.
     cells = [c.strip() for c in row.split('|')]
     assert cells[4:7] == ['151', '50', f'{151 * bench.DLPG_EPISODE_S / 60:.1f}']
-    assert any(line.startswith('| SAC | 0 | 4 ') for line in text.splitlines())
+    assert any(line.startswith('| SAC (curriculum_1) | 0 | 4 ') for line in text.splitlines())
     # A reset cost adds to every episode.
     text = bench.report(out, reset_s=10.0)
     row = next(line for line in text.splitlines() if line.startswith('| DLPG (base) | 0 |'))
