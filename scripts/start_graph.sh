@@ -20,6 +20,9 @@
 #                   stamp on the wall clock, the sim as fast as it can with
 #                   --ground-truth and in real time with the camera (the
 #                   localizer judges speed by the images' stamps).
+#   --sim-params FILE    sim and robot-sim: a ros__parameters YAML over the sim's
+#                   defaults (e.g. snapbot_sim config/training.yaml); repeatable
+#   --sim-param NAME:=VALUE  sim and robot-sim: one sim parameter; repeatable
 #   --logs DIR      node logs (default runs/logs)
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (default 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
@@ -32,22 +35,28 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor=""
+sim_extra=()
 while (($#)); do
   case $1 in
     sim|robot|robot-sim) target=$1 ;;
     --ground-truth) ground_truth=1 ;;
     --real-time-factor) factor=$2; shift ;;
     --wall-clock) wall_clock=1 ;;
+    --sim-params) sim_extra+=(--params-file "$(realpath "$2")"); shift ;;
+    --sim-param) sim_extra+=(-p "$2"); shift ;;
     --logs) logs=$2; shift ;;
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
     --network) export SNAPBOT_NETWORK=1 ;;
-    *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--real-time-factor F] [--wall-clock] [--logs DIR]" \
+    *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--real-time-factor F] [--wall-clock] [--sim-params FILE] [--sim-param NAME:=VALUE] [--logs DIR]" \
             "[--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
   shift
 done
+if [[ $target == robot && ${#sim_extra[@]} -gt 0 ]]; then
+  echo "robot: --sim-params and --sim-param need a sim" >&2; exit 2
+fi
 if [[ $target == robot && -z $calibration ]]; then
   echo "robot: --calibration FILE is required (the sim's calibration would put every pose off)" >&2
   exit 2
@@ -84,13 +93,14 @@ fi
 if [[ $target == sim ]]; then
   sim_args=(--ros-args -p real_time_factor:="$factor" "${clock[@]}")
   ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
-  start sim snapbot_sim sim_node "${sim_args[@]}"
+  start sim snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}"
   reward_args=(--ros-args -p reset:=sim "${clock[@]}")
 elif [[ $target == robot-sim ]]; then
   ((ground_truth || wall_clock)) || [[ -n $factor ]] && {
     echo "robot-sim runs the robot's configuration: real time, wall clock, the camera" >&2; exit 2; }
   bus="$logs/servo_bus"  # the pty's link: the driver's port
-  start sim snapbot_sim sim_node --ros-args -p servo_bus:="$bus" -p operator:=true -p real_time_factor:=1.0
+  start sim snapbot_sim sim_node --ros-args -p servo_bus:="$bus" -p operator:=true -p real_time_factor:=1.0 \
+    "${sim_extra[@]}"
   start driver snapbot_driver driver_node --ros-args -p port:="$bus"
   reward_args=(--ros-args -p reset:=workspace -p "tilt_topic:=''")
 else

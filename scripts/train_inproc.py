@@ -9,6 +9,7 @@ times faster than the graph. The graph stays the main job.
     source scripts/env.sh
     python scripts/train_inproc.py runs/fast-s0 --seed 0
     python scripts/train_inproc.py runs/x --set noise_std=0.3 --stages curriculum_1:300,curriculum_2:300
+    python scripts/train_inproc.py runs/nominal --seed 0 --nominal
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from dlpg_learner.settings import LearnerSettings, RewardSettings
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
+from snapbot_ros.params import node_defaults
 from snapbot_sim.simulator import SnapbotSim
 
 
@@ -45,6 +47,10 @@ def main() -> None:
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                     help='a DLPG setting (config/dlpg.yaml), YAML value')
+    ap.add_argument('--sim', action='append', default=[], metavar='KEY=VALUE',
+                    help='a sim setting (snapbot_sim config/sim.yaml), YAML value')
+    ap.add_argument('--nominal', action='store_true',
+                    help="train on the nominal sim, without snapbot_sim's config/training.yaml")
     ap.add_argument('--stages', help='profile:episodes,... (default: learner_node.yaml)')
     ap.add_argument('--evaluate', action='store_true',
                     help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
@@ -58,7 +64,10 @@ def main() -> None:
     stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
     run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
     settings = RewardSettings.from_values().episode_settings()
-    runner = EpisodeRunner(SimIO(SnapbotSim(seed=args.seed)), table, settings)
+    # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed.
+    sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
+    sim_overrides.update({k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.sim)})
+    runner = EpisodeRunner(SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides})), table, settings)
     t0, outcomes = time.time(), []
     while not run.done():
         ep = run.next_episode()

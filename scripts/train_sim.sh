@@ -2,12 +2,15 @@
 # The main job: train DLPG on the simulated Snapbot through the node graph
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
-#   scripts/train_sim.sh [--camera] [--wall-clock] [--resume] [RUN_DIR] [learner --ros-args ...]
+#   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--resume] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
 # (printed). A directory that holds a run is refused unless --resume is given
 # (then with the same learner parameters it was started with).
+# The sim draws the floor's friction and the robot's mass anew at every reset
+# (snapbot_sim config/training.yaml), from the learner's seed; --nominal trains
+# on the nominal model alone.
 # Episodes are scored on the sim's ground-truth pose; --camera puts the
 # rendered camera and the localizer in the loop instead. Every node runs on
 # the sim's clock (use_sim_time), the sim many times faster than real time
@@ -18,21 +21,24 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth clock=(-p use_sim_time:=true) graph_args=() resume=false
-while [[ ${1:-} == --camera || ${1:-} == --wall-clock || ${1:-} == --resume ]]; do
+sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
+while [[ ${1:-} == --camera || ${1:-} == --wall-clock || ${1:-} == --resume || ${1:-} == --nominal ]]; do
   if [[ $1 == --camera ]]; then pose=""
   elif [[ $1 == --resume ]]; then resume=true
+  elif [[ $1 == --nominal ]]; then sim_params=()
   else clock=(); graph_args+=(--wall-clock); fi
   shift
 done
 if (($#)) && [[ $1 != --* ]]; then run_dir=$(realpath -m "$1"); shift; fi
 if [[ $resume == true && -z $run_dir ]]; then echo "--resume needs the RUN_DIR to resume" >&2; exit 2; fi
 bash "$ROOT/scripts/setup.sh"
+dlpg_config="" seed=-1
+for a in "$@"; do
+  [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}
+  [[ $a == seed:=* ]] && seed=${a#seed:=}
+done
+((seed < 0)) || sim_params+=(--sim-param seed:="$seed")  # else the sim's own seed (sim.yaml)
 if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
-  dlpg_config="" seed=-1
-  for a in "$@"; do
-    [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}
-    [[ $a == seed:=* ]] && seed=${a#seed:=}
-  done
   run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
 from dlpg_learner.run import fresh_run_dir
 from dlpg_learner.trainer import load_config
@@ -42,7 +48,7 @@ print(fresh_run_dir(seed if seed >= 0 else load_config(sys.argv[1] or None).seed
 fi
 echo "run directory: $run_dir"
 mkdir -p "$run_dir/logs"
-bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" --logs "$run_dir/logs" &
+bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --logs "$run_dir/logs" &
 graph=$!
 trap 'kill -TERM $graph 2>/dev/null; wait $graph 2>/dev/null || true' EXIT
 extra=("$@")

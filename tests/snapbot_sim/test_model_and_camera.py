@@ -132,6 +132,37 @@ def test_sim_yaml_holds_every_simconfig_field_and_bad_values_are_refused():
     assert (x1 - x0, y1 - y0) == (pytest.approx(1.477, abs=1e-3), pytest.approx(1.107, abs=1e-3))
 
 
+def test_reset_draws_friction_and_mass_from_their_ranges_and_never_compounds():
+    """Domain randomisation: each reset scales the nominal floor and robot anew."""
+    nominal = SnapbotSim()
+    friction0, mass0 = nominal.model.geom_friction[:, 0].copy(), nominal.model.body_mass.sum()
+    sim = SnapbotSim(friction_scale=(0.8, 1.2), mass_scale=(0.9, 1.1), seed=4)
+    drawn = []
+    for _ in range(6):
+        sim.reset()
+        f, m = sim.dynamics
+        drawn.append((f, m))
+        assert 0.8 <= f <= 1.2 and 0.9 <= m <= 1.1
+        np.testing.assert_allclose(sim.model.geom_friction[:, 0], friction0 * f)
+        assert sim.model.body_mass.sum() == pytest.approx(mass0 * m)
+        assert sim.data.xpos[sim.model.body('torso').id, 2] > 0.09  # standing on any of these floors
+    assert len(set(drawn)) == 6
+    # The same seed draws the same floors; a fixed range [a, a] draws nothing,
+    # so the reset noise is what the unrandomised sim draws.
+    again = SnapbotSim(friction_scale=(0.8, 1.2), mass_scale=(0.9, 1.1), seed=4)
+    again.reset()
+    assert again.dynamics == drawn[0]
+    fixed = SnapbotSim(friction_scale=(1.1, 1.1), mass_scale=(1.0, 1.0), reset_noise=0.03, seed=2)
+    plain = SnapbotSim(reset_noise=0.03, seed=2)
+    assert fixed.dynamics == (1.1, 1.0) and plain.dynamics == (1.0, 1.0)
+    fixed.reset(), plain.reset()
+    assert fixed.body_pose()[2] == pytest.approx(plain.body_pose()[2], abs=2e-3)
+    with pytest.raises(ValueError, match=r'mass_scale must be \[lo, hi\] with 0 < lo <= hi, got \[1.2, 0.8\]'):
+        SnapbotSim(mass_scale=(1.2, 0.8))
+    for s in (nominal, sim, again, fixed, plain):
+        s.close()
+
+
 def _set_body(sim, x=0.0, y=0.0, roll=0.0):
     """Place the torso by hand (no physics): for what the camera could see."""
     q = sim._root_q

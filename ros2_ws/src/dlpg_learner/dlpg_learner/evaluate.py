@@ -57,11 +57,9 @@ def perturbed_sim(trial: int, cfg: dict, seed: int):
     rng = np.random.default_rng([seed, trial])
     f = 1.0 if trial == 0 else float(rng.uniform(*cfg['friction_scale']))
     m = 1.0 if trial == 0 else float(rng.uniform(*cfg['mass_scale']))
-    sim = SnapbotSim(reset_noise=0.0 if trial == 0 else float(cfg['reset_noise']), seed=seed * 1000 + trial)
-    sim.model.geom_friction[:, 0] *= f
-    sim.model.body_mass[:] *= m
-    sim.model.body_inertia[:] *= m
-    sim.reset()
+    sim = SnapbotSim(reset_noise=0.0 if trial == 0 else float(cfg['reset_noise']), seed=seed * 1000 + trial,
+                     friction_scale=(f, f), mass_scale=(m, m))
+    sim.reset()  # the trial's reset noise, drawn after the construction's, as it always was
     return sim, f, m
 
 

@@ -25,6 +25,11 @@
     real_time_factor: 0.0
     settle_time: 0.5        # s of physics after a reset
     reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
+    # Domain randomisation: at every reset, every geom's sliding friction and
+    # every body's mass and inertia are scaled by U(lo, hi) (from the seed);
+    # [a, a] is a fixed scale. [1, 1] is the nominal robot on the nominal floor.
+    friction_scale: [1.0, 1.0]
+    mass_scale: [1.0, 1.0]
     marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
     seed: 0
 

@@ -4,8 +4,9 @@ Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/tilt (rad, always), /camera/image_raw (+ camera_info)
 and /snapbot_sim/reset. Parameters: config/sim.yaml (simulator.SimConfig); a
-rate, frame_id, settle_time, reset_noise and marker_view_limit can change
-while it runs, the rest is read-only.
+rate, frame_id, settle_time, reset_noise, marker_view_limit and the
+friction and mass ranges (at the next reset) can change while it runs, the rest
+is read-only.
 
 Two ways to keep time:
 - ``use_sim_time: false`` (default): the physics runs only inside a goal, as
@@ -256,7 +257,9 @@ class SimNode(Node):
             response.success, response.message = False, 'a trajectory is executing; cancel it first'
             return response
         self.sim.reset()
-        response.success, response.message = True, 'home pose at (0, 0, 0)'
+        friction, mass = self.sim.dynamics
+        response.success = True
+        response.message = f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}'
         self.publish_pose()
         return response
 

@@ -88,6 +88,8 @@ class SimConfig(NodeSettings):
     real_time_factor: float        # pace to the wall clock: 1 real time, r at most r times, 0 as fast as possible
     settle_time: float             # s of physics after reset() so the robot rests on its feet
     reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
+    friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
+    mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
     marker_view_limit: float       # deg: a disc turned further from the camera is not seen
     seed: int
     # sim_node: rates (Hz; 0 disables, except the clock's) and the pose frame.
@@ -111,6 +113,10 @@ class SimConfig(NodeSettings):
         for name in ('render_samples', 'settle_time', 'reset_noise', 'real_time_factor', 'camera_rate',
                      'joint_state_rate', 'pose_rate'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+        for name in ('friction_scale', 'mass_scale'):
+            r = getattr(self, name)
+            require(len(r) == 2 and 0 < r[0] <= r[1],
+                    f'{name} must be [lo, hi] with 0 < lo <= hi, got {list(r)}')
         require(0 <= self.marker_view_limit <= 90,
                 f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
         require(bool(self.frame_id), 'frame_id must not be empty')
@@ -279,6 +285,10 @@ class SnapbotSim:
         self._target = self.table.home.copy()
         # Position-servo gains as compiled; a servo with torque off gets none (limp).
         self._kp = m.actuator_gainprm[self._act, 0].copy()
+        # Nominal dynamics, which scale_dynamics() scales from (never compounding).
+        self._friction0 = m.geom_friction[:, 0].copy()
+        self._mass0 = (m.body_mass.copy(), m.body_inertia.copy())
+        self.dynamics = (1.0, 1.0)
         self._driving = np.ones(len(self.table), dtype=bool)
         self._observers: list[_Observer] = []
         self._deferred: list[Callable[[], None]] = []
@@ -323,6 +333,11 @@ class SnapbotSim:
             if noise > 0:
                 q = self.table.clip(q + self._rng.uniform(-noise, noise, len(q)))
                 yaw = yaw + self._rng.uniform(-noise, noise)
+            # A range [a, a] is a fixed scale and draws nothing, so the RNG stream is unchanged.
+            scales = tuple(float(lo if lo == hi else self._rng.uniform(lo, hi))
+                           for lo, hi in (self.config.friction_scale, self.config.mass_scale))
+            if scales != self.dynamics:
+                self.scale_dynamics(*scales)
             d.qpos[self._qadr] = q
             d.qpos[self._root_q:self._root_q + 7] = [x, y, 1.0, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
             mujoco.mj_kinematics(m, d)
@@ -340,6 +355,19 @@ class SnapbotSim:
             for o in self._observers:
                 o.next_time = 0.0
             self._pacer.restart()
+
+    def scale_dynamics(self, friction: float, mass: float) -> None:
+        """Scale every geom's sliding friction and every body's mass and inertia
+        from their nominal values: the floor and the robot the trainer has not
+        seen (domain randomisation at reset, the evaluator's perturbed trials)."""
+        if not (friction > 0 and mass > 0):
+            raise ValueError(f'friction and mass scales must be positive, got {friction}, {mass}')
+        with self.lock:
+            m = self.model
+            m.geom_friction[:, 0] = self._friction0 * friction
+            m.body_mass[:] = self._mass0[0] * mass
+            m.body_inertia[:] = self._mass0[1] * mass
+            self.dynamics = (float(friction), float(mass))
 
     # -- servos and physics ----------------------------------------------
     def quantize(self, q: np.ndarray) -> np.ndarray:
