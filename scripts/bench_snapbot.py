@@ -59,7 +59,7 @@ RESET_S = 0.0
 EPISODE_FIELDS = ('episode', 'reward', 'steps', 'sim_s', 'outcome', 'd_fwd', 'heading_deg',
                   'r_fwd', 'r_rot', 'r_mov', 'r_track', 'tracking_error', 'max_tilt')
 DLPG_FIELDS = ('episode', 'context', 'profile', 'reward', 'outcome', 'd_fwd', 'heading_deg')
-RUN_RE = re.compile(r'^sac_(?P<profile>[a-z0-9_]+)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)\.json$')
+RUN_RE = re.compile(r'^sac_(?P<profile>[a-z0-9_]+)_seed(?P<seed>\d+)_(ep(?P<episodes>\d+)|partial)\.json$')
 
 
 # --- SAC ------------------------------------------------------------------
@@ -205,15 +205,18 @@ def first_pass(evals: list[dict], key='passed', full=None) -> dict | None:
 
 
 def load_sac(out: Path) -> dict[tuple[str, int], dict]:
-    """Per (reward profile, seed), the longest SAC run."""
+    """Per (reward profile, seed), the longest SAC run; a run cut before its cap (only its
+    _partial files, written at every evaluation) is marked ``partial``."""
     runs = {}
-    for p in sorted((out / 'sac').glob('sac_*_ep*.json')):
+    for p in sorted((out / 'sac').glob('sac_*.json')):
         m = RUN_RE.match(p.name)
+        if m is None:
+            continue
         meta = json.loads(p.read_text())
         rows = read_csv_gz(p.with_name(p.name[:-5] + '.csv.gz'))
         key = (m['profile'], int(m['seed']))
         if key not in runs or len(rows) > len(runs[key]['episodes']):
-            runs[key] = {**meta, 'episodes': rows}
+            runs[key] = {**meta, 'episodes': rows, 'partial': m['episodes'] is None}
     return runs
 
 
@@ -258,7 +261,8 @@ def _stats(vals):
 
 
 def report(out: Path = OUT, reset_s: float = RESET_S) -> str:
-    sac = {f'sac-{p}-seed{s}': sac_curve(r, reset_s) for (p, s), r in sorted(load_sac(out).items())}
+    sac = {f'sac-{p}-seed{s}': {**sac_curve(r, reset_s), 'partial': r['partial']}
+           for (p, s), r in sorted(load_sac(out).items())}
     dlpg = {n: dlpg_curve(r, reset_s) for n, r in load_dlpg(out).items()}
     groups = {}
     for name in dlpg:
@@ -281,7 +285,7 @@ def report(out: Path = OUT, reset_s: float = RESET_S) -> str:
                    'robot_min_total': float(c['robot_s'][-1] / 60)}
             summary[name] = row
             firsts.append(fp)
-            seed = name.rsplit('seed', 1)[-1]
+            seed = name.rsplit('seed', 1)[-1] + (' (cut)' if c.get('partial') else '')
             fin = row['final']
             lines.append(
                 f"| {label} | {seed} | {len(c['episodes'])} ({row['robot_min_total']:.0f} min) | "

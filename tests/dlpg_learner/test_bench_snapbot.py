@@ -52,6 +52,10 @@ def test_a_sac_run_and_a_dlpg_run_make_the_report(bench, tmp_path):
     cells = [c.strip() for c in row.split('|')]
     assert cells[4:7] == ['151', '50', f'{151 * bench.DLPG_EPISODE_S / 60:.1f}']
     assert any(line.startswith('| SAC (curriculum_1) | 0 | 4 ') for line in text.splitlines())
+    # A run cut before its cap is reported from its partial files, marked.
+    bench.write_run(out, {**res, 'seed': 1, 'episodes': res['episodes'][:2]}, partial=True)
+    assert bench.load_sac(out)[('curriculum_1', 1)]['partial']
+    assert '| SAC (curriculum_1) | 1 (cut) | 2 ' in bench.report(out)
     # A reset cost adds to every episode.
     text = bench.report(out, reset_s=10.0)
     row = next(line for line in text.splitlines() if line.startswith('| DLPG (base) | 0 |'))
