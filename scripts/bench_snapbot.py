@@ -234,7 +234,8 @@ def sac_curve(run: dict, reset_s: float) -> dict:
     rows = run['episodes']
     t = np.cumsum([r['sim_s'] + reset_s for r in rows])
     evs = [{'episode': e['episode'], 'passed': e['passed'], 'n': len(e['trials']),
-            'robot_s': float(t[e['episode'] - 1]), 'go_straight_episodes': e['episode']}
+            'robot_s': float(t[e['episode'] - 1]), 'go_straight_episodes': e['episode'],
+            'go_straight_s': float(t[e['episode'] - 1])}
            for e in run['evaluations'] if e['episode'] <= len(rows)]
     return {'robot_s': t, 'episodes': rows, 'evals': evs}
 
@@ -243,13 +244,14 @@ def dlpg_curve(run: dict, reset_s: float) -> dict:
     rows = run['episodes']
     t = np.cumsum([DLPG_EPISODE_S + reset_s] * len(rows))
     gs = np.cumsum([r['context'] == CONTEXT for r in rows])
+    gs_t = np.cumsum([(DLPG_EPISODE_S + reset_s) * (r['context'] == CONTEXT) for r in rows])
     done = np.array([r['episodes_done'] for r in rows])
     evs = []
     for e in run['evaluations']:
         i = int(np.argmax(done >= e['episodes']))   # the log line of the update's last valid episode
         s = e['summary'][CONTEXT]
         evs.append({'episode': i + 1, 'passed': s['passed'], 'n': s['trials'], 'robot_s': float(t[i]),
-                    'go_straight_episodes': int(gs[i])})
+                    'go_straight_episodes': int(gs[i]), 'go_straight_s': float(gs_t[i])})
     return {'robot_s': t, 'episodes': rows, 'evals': evs, 'gs_mask': np.array([r['context'] == CONTEXT for r in rows])}
 
 
@@ -298,14 +300,19 @@ def report(out: Path = OUT, reset_s: float = RESET_S) -> str:
         summary[label] = {
             'episode': [f['episode'] if f else None for f in firsts],
             'go_straight_episodes': [f['go_straight_episodes'] if f else None for f in firsts],
-            'robot_min': [f['robot_s'] / 60 if f else None for f in firsts]}
+            'robot_min': [f['robot_s'] / 60 if f else None for f in firsts],
+            'go_straight_min': [f['go_straight_s'] / 60 if f else None for f in firsts],
+            'cut_at_min': [summary[n]['robot_min_total'] for n, f in zip(names, firsts) if f is None]}
     lines.append('')
-    lines.append('| method | seeds | first 5/5: episodes (mean; per seed) | go_straight episodes | robot min |')
-    lines.append('| --- | --- | --- | --- | --- |')
+    lines.append('| method | seeds | first 5/5: episodes (mean; per seed) | go_straight episodes | robot min | '
+                 'robot min of go_straight episodes | seeds not there (robot min run) |')
+    lines.append('| --- | --- | --- | --- | --- | --- | --- |')
     for label in groups:
         s = summary[label]
+        cut = ', '.join(f'{m:.0f}' for m in s['cut_at_min'])
         lines.append(f"| {label} | {len(s['episode'])} | {_stats(s['episode'])} | "
-                     f"{_stats(s['go_straight_episodes'])} | {_stats(s['robot_min'])} |")
+                     f"{_stats(s['go_straight_episodes'])} | {_stats(s['robot_min'])} | "
+                     f"{_stats(s['go_straight_min'])} | {len(s['cut_at_min'])}" + (f' ({cut})' if cut else '') + ' |')
     text = '\n'.join(lines) + '\n'
     (out / 'summary.md').write_text(
         f'Robot time until go_straight passes the evaluator (written by scripts/bench_snapbot.py --report; '
@@ -339,6 +346,11 @@ def _plot(groups, curves, path: Path) -> None:
             t = c['robot_s'][mask] / 60
             d = np.nan_to_num(np.array(d, float))
             a2.plot(t, _running(d), color=col, alpha=0.7, label=lab)
+    # The comparison's span: the longest SAC run or DLPG's latest first pass (DLPG's runs go on).
+    ends = [c['robot_s'][-1] for n, c in curves.items() if n.startswith('sac')]
+    ends += [fp['robot_s'] for c in curves.values() if (fp := first_pass(c['evals']))]
+    if ends:
+        a1.set_xlim(0, 1.3 * max(ends) / 60)
     a1.set_ylabel('go_straight trials passed (of 5)')
     a1.axhline(5, color='k', ls=':', lw=0.8)
     a1.legend(loc='lower right')
