@@ -38,7 +38,7 @@ from dlpg_learner.sim_io import SimIO  # noqa: E402
 from dlpg_learner.trainer import load_config  # noqa: E402
 from harness.domain import isolate_ros_environment  # noqa: E402
 from snapbot_description import load_joint_table, make_plan  # noqa: E402
-from snapbot_sim.simulator import SnapbotSim  # noqa: E402
+from snapbot_sim.simulator import SimConfig, SnapbotSim  # noqa: E402
 
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
 
@@ -49,7 +49,7 @@ def cpu_seconds(pid: int) -> float:
     return sum(int(f) for f in fields[11:15]) / os.sysconf('SC_CLK_TCK')
 
 
-def graph_episodes(episodes, factor: float, log_dir: Path):
+def graph_episodes(episodes, sim_params: dict, log_dir: Path):
     """Round-trip wall s, the reward node's stage timings, and the results, for each episode."""
     from snapbot_interfaces.srv import RunEpisode
 
@@ -60,7 +60,7 @@ def graph_episodes(episodes, factor: float, log_dir: Path):
     log_dir.mkdir(parents=True, exist_ok=True)
     clock = {'use_sim_time': True}
     with ros_session(log_dir) as (procs, ros):
-        procs.launch('snapbot_sim', 'sim_node', params={'real_time_factor': factor, 'camera_rate': 0.0, **clock})
+        procs.launch('snapbot_sim', 'sim_node', params={**sim_params, 'camera_rate': 0.0, **clock})
         reward = procs.launch('dlpg_learner', 'reward_node', args=['--ros-args', '--log-level', 'reward:=debug'],
                               params={'reset': 'sim', 'pose_topic': GROUND_TRUTH, **clock})
         client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
@@ -86,6 +86,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--episodes', type=int, default=30)
     ap.add_argument('--real-time-factor', type=float, default=50.0, help="the sim's (start_graph.sh's default)")
+    ap.add_argument('--idle-time-factor', type=float, help="the sim's between goals (default: config/sim.yaml's)")
+    ap.add_argument('--idle-fast-time', type=float, help='s of sim time after a goal or a reset at '
+                    'the real-time factor (default: config/sim.yaml\'s)')
     args = ap.parse_args()
     isolate_ros_environment()
     os.environ.setdefault('OMP_NUM_THREADS', '1')
@@ -125,7 +128,13 @@ def main() -> None:
         inproc_stages.append(r.timing)
         inproc_rewards.append(r.score.reward.total)
 
-    walls, timings, results, cpu = graph_episodes([(ep, repeats) for ep in eps], args.real_time_factor, tmp / 'logs')
+    sim_params = {'real_time_factor': args.real_time_factor}
+    if args.idle_time_factor is not None:
+        sim_params['idle_time_factor'] = args.idle_time_factor
+    if args.idle_fast_time is not None:
+        sim_params['idle_fast_time'] = args.idle_fast_time
+    sim_config = SimConfig.from_values(sim_params)
+    walls, timings, results, cpu = graph_episodes([(ep, repeats) for ep in eps], sim_params, tmp / 'logs')
     records = []
     for ep, res in zip(eps, results):
         valid = res.success and res.result.valid
@@ -140,7 +149,8 @@ def main() -> None:
         print(f'| {name} | {1000 * v:.1f} | {1000 * m:.1f} | {m / b:.2f} |')
 
     print(f'{args.episodes} episodes of {sim_s:.0f} s sim time, load {os.getloadavg()[0]:.1f}; '
-          f'graph: sim at real-time factor {args.real_time_factor:g}, use_sim_time')
+          f'graph: sim at real-time factor {sim_config.real_time_factor:g}, between goals '
+          f'{sim_config.idle_time_factor:g} after {sim_config.idle_fast_time:g} s, use_sim_time')
     print('| what | ms, median | ms, mean | mean / baseline median |\n| --- | --- | --- | --- |')
     row('baseline: the sim alone plays the trajectory', base)
     row('in-process episode (EpisodeRunner on SimIO), whole', inproc)

@@ -7,7 +7,7 @@ import pytest
 
 from snapbot_description import TrajectoryExecutor, load_joint_table, make_plan
 from snapbot_sim import gaits
-from snapbot_sim.simulator import SnapbotSim
+from snapbot_sim.simulator import SimConfig, SnapbotSim
 
 TABLE = load_joint_table()
 
@@ -103,6 +103,40 @@ def test_a_bad_real_time_factor_is_refused():
     for bad in (-1.0, float('nan'), float('inf')):
         with pytest.raises(ValueError, match='real_time_factor'):
             SnapbotSim(real_time_factor=bad)
+        with pytest.raises(ValueError, match='idle_time_factor'):
+            SnapbotSim(idle_time_factor=bad)
+    with pytest.raises(ValueError, match='idle_fast_time'):
+        SnapbotSim(idle_fast_time=-0.1)
+    # The robot's world is real time between goals too.
+    with pytest.raises(ValueError, match='idle_time_factor 1'):
+        SimConfig.from_values({'servo_bus': '/tmp/bus', 'real_time_factor': 1.0, 'idle_time_factor': 5.0})
+
+
+def test_idle_runs_at_the_real_time_factor_only_for_a_while_after_a_goal_or_a_reset():
+    """What an episode waits for comes right after a goal or a reset; after
+    idle_fast_time of sim time nobody waits on the world and it slows down."""
+    s = SnapbotSim(real_time_factor=0.0, idle_time_factor=50.0, idle_fast_time=0.2)
+    assert s.idle_factor == 0.0
+    s.idle(0.1)
+    assert s.idle_factor == 0.0
+    s.idle(0.1)
+    assert s.idle_factor == 50.0
+    s.execute(make_plan(TABLE.names, *gaits.trot(duration=0.2, period=0.2), 1, TABLE))
+    assert s.idle_factor == 0.0
+    s.idle(0.2)
+    assert s.idle_factor == 50.0
+    s.reset()
+    assert s.idle_factor == 0.0
+
+
+def test_idle_pacing_changes_nothing_but_the_wall_clock():
+    states = []
+    for fast, slow in ((0.0, 0.0), (20.0, 50.0)):
+        s = SnapbotSim(real_time_factor=fast, idle_time_factor=slow, idle_fast_time=0.1)
+        s.execute(make_plan(TABLE.names, *gaits.trot(duration=0.2, period=0.2), 1, TABLE))
+        s.idle(0.3)
+        states.append(np.r_[s.clock, s.data.qpos, s.data.qvel])
+    np.testing.assert_array_equal(states[0], states[1])
 
 
 def test_clock_never_goes_back_and_a_reset_takes_no_time(sim):

@@ -222,6 +222,8 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     joints = ros.collect(JointState, '/joint_states', 1000, publishers=1)
     # Idle: the clock runs, poses come at the pose rate in sim time, stamped in sim time.
     ros.spin_until(lambda: len(poses) > 20 and len(joints) > 20, 30.0, 'idle poses and joint states')
+    # The sim is the clock: its node sets its own ROS time and does not listen to /clock.
+    assert [i.node_name for i in ros.node.get_subscriptions_info_by_topic('/clock')] == [ros.node.get_name()]
     c = [stamp_s(m.clock) for m in clocks]
     assert c == sorted(c) and c[-1] > c[0]
     assert abs(time.time() - c[-1]) > 1e6  # not the wall clock

@@ -21,8 +21,19 @@
     # Pacing of the physics to the wall clock: 1 = real time, r = r times real
     # time at most (slower when the CPU cannot keep up), 0 = as fast as possible.
     # With use_sim_time (the sim publishes /clock, physics runs between goals)
-    # 0 keeps a core busy even while idle: set a factor (scripts/start_graph.sh).
+    # 0 makes every millisecond of wall-clock latency in the graph that much more
+    # sim time: set a factor (scripts/start_graph.sh).
     real_time_factor: 0.0
+    # Between goals under use_sim_time (the world goes on, servos holding): for
+    # idle_fast_time s of sim time after a goal or a reset (what an episode
+    # waits for then: the settle, the end pose, the joints after a reset) the
+    # physics keeps real_time_factor, then it runs at idle_time_factor. Nobody
+    # waits on that idle world, and everything it publishes at its rates in sim
+    # time (pose, tilt, joints, /clock) costs every subscriber per message:
+    # at 50x between goals that was most of the graph's CPU (docs/speed.md).
+    # With servo_bus both factors must be 1 (the robot's world is real time).
+    idle_time_factor: 1.0
+    idle_fast_time: 1.0     # s of sim time
     settle_time: 0.5        # s of physics after a reset
     reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
     # Domain randomisation: at every reset, every geom's sliding friction and

@@ -14,9 +14,10 @@ Two ways to keep time:
   sim time while a goal runs (a fast episode still has its path) and of wall
   time otherwise, stamped with the wall clock.
 - ``use_sim_time: true``: the sim is the clock. Its physics keeps running
-  between goals (servos holding their last goal) at `real_time_factor`, it
-  publishes /clock, and everything it publishes comes at its rate in sim time
-  and is stamped in sim time, idle or not.
+  between goals (servos holding their last goal), at `real_time_factor` for
+  `idle_fast_time` after a goal or a reset and at `idle_time_factor` after
+  that, it publishes /clock, and everything it publishes comes at its rate in
+  sim time and is stamped in sim time, idle or not.
 With ``servo_bus`` set to a path, the sim stands in for the robot's servos
 instead of its driver: the eight servos answer as a Dynamixel Protocol 2.0
 bus on a pty linked at that path (servo_bus.SimServoBus), driver_node runs
@@ -35,6 +36,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rclpy.time import Time as RosTime
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -96,6 +98,7 @@ class SimNode(Node):
             self.clock_pub = self.create_publisher(Clock, 'clock', 10)
             every('clock_rate', lambda _sim: self.publish_clock())
             self.last_clock = self.last_joints = 0.0
+            self.own_clock()
         if p.joint_state_rate > 0 and not bus:
             if self.free_running:
                 every('joint_state_rate', lambda _sim: self.fast_joints())
@@ -138,6 +141,17 @@ class SimNode(Node):
                         else:
                             paced.period = 1.0 / getattr(new, rate)
 
+    def own_clock(self):
+        """The sim is the clock: its node's ROS time (the action server's
+        stamps and timers) is set where /clock is published, not taken from
+        its own /clock topic. That subscription woke this node's executor
+        for every /clock message, and its Python took the GIL from the
+        physics: a 6 s goal took 4 times as long as the physics alone."""
+        for sub in list(self.subscriptions):
+            if sub.msg_type is Clock:  # the TimeSource's, whatever the remapping
+                self.destroy_subscription(sub)
+        self.get_clock().set_ros_time_override(RosTime.from_msg(time_msg(self.sim.clock)))
+
     def physics_loop(self):
         """Between goals the world goes on: servos hold their last goal, a robot
         left tipping falls. A goal's execute() steps the physics itself."""
@@ -172,7 +186,9 @@ class SimNode(Node):
         now = time.monotonic()
         if now - self.last_clock >= WALL_PERIOD:
             self.last_clock = now
-            self.clock_pub.publish(Clock(clock=self.stamp()))
+            stamp = time_msg(self.sim.clock)
+            self.get_clock().set_ros_time_override(RosTime.from_msg(stamp))
+            self.clock_pub.publish(Clock(clock=stamp))
 
     def fast_joints(self):
         # The same cap: the reward node only needs the latest joint state.

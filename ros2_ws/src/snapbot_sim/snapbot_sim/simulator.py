@@ -86,6 +86,8 @@ class SimConfig(NodeSettings):
     quantize: bool                 # goals in servo ticks (the joint table's servo_tick)
     rate_limit: bool               # goals move at most at the joint velocity limit
     real_time_factor: float        # pace to the wall clock: 1 real time, r at most r times, 0 as fast as possible
+    idle_time_factor: float        # the same between goals, idle_fast_time after a goal or a reset
+    idle_fast_time: float          # s of sim time after a goal or a reset still paced at real_time_factor
     settle_time: float             # s of physics after reset() so the robot rests on its feet
     reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
     friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
@@ -110,8 +112,8 @@ class SimConfig(NodeSettings):
         for name in ('camera_height', 'timestep', 'image_width', 'image_height', 'clock_rate'):
             require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
         require(0 < self.camera_fovy < 180, f'camera_fovy must be in (0, 180) deg, got {self.camera_fovy}')
-        for name in ('render_samples', 'settle_time', 'reset_noise', 'real_time_factor', 'camera_rate',
-                     'joint_state_rate', 'pose_rate'):
+        for name in ('render_samples', 'settle_time', 'reset_noise', 'real_time_factor', 'idle_time_factor',
+                     'idle_fast_time', 'camera_rate', 'joint_state_rate', 'pose_rate'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
         for name in ('friction_scale', 'mass_scale'):
             r = getattr(self, name)
@@ -120,9 +122,9 @@ class SimConfig(NodeSettings):
         require(0 <= self.marker_view_limit <= 90,
                 f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
         require(bool(self.frame_id), 'frame_id must not be empty')
-        require(not self.servo_bus or self.real_time_factor == 1.0,
-                'servo_bus: driver_node plays trajectories on the wall clock; '
-                'run the sim with real_time_factor 1 and without use_sim_time')
+        require(not self.servo_bus or self.real_time_factor == self.idle_time_factor == 1.0,
+                'servo_bus: driver_node plays trajectories on the wall clock; run the sim with '
+                'real_time_factor and idle_time_factor 1 and without use_sim_time')
         require(len(self.operator_area) == 4 and self.operator_area[0] < self.operator_area[1]
                 and self.operator_area[2] < self.operator_area[3],
                 f'operator_area must be [xmin, xmax, ymin, ymax] with min < max, got {list(self.operator_area)}')
@@ -196,18 +198,28 @@ class _Pacer:
 
     Behind by more than MAX_LAG of wall time (the CPU could not keep up, or
     the physics stood still between goals), it starts afresh from now rather
-    than racing to catch up."""
+    than racing to catch up. A new factor starts afresh too."""
 
     MAX_LAG = 0.05
 
-    def __init__(self, factor: float):
-        if not (math.isfinite(factor) and factor >= 0):
-            raise ValueError(f'real_time_factor must be a finite number >= 0, got {factor}')
-        self.factor = float(factor)
+    def __init__(self, factor: float, name: str = 'real_time_factor'):
+        self.name = name
+        self.factor = self._checked(factor)
         self._wall = self._sim = None
+
+    def _checked(self, factor: float) -> float:
+        if not (math.isfinite(factor) and factor >= 0):
+            raise ValueError(f'{self.name} must be a finite number >= 0, got {factor}')
+        return float(factor)
 
     def restart(self) -> None:
         self._wall = None
+
+    def set_factor(self, factor: float) -> None:
+        factor = self._checked(factor)
+        if factor != self.factor:
+            self.factor = factor
+            self.restart()
 
     def wait(self, sim_time: float) -> None:
         if self.factor <= 0:
@@ -298,6 +310,9 @@ class SnapbotSim:
         self._running = False
         self._clock_base = 0.0
         self._pacer = _Pacer(self.config.real_time_factor)
+        # idle(): real_time_factor until _fast_until on `clock`, then idle_time_factor.
+        self._idle_pacer = _Pacer(self.config.idle_time_factor, 'idle_time_factor')
+        self._fast_until = 0.0
         self.reset()
         self._camera = self.camera_model()  # fixed in the world: computed once
 
@@ -355,6 +370,7 @@ class SnapbotSim:
             for o in self._observers:
                 o.next_time = 0.0
             self._pacer.restart()
+            self._woken()
 
     def scale_dynamics(self, friction: float, mass: float) -> None:
         """Scale every geom's sliding friction and every body's mass and inertia
@@ -424,16 +440,36 @@ class SnapbotSim:
 
     def idle(self, duration: float) -> bool:
         """Advance `duration` s with the servos holding their goals, as the
-        world goes on between goals; stops early (False) once a plan executes."""
+        world goes on between goals; stops early (False) once a plan executes.
+
+        Paced at `real_time_factor` for `idle_fast_time` s of sim time after a
+        goal or a reset (what an episode waits for then: the settle, the end
+        pose, the joints after a reset), then at `idle_time_factor`: a world
+        that nobody waits on need not run fast, and what it publishes at its
+        rates in sim time costs every subscriber by the message."""
         n = max(1, int(round(duration / self.model.opt.timestep)))
         while n > 0:
             with self.lock:
                 if self._running:
                     return False
                 n -= self._chunk(n)
+                self._idle_pacer.set_factor(self.idle_factor)
             self._run_deferred()
-            self._pacer.wait(self.clock)
+            self._idle_pacer.wait(self.clock)
         return True
+
+    @property
+    def idle_factor(self) -> float:
+        """The real-time factor idle() paces to now (see idle())."""
+        with self.lock:
+            fast = self._clock_base + float(self.data.time) < self._fast_until - 1e-9
+            return self.config.real_time_factor if fast else self.config.idle_time_factor
+
+    def _woken(self) -> None:
+        """A goal ended or a reset: idle fast for idle_fast_time, from now."""
+        with self.lock:
+            self._fast_until = self._clock_base + float(self.data.time) + self.config.idle_fast_time
+            self._idle_pacer.restart()
 
     def _chunk(self, n: int) -> int:
         """Up to n steps in one go (one while a servo's goal still moves, else
@@ -613,7 +649,9 @@ class SnapbotSim:
         try:
             return self._execute(plan, feedback, should_cancel)
         finally:
-            self._running = False
+            with self.lock:
+                self._running = False
+                self._woken()
 
     @property
     def running(self) -> bool:
