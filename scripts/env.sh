@@ -47,6 +47,8 @@ else
   unset ROS_STATIC_PEERS
 fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Reliable writers repair what a stalled reader missed within 0.1 s, not 3 s.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_snapbot_root/scripts/fastdds.xml}"
 # Offscreen MuJoCo rendering; osmesa is the slower fallback.
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-$MUJOCO_GL}"

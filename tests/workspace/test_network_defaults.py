@@ -3,6 +3,7 @@ what scripts/env.sh (sourced by every start script) and run_node.sh set."""
 import os
 import subprocess
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 
@@ -52,3 +53,23 @@ def test_the_harness_keeps_tests_on_this_host():
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
     assert 'ROS_STATIC_PEERS' not in os.environ and 'SNAPBOT_NETWORK' not in os.environ
     assert 1 <= int(os.environ['ROS_DOMAIN_ID']) <= 100
+
+
+def test_env_sh_gives_reliable_writers_a_fast_heartbeat():
+    """A reader that stalled long enough to overflow its shared-memory queue gets
+    what it missed at the writer's next heartbeat: 0.1 s, not Fast DDS's 3 s."""
+    profile = ROOT / 'scripts' / 'fastdds.xml'
+    show = 'echo "$FASTRTPS_DEFAULT_PROFILES_FILE"'
+    assert dds_env(f'unset FASTRTPS_DEFAULT_PROFILES_FILE; source scripts/env.sh && {show}') == [str(profile)]
+    assert dds_env(f'source scripts/env.sh && {show}', FASTRTPS_DEFAULT_PROFILES_FILE='/mine.xml') == ['/mine.xml']
+    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    writer = ElementTree.parse(profile).getroot().find('f:data_writer', ns)
+    assert writer.get('is_default_profile') == 'true'
+    period = writer.find('f:times/f:heartbeatPeriod', ns)
+    assert int(period.find('f:sec', ns).text) + int(period.find('f:nanosec', ns).text) * 1e-9 == 0.1
+    # Fast DDS takes the file: a node and a reliable publisher start without an XML error.
+    node = ('import rclpy; rclpy.init(); n = rclpy.create_node("xml_check"); '
+            'n.create_publisher(__import__("std_msgs.msg").msg.String, "x", 10); n.destroy_node(); rclpy.shutdown()')
+    out = subprocess.run(['bash', '-c', f'source scripts/env.sh && python -c \'{node}\''], capture_output=True,
+                         text=True, timeout=60, cwd=ROOT, env={**os.environ, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile)})
+    assert out.returncode == 0 and 'XMLPARSER' not in out.stderr and 'rror' not in out.stderr, out.stderr

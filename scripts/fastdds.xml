@@ -1,0 +1,20 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- Fast DDS defaults for every node of the graph (scripts/env.sh points
+     FASTRTPS_DEFAULT_PROFILES_FILE here unless it is set). ROS QoS (history,
+     depth, reliability, durability) still comes from each node; this file sets
+     only what ROS QoS cannot.
+
+     heartbeatPeriod: how soon a reliable writer offers again what a reader
+     missed. On one host the data go through shared memory, whose port queue
+     holds 512 messages a participant; a node that stalls (a loaded host)
+     overflows it, and a reliable reader then holds back every later message
+     until the writer's next heartbeat repairs the gap: 3 s by default, which
+     the reward node saw as "no pose for N s while upright" (docs/speed.md).
+     At 0.1 s a stalled reader catches up within a tenth of a second. -->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="snapbot_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+</profiles>
