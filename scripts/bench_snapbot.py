@@ -332,7 +332,7 @@ def _plot(groups, curves, path: Path) -> None:
     import matplotlib.pyplot as plt
     colors = {}
     palette = iter(['tab:red', 'tab:orange', 'tab:purple', 'tab:blue', 'tab:green', 'tab:brown'])
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     for label, names in groups.items():
         col = colors.setdefault(label, next(palette))
         for k, name in enumerate(names):
@@ -346,6 +346,8 @@ def _plot(groups, curves, path: Path) -> None:
             t = c['robot_s'][mask] / 60
             d = np.nan_to_num(np.array(d, float))
             a2.plot(t, _running(d), color=col, alpha=0.7, label=lab)
+            h = np.nan_to_num(np.abs([r['heading_deg'] for r, m in zip(c['episodes'], mask) if m]))
+            a3.plot(t, _running(h), color=col, alpha=0.7, label=lab)
     # The comparison's span: the longest SAC run or DLPG's latest first pass (DLPG's runs go on).
     ends = [c['robot_s'][-1] for n, c in curves.items() if n.startswith('sac')]
     ends += [fp['robot_s'] for c in curves.values() if (fp := first_pass(c['evals']))]
@@ -356,7 +358,9 @@ def _plot(groups, curves, path: Path) -> None:
     a1.legend(loc='lower right')
     a2.axhline(300, color='k', ls='--', lw=0.8)
     a2.set_ylabel('go_straight episodes: d_fwd, mm\n(running mean of 25)')
-    a2.set_xlabel('simulated robot time, min (every episode of the run)')
+    a3.axhline(15, color='k', ls='--', lw=0.8)
+    a3.set_ylabel('go_straight episodes: |turn|, deg\n(running mean of 25)')
+    a3.set_xlabel('simulated robot time, min (every episode of the run)')
     fig.suptitle('Snapbot go_straight: DLPG (three contexts) vs SAC (go_straight only)')
     fig.tight_layout()
     fig.savefig(path, dpi=90)
