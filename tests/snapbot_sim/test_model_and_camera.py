@@ -163,6 +163,18 @@ def test_reset_draws_friction_and_mass_from_their_ranges_and_never_compounds():
         s.close()
 
 
+def test_servo_load_is_the_share_of_the_effort_limit_and_grows_with_the_mass():
+    """What scripts/torque_margin.py reports: standing at home, every servo
+    holds the robot below its limit, and a heavier robot takes more torque."""
+    light, heavy = SnapbotSim(), SnapbotSim(mass_scale=(1.5, 1.5))
+    for s in (light, heavy):
+        s.idle(0.5)
+    a, b = light.servo_load(), heavy.servo_load()
+    assert a.shape == (len(TABLE),) and np.all(a >= 0) and np.all(b <= 1.0 + 1e-9)
+    assert b.sum() > 1.2 * a.sum()
+    light.close(), heavy.close()
+
+
 def _set_body(sim, x=0.0, y=0.0, roll=0.0):
     """Place the torso by hand (no physics): for what the camera could see."""
     q = sim._root_q

@@ -564,6 +564,12 @@ class SnapbotSim:
         with self.lock:
             return self._goal.copy()
 
+    def servo_load(self) -> np.ndarray:
+        """Each servo's torque as a share of its effort limit (joint-table
+        order; 1 = at the limit): how much margin a gait leaves the servos."""
+        with self.lock:
+            return np.abs(self.data.actuator_force[self._act]) / self.table.effort
+
     def tilt(self) -> float:
         """Angle between the torso's up axis and the world's, rad: 0 upright, pi on its back."""
         with self.lock:
