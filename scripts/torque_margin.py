@@ -20,12 +20,10 @@ import math
 
 import numpy as np
 
-from dlpg_learner.episode import EpisodeRunner
-from dlpg_learner.evaluate import load_evaluation, meets
+from dlpg_learner.evaluate import load_evaluation, play_trial
 from dlpg_learner.rewards import load_contexts, reward_profile
 from dlpg_learner.run import load_policy, policy_cycle
 from dlpg_learner.settings import LearnerSettings, RewardSettings
-from dlpg_learner.sim_io import SimIO
 from snapbot_description import load_joint_table
 from snapbot_sim.simulator import SnapbotSim
 
@@ -54,12 +52,12 @@ def main() -> None:
                                  reset_noise=float(evaluation['reset_noise']) if k else 0.0)
                 load = []
                 sim.add_observer(0.01, lambda s: load.append(s.servo_load()))
-                score = EpisodeRunner(SimIO(sim), table, settings).run(
-                    profile, args.context, t, q, learner.repeats).score
-                sim.close()
+                try:
+                    score, ok = play_trial(sim, args.context, t, q, table, profile, settings, learner.repeats,
+                                           evaluation['criteria'])
+                finally:
+                    sim.close()
                 e = score.measurement
-                ok = score.outcome == 'valid' and meets(args.context, evaluation['criteria'], e.d_fwd,
-                                                        e.heading_change)
                 print(f'{f:8.2f} {m:5.2f} {k:4d}  {score.outcome:<7} {1000 * e.d_fwd:9.0f} '
                       f'{math.degrees(e.heading_change):9.1f} {100 * np.mean(np.array(load) > SATURATED):12.1f} '
                       f'{math.degrees(e.tracking_error):13.1f}  {"yes" if ok else "NO"}')

@@ -8,9 +8,9 @@
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
 # (printed). A directory that holds a run is refused unless --resume is given
 # (then with the same learner parameters it was started with).
-# The sim draws the floor's friction and the robot's mass anew at every reset
-# (snapbot_sim config/training.yaml), from the learner's seed; --nominal trains
-# on the nominal model alone.
+# The sim trains on a floor whose friction is drawn anew at every reset, from
+# the learner's seed, and on a 25 % heavier robot (snapbot_sim
+# config/training.yaml); --nominal trains on the nominal model alone.
 # Episodes are scored on the sim's ground-truth pose; --camera puts the
 # rendered camera and the localizer in the loop instead. Every node runs on
 # the sim's clock (use_sim_time), the sim many times faster than real time

@@ -134,7 +134,9 @@ class Score:
         return {k: values[k] for k in LOG_FIELDS}
 
 
-def _near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:
+def near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:
+    """Whether (x, y) m is within view_margin of the camera view's edge (markers
+    lost there: the robot walked out of view, not lost mid-view)."""
     if limits.view is None:
         return False
     x0, x1, y0, y1 = limits.view
@@ -170,7 +172,7 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
         lost, where = f'no pose for {track[i + 1, 0] - track[i, 0]:.2f} s', i
     elif len(track) and end_time is not None and end_time - track[-1, 0] > limits.max_pose_gap:
         lost, where = f'no pose for the last {end_time - track[-1, 0]:.2f} s', len(track) - 1
-    truncated = bool(lost) and _near_edge(track[where, 1], track[where, 2], limits)
+    truncated = bool(lost) and near_edge(track[where, 1], track[where, 2], limits)
     seen = track[:where + 1] if truncated else track
 
     problems = []

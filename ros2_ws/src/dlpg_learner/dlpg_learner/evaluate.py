@@ -63,6 +63,15 @@ def perturbed_sim(trial: int, cfg: dict, seed: int):
     return sim, f, m
 
 
+def play_trial(sim, context: str, t, q, table, profile, settings: EpisodeSettings, repeats: int,
+               criteria: dict):
+    """One trial: the trajectory (t, q) through the episode path on ``sim``;
+    returns (its Score, whether it meets the context's criteria without a fall).
+    Raises EpisodeFailed if it could not be run."""
+    s = EpisodeRunner(SimIO(sim), table, settings).run(profile, context, t, q, repeats).score
+    return s, s.outcome == 'valid' and meets(context, criteria, s.measurement.d_fwd, s.measurement.heading_change)
+
+
 def evaluate(trainer, contexts: list[str], table, profile, settings: EpisodeSettings,
              repeats: int = 3, rate: float = 20.0, cfg: dict | None = None, trials: int | None = None,
              seed: int = 0) -> list[Trial]:
@@ -75,10 +84,7 @@ def evaluate(trainer, contexts: list[str], table, profile, settings: EpisodeSett
         for k in range(n):
             sim, f, m = perturbed_sim(k, cfg, seed)
             try:
-                run = EpisodeRunner(SimIO(sim), table, settings).run(profile, context, t, q, repeats)
-                s = run.score
-                ok = s.outcome == 'valid' and meets(context, cfg['criteria'], s.measurement.d_fwd,
-                                                    s.measurement.heading_change)
+                s, ok = play_trial(sim, context, t, q, table, profile, settings, repeats, cfg['criteria'])
                 out.append(Trial(context, k, f, m, s.outcome, s.measurement.d_fwd, s.measurement.heading_change,
                                  s.measurement.d_total, s.max_tilt, s.reward.total, ok, s.message))
             except EpisodeFailed as e:

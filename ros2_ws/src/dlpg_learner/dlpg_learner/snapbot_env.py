@@ -34,7 +34,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from dlpg_learner.episode import EpisodeLimits, EpisodeSettings, _near_edge
+from dlpg_learner.episode import EpisodeLimits, EpisodeSettings, near_edge
 from dlpg_learner.rewards import EpisodeMeasurement, RewardProfile, measure, reward_profile
 
 #: The reward node's pose rate in the sim (SimIO): the settle is sampled at it.
@@ -85,8 +85,8 @@ class SnapbotEnv(gym.Env):
         self._done = True
 
     # -- helpers ---------------------------------------------------------
-    def goal(self, action) -> np.ndarray:
-        """Joint goals (rad) of an action: refused if not finite or of the wrong shape, else clipped."""
+    def goal(self, action) -> tuple[np.ndarray, np.ndarray]:
+        """(the clipped action, its joint goals in rad): refused if not finite or of the wrong shape."""
         a = np.asarray(action, dtype=float)
         if a.shape != self.action_space.shape:
             raise ValueError(f'an action is {self.action_space.shape[0]} joint goals, got shape {a.shape}')
@@ -113,7 +113,7 @@ class SnapbotEnv(gym.Env):
             return 'fall'
         if not self.sim.markers_visible():
             x, y = self._poses[-1][:2]
-            return 'out_of_view' if _near_edge(x, y, self.limits) else 'lost'
+            return 'out_of_view' if near_edge(x, y, self.limits) else 'lost'
         self._poses.append(self.sim.body_pose())
         self._stamps.append(stamp)
         return ''

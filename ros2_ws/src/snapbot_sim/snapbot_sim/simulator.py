@@ -297,7 +297,7 @@ class SnapbotSim:
         self._target = self.table.home.copy()
         # Position-servo gains as compiled; a servo with torque off gets none (limp).
         self._kp = m.actuator_gainprm[self._act, 0].copy()
-        # Nominal dynamics, which scale_dynamics() scales from (never compounding).
+        # Nominal dynamics, which reset() scales from (never compounding).
         self._friction0 = m.geom_friction[:, 0].copy()
         self._mass0 = (m.body_mass.copy(), m.body_inertia.copy())
         self.dynamics = (1.0, 1.0)
@@ -352,7 +352,7 @@ class SnapbotSim:
             scales = tuple(float(lo if lo == hi else self._rng.uniform(lo, hi))
                            for lo, hi in (self.config.friction_scale, self.config.mass_scale))
             if scales != self.dynamics:
-                self.scale_dynamics(*scales)
+                self._scale_dynamics(*scales)
             d.qpos[self._qadr] = q
             d.qpos[self._root_q:self._root_q + 7] = [x, y, 1.0, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
             mujoco.mj_kinematics(m, d)
@@ -372,18 +372,14 @@ class SnapbotSim:
             self._pacer.restart()
             self._woken()
 
-    def scale_dynamics(self, friction: float, mass: float) -> None:
-        """Scale every geom's sliding friction and every body's mass and inertia
-        from their nominal values: the floor and the robot the trainer has not
-        seen (domain randomisation at reset, the evaluator's perturbed trials)."""
-        if not (friction > 0 and mass > 0):
-            raise ValueError(f'friction and mass scales must be positive, got {friction}, {mass}')
-        with self.lock:
-            m = self.model
-            m.geom_friction[:, 0] = self._friction0 * friction
-            m.body_mass[:] = self._mass0[0] * mass
-            m.body_inertia[:] = self._mass0[1] * mass
-            self.dynamics = (float(friction), float(mass))
+    def _scale_dynamics(self, friction: float, mass: float) -> None:
+        """Every geom's sliding friction and every body's mass and inertia, scaled
+        from their nominal values (positive scales: SimConfig.check); under lock."""
+        m = self.model
+        m.geom_friction[:, 0] = self._friction0 * friction
+        m.body_mass[:] = self._mass0[0] * mass
+        m.body_inertia[:] = self._mass0[1] * mass
+        self.dynamics = (friction, mass)
 
     # -- servos and physics ----------------------------------------------
     def quantize(self, q: np.ndarray) -> np.ndarray:
