@@ -1,45 +1,46 @@
 """The one main() of every node: the Jazzy start-up and shutdown idiom.
 
-Ctrl-C and SIGTERM end the spin cleanly (also when they race the spin
-loop's next wait set); a node's optional shutdown() runs
+Ctrl-C and SIGTERM end the spin cleanly: the Python-level handlers only
+note the signal (rclpy's own handler, which chains to them, shuts the
+context down and wakes the executor), so no KeyboardInterrupt lands inside
+a pybind11 call - there it surfaced as "Unable to convert call argument" -
+and any error raised once a signal has come is the shutdown racing the
+spin loop, not a fault. A node's optional shutdown() runs
 before it is destroyed (torque off, render thread joined); a configuration
 the node refuses in its constructor exits with code 2 and the reason, before
 anything has moved.
 """
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import (
-    ExternalShutdownException,
-    MultiThreadedExecutor,
-    SingleThreadedExecutor,
-)
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 
 
 def run_node(make_node: Callable[[], Node], threads: int = 1,
              config_errors: tuple[type[Exception], ...] = (ValueError,)) -> None:
+    signals: list[int] = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda s, _frame: signals.append(s))
     rclpy.init(args=sys.argv)
     node, code = None, 0
     try:
         node = make_node()
         executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
-        rclpy.spin(node, executor=executor)
-    except config_errors as e:
-        if node is not None:  # raised while running, not a refused configuration
-            raise
-        print(f'{getattr(make_node, "__name__", "node")}: configuration refused: {e}', file=sys.stderr)
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # A signal or rclpy.try_shutdown() in another thread shut the context
-        # down between the spin loop's check and its next wait set: a shutdown.
-        if rclpy.ok():
+        if not signals:  # one that came before rclpy's handler was in place
+            rclpy.spin(node, executor=executor)
+    except Exception as e:
+        if node is None and isinstance(e, config_errors):
+            print(f'{getattr(make_node, "__name__", "node")}: configuration refused: {e}', file=sys.stderr)
+            code = 2
+        elif not signals and rclpy.ok():
+            # Otherwise ExternalShutdownException, RCLError ("context is not
+            # valid") or whatever else the shutdown interrupted; so too
+            # rclpy.try_shutdown() called by another thread.
             raise
     finally:
         if node is not None:
