@@ -69,9 +69,17 @@ class RosClient:
         return future.result()
 
     # -- services and actions --------------------------------------------------
+    #: s to spin once a server is ready on our side. service_is_ready() says
+    #: that we matched the server's endpoints, not that it matched our reply
+    #: reader; Fast DDS drops a reply whose reader has not matched within
+    #: 100 ms (ros2/rmw_fastrtps#467), and under load the server's discovery
+    #: lags ours: CI once waited 30 s for a goal response that was never sent.
+    DISCOVERY_SETTLE = 0.5
+
     def wait_for_service(self, srv_type, name: str, timeout: float = 30.0):
         client = self.node.create_client(srv_type, name)
         self.spin_until(client.service_is_ready, timeout, f'service {name}')
+        self.spin_for(self.DISCOVERY_SETTLE)
         return client
 
     def call(self, client, request, timeout: float = 60.0):
@@ -80,6 +88,7 @@ class RosClient:
     def wait_for_action(self, action_type, name: str, timeout: float = 30.0) -> ActionClient:
         client = ActionClient(self.node, action_type, name)
         self.spin_until(client.server_is_ready, timeout, f'action server {name}')
+        self.spin_for(self.DISCOVERY_SETTLE)
         return client
 
     def send_goal(self, client: ActionClient, goal, feedback: list | None = None,
