@@ -13,9 +13,15 @@ Each run's raw data is committed: OUT/runs/TASK_METHOD_seedS_epN.csv.gz
 (episode, reward, steps: every episode) and a .json beside it (settings, CPU
 time). ``--report`` recomputes every table and plot from those files alone.
 
+DLPG or REINFORCE with other settings than the task's config file (tuning,
+a variant): ``--set KEY=VALUE`` (a DLPGConfig field, or ``task.FIELD`` of
+gym_tasks.TaskConfig, e.g. ``task.kp``) needs ``--tag NAME``; the runs are
+TASK_METHOD-NAME_seedS_epN, a row of their own beside the default's.
+
   python scripts/bench_gym.py --quick                          # a few minutes, into runs/bench_quick
   nice -n 10 python scripts/bench_gym.py --tasks ant --methods sac --seeds 0 --episodes 1000
   python scripts/bench_gym.py --report                         # tables and plots from saved runs
+  python scripts/bench_gym.py --methods dlpg --set kl_weight=0.05 --tag kl05 --seeds 100 --out /tmp/tune
 
 The metric (``level_metric``): a run's curve is the running mean of its last
 WINDOW episodes; a method's curve the mean of its seeds' curves; the level is
@@ -53,24 +59,68 @@ QUICK_EPISODES = {'halfcheetah': 300, 'ant': 300}
 WINDOW = 100          # running-mean window in episodes (DLPG's Ant update; two HalfCheetah updates)
 LEVEL = 0.95          # fraction of the best final reward
 FINAL_FRACTION = 0.1  # final reward: mean over this last fraction of a run's episodes
-RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z_]+)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)\.csv\.gz$')
+RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z_]+?(?:-[a-z0-9]+)?)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)'
+                    r'\.csv\.gz$')
+TAG_RE = re.compile(r'^[a-z0-9]+$')
+VARIANT_COLORS = ('tab:pink', 'tab:olive', 'tab:gray', 'gold', 'black')
+
+
+def base_method(key: str) -> str:
+    """'dlpg-kl05' -> 'dlpg': a tagged run's method."""
+    return key.split('-', 1)[0]
+
+
+def label(key: str) -> str:
+    base, _, tag = key.partition('-')
+    return f'{LABELS[base]} ({tag})' if tag else LABELS[base]
+
+
+def parse_sets(items: list[str] | None) -> dict:
+    """['kl_weight=0.05', 'task.kp=1.5'] -> {'kl_weight': 0.05, 'task.kp': 1.5} (values read as YAML).
+
+    Keys are checked here, before any run: a DLPGConfig field or task.FIELD of TaskConfig."""
+    import dataclasses
+
+    import yaml
+
+    from dlpg_learner.gym_tasks import TaskConfig
+    from dlpg_learner.trainer import DLPGConfig
+    known = {f.name for f in dataclasses.fields(DLPGConfig)} - {'seed', 'algorithm'}
+    task_known = {f.name for f in dataclasses.fields(TaskConfig)} - {'env_id'}
+    out = {}
+    for item in items or []:
+        key, eq, value = item.partition('=')
+        key = key.strip()
+        if not eq or not key:
+            raise ValueError(f'--set {item!r}: expected KEY=VALUE')
+        if key in known or (key.startswith('task.') and key[5:] in task_known):
+            out[key] = yaml.safe_load(value)
+        else:
+            raise ValueError(f'--set {key}: not a DLPG setting (one of {sorted(known)}) '
+                             f'nor task.FIELD (one of {sorted(task_known)})')
+    return out
 
 
 # --- running methods ---
 
 def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
-                          rollouts_per_update: int | None = None) -> dict:
-    """DLPG or REINFORCE-GRP through the Trainer, with the gym rollout plugged in."""
+                          rollouts_per_update: int | None = None, sets: dict | None = None) -> dict:
+    """DLPG or REINFORCE-GRP through the Trainer, with the gym rollout plugged in.
+
+    ``sets``: settings over the task's config file (``parse_sets``)."""
     import torch
 
     from dlpg_learner.gym_tasks import GymTask, TaskConfig
     from dlpg_learner.trainer import Trainer, config_dir, load_config
     torch.set_num_threads(1)
-    over = {'algorithm': method, 'seed': seed}
+    sets = dict(sets or {})
+    over = {k: v for k, v in sets.items() if not k.startswith('task.')}
+    over.update(algorithm=method, seed=seed)
     if rollouts_per_update:
         over['rollouts_per_update'] = rollouts_per_update
     cfg = load_config(config_dir() / f'gym_{task}.yaml', **over)
-    gym_task = GymTask(TaskConfig(TASKS[task]), seed=seed)
+    gym_task = GymTask(TaskConfig(TASKS[task], **{k[5:]: v for k, v in sets.items() if k.startswith('task.')}),
+                       seed=seed)
     steps: list[int] = []
 
     def rollout(path, context):
@@ -82,7 +132,8 @@ def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
     trainer.run(episodes)
     return {'rewards': [e['reward'] for e in trainer.episodes], 'steps': steps,
             'wall_s': time.time() - t0, 'cpu_s': time.process_time() - c0,
-            'config': asdict(cfg), 'history': trainer.history, 'gains': [gym_task.kp, gym_task.kd]}
+            'config': asdict(cfg), 'history': trainer.history, 'gains': [gym_task.kp, gym_task.kd],
+            'sets': sets}
 
 
 def run_path(out: Path, task: str, method: str, seed: int, episodes: int) -> Path:
@@ -118,18 +169,33 @@ def read_run(path: Path) -> dict:
             'steps': np.array([int(r['steps']) for r in rows])}
 
 
-def run_one(task, method, seed, episodes, out: Path, rollouts_per_update=None) -> Path:
-    path = run_path(out, task, method, seed, episodes)
+def run_one(task, method, seed, episodes, out: Path, rollouts_per_update=None, sets: dict | None = None,
+            tag: str = '') -> Path:
+    """One run into its files; an existing run is reused only if it ran with the same ``sets``."""
+    sets = dict(sets or {})
+    if sets and not tag:
+        raise ValueError('settings other than the config file (--set) need a --tag: the run must not pass '
+                         'for the default setting')
+    if tag and not TAG_RE.match(tag):
+        raise ValueError(f'tag {tag!r}: lower-case letters and digits only')
+    if sets and method not in TRAJECTORY_METHODS:
+        raise ValueError(f'--set applies to {TRAJECTORY_METHODS}, not {method}')
+    key = f'{method}-{tag}' if tag else method
+    path = run_path(out, task, key, seed, episodes)
     if path.exists():
+        meta_path = path.with_name(path.name.replace('.csv.gz', '.json'))
+        old = json.loads(meta_path.read_text()).get('sets', {}) if meta_path.exists() else {}
+        if old != sets:
+            raise ValueError(f'{path.name} exists with settings {old}, not {sets}: use another --tag')
         print(f'[bench] {path.name} exists, reusing', flush=True)
         return path
-    print(f'[bench] {task} {method} seed {seed}: {episodes} episodes ...', flush=True)
+    print(f'[bench] {task} {key} seed {seed}: {episodes} episodes ...', flush=True)
     if method in TRAJECTORY_METHODS:
-        res = run_trajectory_method(task, method, seed, episodes, rollouts_per_update)
+        res = run_trajectory_method(task, method, seed, episodes, rollouts_per_update, sets)
     else:
         from dlpg_learner.gym_baselines import run_baseline
         res = run_baseline(method, task, TASKS[task], seed, episodes)
-    res.update(task=task, method=method, seed=seed, episodes=episodes)
+    res.update(task=task, method=key, seed=seed, episodes=episodes)
     if len(res['rewards']) != episodes:
         raise RuntimeError(f'{path.name}: {len(res["rewards"])} episodes recorded, {episodes} asked for')
     write_run(path, res)
@@ -238,7 +304,7 @@ def _best_baseline(res: dict, reference: str, key: str) -> dict | None:
     before the best one reached it, so they could still have beaten it.
     """
     r = res.get(reference)
-    base = {m: v for m, v in res.items() if m != reference}
+    base = {m: v for m, v in res.items() if base_method(m) != base_method(reference)}   # not DLPG's variants
     if r is None or not base:
         return None
     reached = {m: v[key] for m, v in base.items() if v[key] is not None}
@@ -276,12 +342,16 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
     summary, lines = {}, []
     for task in TASKS:
         by = {m: rs for (t, m), rs in sel.items() if t == task}
-        by = {m: by[m] for m in METHODS if m in by and min(r['episodes'] for r in by[m]) >= window}
+        # the methods in METHODS' order, each followed by its tagged variants
+        order = sorted(by, key=lambda k: (METHODS.index(base_method(k)) if base_method(k) in METHODS else len(METHODS),
+                                          k))
+        by = {m: by[m] for m in order if min(r['episodes'] for r in by[m]) >= window}
         if not by:
             continue
-        gains = {tuple(r['gains']) for rs in by.values() for r in rs if 'gains' in r}
-        if len(gains) > 1:
-            lines.append(f'WARNING {task}: runs with different PD gains {sorted(gains)}')
+        for m, rs in by.items():
+            gains = {tuple(r['gains']) for r in rs if 'gains' in r}
+            if len(gains) > 1:
+                lines.append(f'WARNING {task} {m}: runs with different PD gains {sorted(gains)}')
         met = level_metric({m: [r['rewards'] for r in rs] for m, rs in by.items()}, window=window)
         curves = met.pop('_curves')
         for m, v in met['methods'].items():
@@ -299,7 +369,7 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
                      f'{"per seed":>24s} {"x DLPG":>7s} {"best mean":>9s} {"at " + str(met["common_budget"]):>8s} {"ep/CPU s":>8s}')
         for m, v in met['methods'].items():
             e = v['episodes_to_level']
-            lines.append(f'  {LABELS[m]:20s} {v["seeds"]:5d} {v["budget"]:6d} {v["final"]:7.1f} +- {v["final_std"]:5.1f} '
+            lines.append(f'  {label(m):20s} {v["seeds"]:5d} {v["budget"]:6d} {v["final"]:7.1f} +- {v["final_std"]:5.1f} '
                          f'{(str(e) if e else "-"):>9s} {str(v["per_seed_episodes_to_level"]):>24s} '
                          f'{str(v["ratio"] if v["ratio"] is not None else "-"):>7s} {v["best_running_mean"]:9.1f} '
                          f'{v["at_common_budget"]:8.1f} '
@@ -316,8 +386,14 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
                             and b_['method'] else '') + ')')
         if met['ref_level'] is not None:
             lines.append("  episodes to DLPG's own level: " + ', '.join(
-                f'{LABELS[m]} {v["episodes_to_ref_level"] or "-"} (x {v["ratio_ref_level"] or "-"})'
+                f'{label(m)} {v["episodes_to_ref_level"] or "-"} (x {v["ratio_ref_level"] or "-"})'
                 for m, v in met['methods'].items()))
+        for m in met['methods']:
+            if m != 'dlpg' and base_method(m) == 'dlpg':
+                b_ = _best_baseline(met['methods'], m, 'episodes_to_level')
+                met['methods'][m]['best_baseline'] = b_
+                lines.append(f'  best baseline / {label(m)} at the level ({met["level"]:.1f}): '
+                             f'{b_["ratio"] if b_ else "-"} ({(b_ or {}).get("method") or "no baseline reached it"})')
         _plot(task, curves, met, window, (docs or out) / f'dlpg_bench_{task}.png')
     text = '\n'.join(lines)
     print(text, flush=True)
@@ -343,7 +419,7 @@ def markdown_table(summary: dict) -> str:
             e = v['episodes_to_level']
             frac = f'{100 * v["best_fraction_of_level"]:.0f} %' if v['best_fraction_of_level'] else '-'
             own = v.get('episodes_to_ref_level')
-            rows.append(f'| {head} | {LABELS[m]} | {v["seeds"]} | {v["budget"]} | {v["final"]:.1f} +- {v["final_std"]:.1f} '
+            rows.append(f'| {head} | {label(m)} | {v["seeds"]} | {v["budget"]} | {v["final"]:.1f} +- {v["final_std"]:.1f} '
                         f'| {e or "not reached"}; {per} | {v["ratio"] or "-"} | {v["best_running_mean"]:.1f} ({frac}) '
                         f'| {v["at_common_budget"]:.1f} at {met["common_budget"]} '
                         f'| {own or "-"} ({v.get("ratio_ref_level") or "-"}) |')
@@ -355,11 +431,13 @@ def _plot(task, curves: dict, met: dict, window: int, path: Path):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    variants = iter(VARIANT_COLORS * len(curves))
     for m, c in curves.items():
         x = np.arange(window, window + c.shape[1])
         mu, lo, hi = c.mean(0), c.min(0), c.max(0)
-        ax.plot(x, mu, color=COLORS[m], lw=1.3, label=f'{LABELS[m]} ({c.shape[0]} seeds)')
-        ax.fill_between(x, lo, hi, color=COLORS[m], alpha=0.18, lw=0)
+        color = COLORS[m] if m in COLORS else next(variants)
+        ax.plot(x, mu, color=color, lw=1.3, ls='-' if m in COLORS else '--', label=f'{label(m)} ({c.shape[0]} seeds)')
+        ax.fill_between(x, lo, hi, color=color, alpha=0.18, lw=0)
     ax.axhline(met['level'], color='gray', ls='--', lw=0.8, label=f'95 % of best final ({met["level"]:.1f})')
     ax.set_xlabel('episodes (every episode run, exploration included)')
     ax.set_ylabel(f'episode reward, running mean of {window}')
@@ -380,6 +458,10 @@ def main(argv=None) -> dict | None:
     ap.add_argument('--seeds', nargs='+', type=int, default=None)
     ap.add_argument('--episodes', type=int, default=None, help='episodes per run (all tasks)')
     ap.add_argument('--rollouts-per-update', type=int, default=None, help='override (smoke tests)')
+    ap.add_argument('--set', dest='sets', action='append', metavar='KEY=VALUE', default=None,
+                    help='a DLPG/REINFORCE setting over gym_TASK.yaml (DLPGConfig field, or task.kp / task.kd ...); '
+                         'repeatable; needs --tag')
+    ap.add_argument('--tag', default='', help='names a variant: runs TASK_METHOD-TAG_seedS_epN, a row of their own')
     ap.add_argument('--window', type=int, default=WINDOW, help='running-mean window of the report')
     ap.add_argument('--out', type=Path, default=None,
                     help='run directory (default docs/bench_gym/full, or runs/bench_quick, not committed, with --quick)')
@@ -388,6 +470,16 @@ def main(argv=None) -> dict | None:
     ap.add_argument('--no-report', action='store_true', help='only run')
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2, 3])
+    try:
+        sets = parse_sets(a.sets)
+    except ValueError as e:
+        ap.error(str(e))
+    if sets and not a.tag:
+        ap.error('--set needs --tag (the runs must not pass for the default setting)')
+    if a.tag and not TAG_RE.match(a.tag):
+        ap.error(f'--tag {a.tag!r}: lower-case letters and digits only')
+    if (sets or a.tag) and set(a.methods) - set(TRAJECTORY_METHODS):
+        ap.error(f'--set and --tag apply to {TRAJECTORY_METHODS} only')
     if a.out is None:
         a.out = ROOT / 'runs' / 'bench_quick' if a.quick else ROOT / 'docs' / 'bench_gym' / 'full'
     if not a.report:
@@ -396,7 +488,7 @@ def main(argv=None) -> dict | None:
             for task in a.tasks:
                 n = a.episodes or (QUICK_EPISODES if a.quick else FULL_EPISODES)[task]
                 for method in a.methods:
-                    run_one(task, method, seed, n, a.out, a.rollouts_per_update)
+                    run_one(task, method, seed, n, a.out, a.rollouts_per_update, sets, a.tag)
     return None if a.no_report else report(a.out, a.plots, a.window)
 
 

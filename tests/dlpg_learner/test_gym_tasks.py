@@ -86,3 +86,46 @@ def test_bench_gym_quick_path_runs_and_reports(tmp_path):
     # the report alone, from the files, gives the same numbers
     again = bench.main(['--report', '--window', '10', '--out', str(tmp_path)])
     assert json.dumps(again, sort_keys=True) == json.dumps(summary, sort_keys=True)
+
+
+def test_bench_gym_variant_settings_run_as_a_tagged_row_beside_the_default(tmp_path):
+    bench = load_script('bench_gym')
+    common = ['--tasks', 'halfcheetah', '--episodes', '20', '--methods', 'dlpg', '--seeds', '5',
+              '--rollouts-per-update', '10', '--window', '10', '--out', str(tmp_path)]
+    bench.main(common + ['--no-report'])
+    summary = bench.main(common + ['--set', 'noise_min=0.02', '--set', 'task.kp=1.5', '--set', 'noise_decay=0.8',
+                                   '--tag', 'quiet'])
+    runs = tmp_path / 'runs'
+    default, variant = (bench.read_run(runs / f'halfcheetah_{m}_seed5_ep20.csv.gz') for m in ('dlpg', 'dlpg-quiet'))
+    assert variant['method'] == 'dlpg-quiet' and variant['seed'] == 5 and len(variant['rewards']) == 20
+    assert variant['config']['noise_min'] == 0.02 and variant['config']['noise_decay'] == 0.8
+    assert variant['gains'][0] == 1.5 and variant['sets'] == {'noise_min': 0.02, 'task.kp': 1.5, 'noise_decay': 0.8}
+    assert default['config']['noise_min'] == 0.05 and default['sets'] == {}
+    # the band decays by the variant's own schedule: 0.2 x 0.8 per update
+    assert [h['noise_std'] for h in variant['history']] == pytest.approx([0.2, 0.16])
+    met = summary['halfcheetah']['methods']
+    assert list(met) == ['dlpg', 'dlpg-quiet']
+    assert 'best_baseline' in met['dlpg-quiet']        # a variant is DLPG, never a baseline
+    assert summary['halfcheetah']['best_baseline'] is None
+    assert 'DLPG (quiet)' in (tmp_path / 'summary.md').read_text()
+
+
+def test_bench_gym_refuses_settings_that_could_pass_for_another_run(tmp_path):
+    bench = load_script('bench_gym')
+    common = ['--tasks', 'halfcheetah', '--episodes', '20', '--methods', 'dlpg', '--seeds', '5',
+              '--rollouts-per-update', '10', '--out', str(tmp_path), '--no-report']
+    for bad in (['--set', 'noise_min=0.02'],                          # no tag: would look like the default
+                ['--set', 'no_such_setting=1', '--tag', 'x'],
+                ['--set', 'task.env_id=Ant-v5', '--tag', 'x'],
+                ['--set', 'noise_min', '--tag', 'x'],
+                ['--set', 'noise_min=0.02', '--tag', 'Bad_Tag'],
+                ['--methods', 'sac', '--set', 'noise_min=0.02', '--tag', 'x']):
+        with pytest.raises(SystemExit):
+            bench.main(common + bad)
+    assert not (tmp_path / 'runs').exists()                           # refused before anything ran
+    bench.main(common + ['--set', 'noise_min=0.02', '--tag', 'low'])
+    with pytest.raises(ValueError, match='exists with settings'):     # same tag, other settings
+        bench.main(common + ['--set', 'noise_min=0.03', '--tag', 'low'])
+    bench.main(common + ['--set', 'noise_min=0.02', '--tag', 'low'])  # same settings: reused
+    assert sorted(p.name for p in (tmp_path / 'runs').iterdir()) == ['halfcheetah_dlpg-low_seed5_ep20.csv.gz',
+                                                                       'halfcheetah_dlpg-low_seed5_ep20.json']
