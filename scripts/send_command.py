@@ -50,6 +50,9 @@ def main():
             print(f'send_command: no episode on /dlpg/episode within {args.result} s', file=sys.stderr)
             sys.exit(1)
         e = episodes[0]
+        if e.outcome == 'invalid':
+            print(f'{e.context}: invalid: {e.message}', file=sys.stderr)
+            sys.exit(1)
         print(f'{e.context}: {e.outcome}, d_fwd {1000 * e.d_fwd:.0f} mm, turned {math.degrees(e.heading_change):+.0f} deg, '
               f'largest tilt {math.degrees(e.max_tilt):.0f} deg{" (walked out of view)" if e.truncated else ""}')
     node.destroy_node()

@@ -101,10 +101,13 @@ def test_reward_node_refuses_bad_requests_and_the_robot_does_not_move(ros, procs
         q[5, 2] = np.nan
     req = request(change.get('context', 'go_straight'), t, q, change.get('profile', 'scratch'),
                   change.get('repeats', 3))
+    episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     before = ros.wait_for_message(PoseStamped, GROUND_TRUTH)
     resp = ros.call(client, req, timeout=60)
     assert not resp.success and reason in resp.message
     assert not resp.result.valid
+    ros.spin_until(lambda: episodes, 10, 'the refused episode on /dlpg/episode')
+    assert episodes[0].outcome == 'invalid' and reason in episodes[0].message
     after = ros.wait_for_message(PoseStamped, GROUND_TRUTH,
                                  predicate=lambda m: m.header.stamp.sec > before.header.stamp.sec)
     assert after.pose.position.x == pytest.approx(before.pose.position.x, abs=1e-6)

@@ -222,7 +222,11 @@ class RewardNode(Node):
         except EpisodeFailed as e:
             response.success, response.message = False, str(e)
             response.result = EpisodeResult(context=request.context, valid=False, outcome='invalid',
-                                            message=str(e))
+                                            reward_profile=request.reward_profile, message=str(e))
+            # On /dlpg/episode too (not /dlpg/reward: nothing was scored), so that
+            # whoever watches the episodes, or waits for the one they asked for,
+            # sees why it failed instead of nothing.
+            self.episode_pub.publish(response.result)
             self.get_logger().warning(f'episode failed: {e}')
         finally:
             self.busy.release()

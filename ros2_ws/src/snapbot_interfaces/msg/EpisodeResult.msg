@@ -1,4 +1,5 @@
-# One scored episode. SI units, except the reward terms, which follow the
+# One episode: scored, or failed ('invalid', with its message; episode_id 0).
+# SI units, except the reward terms, which follow the
 # paper's formulas (Table I, in mm, deg and servo ticks) and are unitless.
 
 uint64 episode_id
