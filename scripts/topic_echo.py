@@ -8,6 +8,7 @@ The type is looked up in the ROS graph; messages print as YAML-like text.
 """
 import argparse
 import importlib
+import signal
 import sys
 import time
 
@@ -50,13 +51,32 @@ def main():
     ap.add_argument('--count', type=int, default=0, help='stop after this many messages (0: never)')
     ap.add_argument('--wait', type=float, default=30.0, help='s to wait for the topic to appear')
     args = ap.parse_args()
+    # Ctrl-C is only noted, before rclpy chains its handler to ours (run_node's
+    # reason: a KeyboardInterrupt inside rclpy's pybind11 take is a RuntimeError).
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     rclpy.init()
-    node = Node('topic_echo')
+    node = None
+    try:
+        node = Node('topic_echo')
+        echo(node, args, stop)
+    except Exception:
+        if not stop and rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def echo(node: Node, args, stop: list) -> None:
     deadline = time.monotonic() + args.wait
     types = []
-    while not types and time.monotonic() < deadline:
+    while not types and not stop and time.monotonic() < deadline:
         types = dict(node.get_topic_names_and_types()).get(args.topic, [])
         rclpy.spin_once(node, timeout_sec=0.1)
+    if stop:
+        return
     if not types:
         print(f'topic_echo: no publisher of {args.topic} appeared in {args.wait} s', file=sys.stderr)
         sys.exit(1)
@@ -68,15 +88,8 @@ def main():
         seen += 1
 
     node.create_subscription(message_class(types[0]), args.topic, on_msg, 10)
-    try:
-        while rclpy.ok() and (args.count == 0 or seen < args.count):
-            rclpy.spin_once(node, timeout_sec=0.1)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-
+    while rclpy.ok() and not stop and (args.count == 0 or seen < args.count):
+        rclpy.spin_once(node, timeout_sec=0.1)
 
 if __name__ == '__main__':
     main()
