@@ -159,14 +159,15 @@ class BacklogIO:
         return TABLE.home.copy()
 
     def execute(self, times, positions, repeats, what):
+        """One goal: the lead-in and the hold standing, then the trot's 6 s going
+        0.1 m forward, then 1 s at rest; a pose every 1/30 s of the clock."""
         t0, duration = self.t, repeats * float(times[-1])
-        if what == 'episode':   # 0.1 m forward, then 1 s at rest, every 1/30 s of the clock
-            stamps = t0 + np.arange(1, int((duration + 1.0) * 30) + 1) / 30
-            self.queue += [(s, 0.1 * min(1.0, (s - t0) / duration), 0.0, 0.0) for s in stamps]
-        else:
-            self.queue.append((t0 + duration + 1 / 30, 0.0, 0.0, 0.0))
+        begin = duration - 3 * float(trot()[0][-1])
+        stamps = t0 + np.arange(1, int((duration + 1.0) * 30) + 1) / 30
+        self.queue += [(s, 0.1 * min(1.0, max(0.0, (s - t0 - begin) / (duration - begin))), 0.0, 0.0)
+                       for s in stamps]
         self.t = t0 + duration
-        return Executed(True, '', 0.01, duration)
+        return Executed(True, '', 0.01, duration, t0, len(times))
 
 
 def test_poses_queued_behind_the_clock_are_late_not_lost():

@@ -1,18 +1,20 @@
 """The same seed through the node graph (sim time, ground truth, one worker,
-as scripts/train_sim.sh runs it): what is reproducible and what is not.
+as scripts/train_sim.sh runs it) gives the same episode log.
 
 The learner's side is the learner node's code path (TrainingRun) in this
-process, so that two runs share one sim and reward node.
+process; each run gets a fresh sim and reward node, as two train_sim.sh runs
+do, on the training sim (friction drawn at every reset, the heavier robot).
+What made runs differ (docs/speed.md, reproducibility): between goals the
+sim's world keeps running for as long as replies take on the wall clock, so
+the state an episode started from, and where the poses fell along it, depended
+on the wall clock, and a flailing trajectory turned that into centimetres. Now
+the sim holds a robot at rest exactly (rest_hold) and its reset leaves it
+held, the lead-in and the episode are one goal, and the reward node picks the
+start and end pose by their sim-time stamps relative to the goal's start. So
+the rewards are equal to the last bit, and so are the trajectories after the
+updates, which learn from them."""
+import math
 
-Holds: the trajectories sampled before the first update (they depend on the
-seed only) and the context and source of every episode.
-Does not hold bit for bit: the rewards. Between goals the sim's world keeps
-running at its real-time factor, so how long the robot stood (and settled)
-before each goal, and where the pose samples fall along it, depends on the
-wall clock. A smooth gait (the trot) then scores within millimetres
-(tests/snapbot_sim/test_sim_time_graph.py), but an exploring trajectory that
-flails amplifies the difference to centimetres of d_fwd, and the trajectories
-after an update, which learn from those rewards, differ (docs/speed.md)."""
 import pytest
 from graph.test_training_graph import GROUND_TRUTH, TABLE
 from snapbot_interfaces.srv import RunEpisode
@@ -24,10 +26,23 @@ from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
 SIM_TIME = {'use_sim_time': True}
+#: snapbot_sim config/training.yaml, what train_sim.sh trains on.
+TRAINING_SIM = {'friction_scale': [0.8, 1.2], 'mass_scale': [1.25, 1.25]}
+#: The episode log's fields that must be equal (EpisodeResult's names). Not
+#: max_tilt: the tilt (std_msgs/Float64) has no stamp, and the reward node
+#: takes the tilts that arrived while the episode ran, a sample more or less.
+FIELDS = ('valid', 'outcome', 'reward', 'r_fwd', 'r_rot', 'r_mov', 'r_track', 'd_fwd', 'd_total',
+          'heading_change', 'tracking_error', 'truncated', 'message')
 
 
-def train(ros, client, run_dir, episodes=4):
-    """Episodes as the learner node runs them; (log lines, the trajectories of d_prev)."""
+def train(ros, procs, run_dir, factor, episodes=8):
+    """Episodes as the learner node runs them, on a fresh sim and reward node:
+    (the log's FIELDS, context, source and trajectory of each episode)."""
+    sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{run_dir.name}', params={
+        **SIM_TIME, **TRAINING_SIM, 'real_time_factor': factor, 'camera_rate': 0.0})
+    reward = procs.launch('dlpg_learner', 'reward_node', name=f'reward_{run_dir.name}', params={
+        **SIM_TIME, 'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     config = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=3, n_iters=5, batch_size=8, seed=5)
     run = TrainingRun(run_dir, config, [Stage('curriculum_1', 100)], load_contexts(), TABLE)
     log = []
@@ -38,20 +53,22 @@ def train(ros, client, run_dir, episodes=4):
             trajectory=trajectory_msg(TABLE.names, ep.times, ep.positions)), timeout=120)
         valid = res.success and res.result.valid
         run.record(ep, res.result.reward if valid else 0.0, valid)
-        log.append({'context': ep.context, 'source': ep.proposal.source, 'positions': ep.positions,
-                    'valid': valid, 'message': res.message, 'd_fwd': res.result.d_fwd,
-                    'heading': res.result.heading_change})
+        log.append({**{f: getattr(res.result, f) for f in FIELDS}, 'success': res.success,
+                    'context': ep.context, 'source': ep.proposal.source, 'positions': ep.positions.tolist()})
     run.close()
+    for p in (reward, sim):
+        p.stop()
+        procs.procs.remove(p)
+    ros.node.destroy_client(client)
     return log
 
 
-def test_the_same_seed_samples_the_same_trajectories_through_the_graph(ros, procs, tmp_path):
-    procs.launch('snapbot_sim', 'sim_node', params={**SIM_TIME, 'real_time_factor': 50.0, 'camera_rate': 0.0})
-    procs.launch('dlpg_learner', 'reward_node', params={**SIM_TIME, 'reset': 'sim', 'pose_topic': GROUND_TRUTH})
-    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
-    a, b = train(ros, client, tmp_path / 'a'), train(ros, client, tmp_path / 'b')
-    assert [(e['context'], e['source']) for e in a] == [(e['context'], e['source']) for e in b]
-    for i in range(3):   # before the first update: the seed alone decides
-        assert (a[i]['positions'] == b[i]['positions']).all(), i
-    # Not asserted: the rewards. A p0 trajectory flails; a start state that
-    # differs by the idle physics between goals changes d_fwd by centimetres.
+def test_the_same_seed_gives_the_same_episode_log_through_the_graph(ros, procs, tmp_path):
+    # Two real-time factors: a run's log must not depend on how fast the sim runs.
+    a, b = train(ros, procs, tmp_path / 'a', 50.0), train(ros, procs, tmp_path / 'b', 20.0)
+    assert sum(e['valid'] for e in a) >= 4, [e['message'] for e in a]  # something to learn from
+    assert len({e['source'] for e in a}) == 2   # p0 and the policy, before and after the updates
+    for i, (x, y) in enumerate(zip(a, b)):
+        for key in x:
+            same = x[key] == y[key] or (isinstance(x[key], float) and math.isnan(x[key]) and math.isnan(y[key]))
+            assert same, (i, key, x[key], y[key])

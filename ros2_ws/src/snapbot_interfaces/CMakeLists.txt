@@ -3,6 +3,7 @@ project(snapbot_interfaces)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
 
@@ -10,7 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ExecuteTrajectory.action"
   "msg/EpisodeResult.msg"
   "srv/RunEpisode.srv"
-  DEPENDENCIES geometry_msgs trajectory_msgs
+  DEPENDENCIES builtin_interfaces geometry_msgs trajectory_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

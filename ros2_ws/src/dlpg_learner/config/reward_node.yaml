@@ -22,6 +22,13 @@
     reset_timeout: 120.0                # s to wait for a reset
     default_profile: curriculum_1       # used when a request names none
     lead_in_time: 0.5                   # s, at least, to move to the first point
+    # s holding the first point after the lead-in; the episode (and its start
+    # pose) begins then. The lead-in, this hold and the episode are one goal, so
+    # that nothing between them depends on how fast replies travel
+    # (docs/speed.md, reproducibility). 0.084 = the lead-in's last command
+    # interval (0.05 s) and one pose period (17 physics steps): the gap the
+    # in-process runs had when these were separate goals, so they are unchanged.
+    lead_in_hold: 0.084
     settle_time: 0.3                    # s after the motion before the end pose
     pose_timeout: 5.0                   # s to wait for a fresh pose
     min_poses: 5                        # fewer poses in an episode: invalid

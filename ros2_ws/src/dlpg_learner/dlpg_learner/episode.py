@@ -25,12 +25,13 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
 
 from dlpg_learner.rewards import EpisodeMeasurement, Reward, RewardProfile, measure
+from snapbot_description import make_plan
 from snapbot_description.motion import smooth_move
 
 OUTCOMES = ('valid', 'invalid', 'fall')
@@ -221,6 +222,8 @@ class Executed:
     message: str = ''
     max_tracking_error: float = math.nan   # rad
     duration: float = 0.0                  # s
+    started: float = math.nan              # s, the first command, in the poses' clock; nan: not known
+    points: int = -1                       # commands sent; -1: not known
 
 
 class EpisodeIO(Protocol):
@@ -254,6 +257,11 @@ class EpisodeSettings:
     settle_time: float = 0.3
     pose_timeout: float = 5.0
     limits: EpisodeLimits = field(default_factory=EpisodeLimits)
+    lead_in_hold: float = 0.084
+    one_goal: bool = True
+    """The lead-in, the hold and the episode as one goal, found in the poses by
+    the goal's start (EpisodeRunner); False: two goals, the episode's ends
+    found by when replies came (an executor whose start is not in the poses' clock)."""
 
 
 def episode_settings(p: dict) -> EpisodeSettings:
@@ -265,7 +273,8 @@ def episode_settings(p: dict) -> EpisodeSettings:
                            view, float(p['view_margin']))
     if limits.min_poses < 2 or limits.max_pose_gap <= 0 or not 0 < limits.fall_tilt <= math.pi:
         raise ValueError('min_poses must be >= 2, max_pose_gap > 0 and fall_tilt in (0, pi] rad')
-    return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits)
+    return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits,
+                           float(p['lead_in_hold']))
 
 
 @dataclass(frozen=True)
@@ -276,8 +285,12 @@ class EpisodeRun:
     """Wall seconds of each stage (STAGES), for profiling only: nothing is decided on them."""
 
 
-#: The stages of an episode, in order, as EpisodeRun.timing names them.
-STAGES = ('reset', 'joints', 'lead_in', 'start_pose', 'play', 'settle', 'end_pose', 'score')
+#: The stages of an episode, as EpisodeRun.timing names them. With one goal
+#: 'lead_in' only plans the lead-in, 'play' runs it and the episode, and
+#: 'start_pose' picks the start pose from the track once the end pose is in.
+STAGES = ('reset', 'joints', 'lead_in', 'play', 'settle', 'end_pose', 'start_pose', 'score')
+#: s: a pose stamped this close after the episode's first command is of its start (stamps in ns).
+STAMP_TOLERANCE = 1e-6
 
 
 class _Stopwatch:
@@ -300,8 +313,31 @@ def _until_first_after(track: np.ndarray, t: float) -> np.ndarray:
     return np.vstack([track[track[:, 0] <= t], first])
 
 
+def one_goal(lead_t: np.ndarray, lead_q: np.ndarray, hold: float, plan) -> tuple[np.ndarray, np.ndarray, float]:
+    """The lead-in, a hold at the first point and the episode's plan as one
+    trajectory (times, positions, s from its start at which the episode's
+    first command goes out). The episode's commands keep their times from
+    that point; its first goes out there, as it would open a goal of its own."""
+    begin = float(lead_t[-1]) + hold
+    ep_t = begin + np.concatenate([[0.0], plan.times[1:]])
+    return np.concatenate([lead_t, ep_t]), np.concatenate([lead_q, plan.positions]), begin
+
+
 class EpisodeRunner:
-    """Reset, lead-in to the first point, play, settle, score (one episode)."""
+    """Reset, lead-in to the first point, play, settle, score (one episode).
+
+    With ``one_goal`` (the default; the reward node under use_sim_time) the
+    lead-in, a hold of ``lead_in_hold`` at the first point and the
+    episode go to the executor as one goal, and the start pose, the end pose
+    (``settle_time`` after the motion) and the track between them are picked
+    by their stamps relative to the goal's start (Executed.started). Two
+    goals left the robot standing between them for as long as the reply took
+    to come and go, and the sim's world, which goes on between goals, made
+    the start state of the episode depend on the wall clock
+    (docs/speed.md, reproducibility). The servos' tracking error is the
+    executor's, over the whole goal: the lead-in's (a smooth move at half the
+    speed limit) counts too.
+    """
 
     def __init__(self, io: EpisodeIO, table, settings: EpisodeSettings | None = None):
         self.io, self.table = io, table
@@ -319,32 +355,77 @@ class EpisodeRunner:
         watch.lap('joints')
         # From where the joints are, clipped: a joint pressed a hair past its
         # limit must not make the executor refuse the whole lead-in.
-        t, q = lead_in(self.table.clip(q0), positions[0], self.table.velocity, s.lead_in_time)
-        lead = io.execute(t, q, 1, 'lead-in')
-        if not lead.ok:
-            raise EpisodeFailed(f'lead-in failed: {lead.message}')
+        lead_t, lead_q = lead_in(self.table.clip(q0), positions[0], self.table.velocity, s.lead_in_time)
         watch.lap('lead_in')
-        start = self.pose_after(io.now(), s.pose_timeout)
-        t_start = start[0]
-        watch.lap('start_pose')
-        executed = io.execute(times, positions, repeats, 'episode')
-        watch.lap('play')
-        io.sleep(s.settle_time)
-        end_time = io.now()
-        watch.lap('settle')
-        try:
-            self.pose_after(end_time - 1e-9, s.limits.max_pose_gap)
-        except EpisodeFailed:
-            pass  # the score says why (lost markers, a fall, out of view)
-        watch.lap('end_pose')
-        # The episode ends at its end pose, the first one stamped settle_time after
-        # the motion; what arrived after it (the world goes on) is not part of it.
+        if s.one_goal:
+            executed, t_start, end_time = self._one_goal(lead_t, lead_q, times, positions, repeats, watch)
+        else:
+            executed, t_start, end_time = self._two_goals(lead_t, lead_q, times, positions, repeats, watch)
         poses = _until_first_after(io.poses.array(since=t_start), end_time - 1e-9)
         tilts = _until_first_after(io.tilts.array(since=t_start), end_time - 1e-9) if io.has_tilt else None
         score = score_episode(profile, context, poses, executed.max_tracking_error, executed.ok,
                               executed.message, tilts=tilts, end_time=end_time, limits=s.limits)
         watch.lap('score')
         return EpisodeRun(score, executed, watch.times)
+
+    def _one_goal(self, lead_t, lead_q, times, positions, repeats, watch):
+        """The lead-in, the hold and the episode as one goal; the start and the
+        end pose found by their stamps from the goal's start. (the episode as
+        Executed, the start pose's stamp, the end time)"""
+        io, s = self.io, self.s
+        plan = make_plan(self.table.names, times, positions, repeats, self.table)
+        goal_t, goal_q, begin = one_goal(lead_t, lead_q, s.lead_in_hold, plan)
+        executed = io.execute(goal_t, goal_q, 1, 'episode')
+        watch.lap('play')
+        if not executed.ok and 0 <= executed.points <= len(lead_t):
+            raise EpisodeFailed(f'lead-in failed: {executed.message}')
+        if not math.isfinite(executed.started):
+            raise EpisodeFailed('the executor did not say when the goal started (result.start)')
+        # In the poses' clock: when the episode began, when its motion ended.
+        t_begin = executed.started + begin
+        end_time = executed.started + executed.duration + s.settle_time
+        io.sleep(end_time - io.now())
+        watch.lap('settle')
+        self._end_pose(end_time)
+        watch.lap('end_pose')
+        # The episode starts at the last pose stamped by its first command (the
+        # robot as it began; all of them have arrived with the end pose).
+        before = io.poses.array(since=t_begin - s.pose_timeout)
+        before = before[before[:, 0] <= t_begin + STAMP_TOLERANCE]
+        if not len(before):
+            raise EpisodeFailed(f'no pose of the robot within {s.pose_timeout:.1f} s before the episode began')
+        watch.lap('start_pose')
+        # What the episode itself took, without the lead-in and the hold.
+        executed = replace(executed, duration=max(0.0, executed.duration - begin), started=t_begin)
+        return executed, float(before[-1, 0]), end_time
+
+    def _two_goals(self, lead_t, lead_q, times, positions, repeats, watch):
+        """The lead-in, then the episode, each a goal of its own; the start pose
+        is the first after the lead-in, the end pose the first settle_time after
+        the episode's result came. (for executors whose start is not known in
+        the poses' clock: the robot, the sim on the wall clock)"""
+        io, s = self.io, self.s
+        lead = io.execute(lead_t, lead_q, 1, 'lead-in')
+        if not lead.ok:
+            raise EpisodeFailed(f'lead-in failed: {lead.message}')
+        watch.lap('lead_in')
+        t_start = self.pose_after(io.now(), s.pose_timeout)[0]
+        watch.lap('start_pose')
+        executed = io.execute(times, positions, repeats, 'episode')
+        watch.lap('play')
+        io.sleep(s.settle_time)
+        end_time = io.now()
+        watch.lap('settle')
+        self._end_pose(end_time)
+        watch.lap('end_pose')
+        return executed, t_start, end_time
+
+    def _end_pose(self, end_time: float) -> None:
+        """Wait for the first pose stamped after end_time (or give up: the score says why)."""
+        try:
+            self.pose_after(end_time - 1e-9, self.s.limits.max_pose_gap)
+        except EpisodeFailed:
+            pass  # lost markers, a fall, out of view
 
     def pose_after(self, after: float, gap: float) -> tuple[float, ...]:
         """The latest pose once one stamped after ``after`` (the IO's clock) has arrived.

@@ -11,6 +11,7 @@ import json
 import math
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -137,7 +138,9 @@ class GraphIO:
         duration = repeats * float(times[-1])
         res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
                         f'the {what} result').result
-        return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration))
+        started = seconds(res.start) if res.start.sec or res.start.nanosec else math.nan
+        return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration),
+                        started, int(res.points_executed))
 
     def reset(self) -> None:
         mode = self.p['reset']
@@ -176,7 +179,10 @@ class RewardNode(Node):
         self.table = load_joint_table()
         self.profiles = load_reward_profiles()
         self.io = GraphIO(self, self.p, self.table)
-        self.runner = EpisodeRunner(self.io, self.table, self.p.value.episode_settings())
+        # Under use_sim_time the sim says when each goal started in the poses'
+        # clock: the lead-in and the episode go as one goal (EpisodeRunner).
+        self.one_goal = bool(self.get_parameter('use_sim_time').value)
+        self.runner = EpisodeRunner(self.io, self.table, self.episode_settings(self.p.value))
         self.episodes, self.busy = 0, threading.Lock()
         self.last_timing: dict | None = None   # wall s by stage of the episode just run
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
@@ -187,8 +193,11 @@ class RewardNode(Node):
         self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode,
                             callback_group=ReentrantCallbackGroup())
 
+    def episode_settings(self, p: RewardSettings):
+        return replace(p.episode_settings(), one_goal=self.one_goal)
+
     def on_settings(self, _old: RewardSettings, new: RewardSettings) -> None:
-        self.runner.s = new.episode_settings()  # from the next episode on
+        self.runner.s = self.episode_settings(new)  # from the next episode on
 
     async def run_episode(self, request, response):
         """A coroutine: the episode runs in a worker thread and this callback

@@ -46,6 +46,7 @@ class RewardSettings(NodeSettings):
     default_profile: str           # reward profile of a request that names none
     lead_in_time: float            # s at least, to move to the first point
     settle_time: float             # s after the motion before the end pose
+    lead_in_hold: float            # s holding the first point between the lead-in and the episode
     pose_timeout: float            # s to wait for a fresh pose
     min_poses: int                 # fewer in an episode: invalid
     max_pose_gap: float            # s without a pose: markers lost
@@ -75,7 +76,7 @@ class RewardSettings(NodeSettings):
         _one_of('default_profile', self.default_profile, sorted(profiles))
         for name in ('reset_timeout', 'pose_timeout', 'action_timeout_margin'):
             require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
-        for name in ('lead_in_time', 'settle_time', 'view_margin'):
+        for name in ('lead_in_time', 'settle_time', 'lead_in_hold', 'view_margin'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
         _box('view', self.view)
         require(self.min_poses >= 2, f'min_poses must be >= 2, got {self.min_poses}')

@@ -69,4 +69,4 @@ class SimIO:
         run = self.sim.last_run
         for t, pose, tilt, seen in zip(run.times, run.pose, run.tilt, run.visible):
             self._sample(t0 + t, (pose[0], pose[1], np.angle(np.exp(1j * pose[2]))), tilt, seen)
-        return Executed(res.success, res.message, res.max_tracking_error, res.duration)
+        return Executed(res.success, res.message, res.max_tracking_error, res.duration, t0, res.points_executed)

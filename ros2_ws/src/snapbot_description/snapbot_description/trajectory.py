@@ -8,6 +8,7 @@ offending joint, point and numbers, and goes back to the client.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -143,6 +144,8 @@ class ExecutionResult:
     duration: float                     # s
     points_executed: int
     canceled: bool = False
+    started: float = math.nan           # s, when the first command went out, in the executor's
+                                        # clock (the one its poses are stamped in); nan: not known
 
 
 class TrajectoryExecutor(Protocol):

@@ -8,8 +8,11 @@ never preempts a motion in progress.
 """
 from __future__ import annotations
 
+import math
 import threading
+from dataclasses import replace
 
+from builtin_interfaces.msg import Time
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
@@ -25,7 +28,7 @@ from snapbot_description.trajectory import (
     TrajectoryExecutor,
     make_plan,
 )
-from snapbot_ros.stamps import duration_msg, seconds
+from snapbot_ros.stamps import duration_msg, seconds, time_msg
 
 
 def trajectory_msg(joint_names, times, positions) -> JointTrajectory:
@@ -43,7 +46,9 @@ def plan_from_msg(trajectory: JointTrajectory, repeats: int, table: JointTable) 
     return make_plan(list(trajectory.joint_names), times, positions, repeats, table)
 
 
-def result_msg(result: ExecutionResult, table: JointTable) -> ExecuteTrajectory.Result:
+def result_msg(result: ExecutionResult, table: JointTable, called: float = math.nan) -> ExecuteTrajectory.Result:
+    """The action's result; its start is the executor's, else `called` (s, when execute() was called)."""
+    start = result.started if math.isfinite(result.started) else called
     return ExecuteTrajectory.Result(
         success=bool(result.success),
         message=result.message,
@@ -52,6 +57,7 @@ def result_msg(result: ExecutionResult, table: JointTable) -> ExecuteTrajectory.
         joint_tracking_errors=[float(e) for e in result.joint_tracking_errors],
         duration=float(result.duration),
         points_executed=int(result.points_executed),
+        start=time_msg(start) if math.isfinite(start) else Time(),
     )
 
 
@@ -59,7 +65,12 @@ class TrajectoryActionServer:
     """ExecuteTrajectory on top of any TrajectoryExecutor."""
 
     def __init__(self, node: Node, executor: TrajectoryExecutor, table: JointTable,
-                 action_name: str = 'snapbot/execute_trajectory', callback_group=None):
+                 action_name: str = 'snapbot/execute_trajectory', callback_group=None,
+                 executor_clock: bool = True):
+        """executor_clock: whether the executor's ExecutionResult.started is in
+        this node's ROS time; if not (or it is not known), the result's start is
+        when execute() was called."""
+        self._executor_clock = executor_clock
         self._node = node
         self._executor = executor
         self._table = table
@@ -97,7 +108,10 @@ class TrajectoryActionServer:
                     progress=float(p.progress), repeat_index=int(p.repeat_index),
                     elapsed=float(p.elapsed), max_tracking_error=float(p.max_tracking_error)))
 
+            called = self._node.get_clock().now().nanoseconds * 1e-9
             result = self._executor.execute(plan, feedback, lambda: goal_handle.is_cancel_requested)
+            if not self._executor_clock:
+                result = replace(result, started=math.nan)
         except Exception as e:  # an executor fault must end the goal, not hang it
             self._node.get_logger().error(f'executor fault: {e!r}')
             goal_handle.abort()
@@ -112,7 +126,7 @@ class TrajectoryActionServer:
         else:
             self._node.get_logger().error(f'trajectory failed: {result.message}')
             goal_handle.abort()
-        return result_msg(result, self._table)
+        return result_msg(result, self._table, called)
 
 
 class SafeActionClient(ActionClient):

@@ -34,7 +34,21 @@
     # With servo_bus both factors must be 1 (the robot's world is real time).
     idle_time_factor: 1.0
     idle_fast_time: 1.0     # s of sim time
-    settle_time: 0.5        # s of physics after a reset
+    settle_time: 0.5        # s of physics after a reset (then on until at rest, with rest_hold)
+    # A robot at rest between goals is held exactly: once every joint, the
+    # torso's turn and the torso have stayed slower than these for rest_time s
+    # of sim time, the idle physics stops integrating (the clock goes on, poses,
+    # joints and frames come from the held state) until a goal, a new servo
+    # goal or a reset. A standing robot whose servos hold is at rest; what it
+    # leaves out is micro-drift below these speeds. Why: how much sim time
+    # passes between goals depends on the wall clock, and the drift over it
+    # would make the state a goal starts from, and with it a run, depend on the
+    # wall clock (docs/speed.md, reproducibility). A robot that slides, tips
+    # or creeps faster goes on as physics says.
+    rest_hold: true
+    rest_time: 0.1          # s of sim time
+    rest_joint_speed: 0.01  # rad/s
+    rest_body_speed: 0.001  # m/s
     reset_noise: 0.0        # rad, uniform noise on joints and yaw at reset
     # Domain randomisation: at every reset, every geom's sliding friction and
     # every body's mass and inertia are scaled by U(lo, hi) (from the seed);

@@ -17,7 +17,11 @@ Two ways to keep time:
   between goals (servos holding their last goal), at `real_time_factor` for
   `idle_fast_time` after a goal or a reset and at `idle_time_factor` after
   that, it publishes /clock, and everything it publishes comes at its rate in
-  sim time and is stamped in sim time, idle or not.
+  sim time and is stamped in sim time, idle or not. A robot at rest between
+  goals is held exactly (rest_hold), the reset leaves it held, the
+  publishing grid restarts at each goal and the action result says when the
+  goal started in sim time, so that a run does not depend on the wall clock
+  (docs/speed.md, reproducibility).
 With ``servo_bus`` set to a path, the sim stands in for the robot's servos
 instead of its driver: the eight servos answer as a Dynamixel Protocol 2.0
 bus on a pty linked at that path (servo_bus.SimServoBus), driver_node runs
@@ -86,7 +90,9 @@ class SimNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         # With a servo bus, driver_node offers the action and the joint states.
-        self.server = TrajectoryActionServer(self, self.sim, self.sim.table) if not bus else None
+        # Its goals' start in sim time is the stamps' clock only under use_sim_time.
+        self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, executor_clock=self.sim_time)
+                       if not bus else None)
         # What each rate paces (sim-time observers, wall-clock timers): changed with it.
         self.paced: dict[str, list] = {k: [] for k in RATES}
 
@@ -272,7 +278,7 @@ class SimNode(Node):
         if self.sim.running:
             response.success, response.message = False, 'a trajectory is executing; cancel it first'
             return response
-        self.sim.reset()
+        self.sim.reset(rest=True)
         friction, mass = self.sim.dynamics
         response.success = True
         response.message = f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}'

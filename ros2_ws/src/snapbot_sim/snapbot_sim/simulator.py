@@ -56,6 +56,10 @@ MARKERS = ('yellow', 'blue')
 
 #: s of wall time between feedback calls of execute().
 FEEDBACK_PERIOD = 0.05
+#: Physics steps between checks of whether the idle robot is at rest (rest_hold).
+REST_CHECK = 10
+#: s of physics at most that reset() goes on after settle_time for the robot to come to rest.
+REST_SETTLE_MAX = 2.0
 
 
 @dataclass(frozen=True)
@@ -89,6 +93,10 @@ class SimConfig(NodeSettings):
     idle_time_factor: float        # the same between goals, idle_fast_time after a goal or a reset
     idle_fast_time: float          # s of sim time after a goal or a reset still paced at real_time_factor
     settle_time: float             # s of physics after reset() so the robot rests on its feet
+    rest_hold: bool                # between goals, hold a robot at rest exactly (no integration, clock on)
+    rest_time: float               # s of sim time every speed stays below its limit: at rest
+    rest_joint_speed: float        # rad/s: every joint and the torso's turn slower than this
+    rest_body_speed: float         # m/s: the torso slower than this
     reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
     friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
     mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
@@ -112,7 +120,8 @@ class SimConfig(NodeSettings):
         for name in ('camera_height', 'timestep', 'image_width', 'image_height', 'clock_rate'):
             require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
         require(0 < self.camera_fovy < 180, f'camera_fovy must be in (0, 180) deg, got {self.camera_fovy}')
-        for name in ('render_samples', 'settle_time', 'reset_noise', 'real_time_factor', 'idle_time_factor',
+        for name in ('render_samples', 'settle_time', 'rest_time', 'rest_joint_speed', 'rest_body_speed',
+                     'reset_noise', 'real_time_factor', 'idle_time_factor',
                      'idle_fast_time', 'camera_rate', 'joint_state_rate', 'pose_rate'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
         for name in ('friction_scale', 'mass_scale'):
@@ -313,6 +322,9 @@ class SnapbotSim:
         # idle(): real_time_factor until _fast_until on `clock`, then idle_time_factor.
         self._idle_pacer = _Pacer(self.config.idle_time_factor, 'idle_time_factor')
         self._fast_until = 0.0
+        # Rest hold (idle()): steps since the last wake, of them the last ones at rest, held.
+        self._awake_steps = self._rest_steps = 0
+        self._held = False
         self.reset()
         self._camera = self.camera_model()  # fixed in the world: computed once
 
@@ -331,13 +343,18 @@ class SnapbotSim:
             if not np.isclose(m.actuator_forcerange[aid, 1], self.table.effort[j], rtol=1e-3):
                 raise ValueError(f'MJCF forcerange of {name} differs from the joint table effort')
 
-    def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, q: np.ndarray | None = None) -> None:
+    def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, q: np.ndarray | None = None,
+              rest: bool = False) -> None:
         """Put the robot on the floor at (x, y, yaw) in joint pose q (default home), at rest.
 
         After `settle_time` of physics the sim time restarts at 0; the pose
         may differ from the request by the millimetres the feet settle. The
         reset takes no time on `clock` (the settling happens off the books,
-        like an operator placing the robot).
+        like an operator placing the robot). ``rest`` (with rest_hold): the
+        physics goes on until the robot is at rest (REST_SETTLE_MAX at most),
+        and idle() holds it from the start, so that how long it stands before
+        the next goal changes nothing (the sim node's reset; in-process runs,
+        which never idle, keep the plain settle and their results).
         """
         with self.lock:
             m, d = self.model, self.data
@@ -365,6 +382,14 @@ class SnapbotSim:
             settle = int(round(self.config.settle_time / m.opt.timestep))
             if settle > 0:
                 mujoco.mj_step(m, d, settle)
+            self._wake()
+            if rest and self.config.rest_hold:
+                # On until at rest, so that the robot is held from the start: the
+                # idle time before the next goal then changes nothing.
+                for _ in range(int(round(REST_SETTLE_MAX / m.opt.timestep)) // REST_CHECK):
+                    mujoco.mj_step(m, d, REST_CHECK)
+                    if self._rest_check(REST_CHECK):
+                        break
             mujoco.mj_forward(m, d)
             d.time = 0.0
             for o in self._observers:
@@ -392,7 +417,10 @@ class SnapbotSim:
     def set_command(self, q: np.ndarray) -> None:
         """Write a goal position to all eight servos (joint-table order, rad)."""
         with self.lock:
-            self._goal = self.quantize(np.asarray(q, dtype=float))
+            goal = self.quantize(np.asarray(q, dtype=float))
+            if not np.array_equal(goal, self._goal):
+                self._wake()
+            self._goal = goal
 
     def set_servos(self, q: np.ndarray, driving: np.ndarray) -> None:
         """Goals (rad) and which servos drive (torque on, no fault); the others
@@ -401,6 +429,7 @@ class SnapbotSim:
         driving = np.asarray(driving, dtype=bool)
         with self.lock:
             m = self.model
+            changed = not np.array_equal(driving, self._driving)
             back = driving & ~self._driving
             if back.any():
                 self._target[back] = self.data.qpos[self._qadr][back]
@@ -408,8 +437,10 @@ class SnapbotSim:
             kp = np.where(driving, self._kp, 0.0)
             m.actuator_gainprm[self._act, 0] = kp
             m.actuator_biasprm[self._act, 1] = -kp
-            goal = np.where(driving, np.asarray(q, dtype=float), self.data.qpos[self._qadr])
-            self._goal = self.quantize(goal)
+            goal = self.quantize(np.where(driving, np.asarray(q, dtype=float), self.data.qpos[self._qadr]))
+            if changed or not np.array_equal(goal, self._goal):
+                self._wake()  # a bus writes its goals again and again: only a change wakes
+            self._goal = goal
 
     @property
     def driving(self) -> np.ndarray:
@@ -421,7 +452,7 @@ class SnapbotSim:
         """Advance n physics steps, the servos moving towards their goals, paced
         to `real_time_factor` (the lock is not held while pacing)."""
         while n > 0:
-            n -= self._chunk(n)
+            n -= self._chunk(n, idle=False)
             self._run_deferred()
             self._pacer.wait(self.clock)
 
@@ -442,13 +473,19 @@ class SnapbotSim:
         goal or a reset (what an episode waits for then: the settle, the end
         pose, the joints after a reset), then at `idle_time_factor`: a world
         that nobody waits on need not run fast, and what it publishes at its
-        rates in sim time costs every subscriber by the message."""
+        rates in sim time costs every subscriber by the message.
+
+        With ``rest_hold``, a robot at rest (every speed below its limit for
+        ``rest_time``, checked every REST_CHECK steps from the last wake) is
+        held: the clock and the observers go on, the state does not change
+        until a goal, a new servo goal or a reset wakes it. The idle time
+        before a goal then does not change the state the goal starts from."""
         n = max(1, int(round(duration / self.model.opt.timestep)))
         while n > 0:
             with self.lock:
                 if self._running:
                     return False
-                n -= self._chunk(n)
+                n -= self._chunk(n, idle=True)
                 self._idle_pacer.set_factor(self.idle_factor)
             self._run_deferred()
             self._idle_pacer.wait(self.clock)
@@ -461,17 +498,52 @@ class SnapbotSim:
             fast = self._clock_base + float(self.data.time) < self._fast_until - 1e-9
             return self.config.real_time_factor if fast else self.config.idle_time_factor
 
+    @property
+    def held(self) -> bool:
+        """Whether idle() holds the robot at rest now (rest_hold)."""
+        with self.lock:
+            return self._held
+
+    def _wake(self) -> None:
+        """Something moves the robot: no longer held; rest is counted from now (under lock)."""
+        self._held = False
+        self._awake_steps = self._rest_steps = 0
+
+    def _rest_check(self, steps: int) -> bool:
+        """After `steps` steps: at rest now? Held once at rest for rest_time (under lock)."""
+        c, d = self.config, self.data
+        root = d.qvel[self.model.jnt_dofadr[self.model.joint('root').id]:][:6]
+        still = (np.array_equal(self._target, self._goal)
+                 and float(np.max(np.abs(d.qvel[self._vadr]))) < c.rest_joint_speed
+                 and float(np.linalg.norm(root[3:])) < c.rest_joint_speed
+                 and float(np.linalg.norm(root[:3])) < c.rest_body_speed)
+        self._rest_steps = self._rest_steps + steps if still else 0
+        self._held = self._rest_steps * self.model.opt.timestep >= c.rest_time - 1e-9
+        return self._held
+
     def _woken(self) -> None:
         """A goal ended or a reset: idle fast for idle_fast_time, from now."""
         with self.lock:
             self._fast_until = self._clock_base + float(self.data.time) + self.config.idle_fast_time
             self._idle_pacer.restart()
 
-    def _chunk(self, n: int) -> int:
+    def _chunk(self, n: int, idle: bool) -> int:
         """Up to n steps in one go (one while a servo's goal still moves, else
-        up to the next observer); the observers due then; returns the steps."""
+        up to the next observer; idle, up to the next rest check); the
+        observers due then; returns the steps. Idle and held (rest_hold), the
+        clock moves on and the state stays."""
         m, d = self.model, self.data
         with self.lock:
+            hold = idle and self.config.rest_hold
+            if not hold:
+                self._wake()
+            if hold and self._held:
+                k = n
+                for o in self._observers:
+                    k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+                d.time += k * m.opt.timestep
+                self._observe()
+                return k
             if self.config.rate_limit and not np.array_equal(self._target, self._goal):
                 diff = self._goal - self._target
                 near = np.abs(diff) <= self._max_step
@@ -484,15 +556,25 @@ class SnapbotSim:
                 k = n
                 for o in self._observers:
                     k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+            if hold:  # rest checks every REST_CHECK steps from the wake, whatever the observers
+                k = min(k, REST_CHECK - self._awake_steps % REST_CHECK)
             d.ctrl[self._act] = self._target
             mujoco.mj_step(m, d, k)
             # Positions of the state reached, not of the one stepped from.
             mujoco.mj_kinematics(m, d)
-            for o in self._observers:
-                if d.time >= o.next_time - 1e-9:
-                    o.next_time += o.period
-                    o.callback(self)
+            if hold:
+                self._awake_steps += k
+                if self._awake_steps % REST_CHECK == 0:
+                    self._rest_check(REST_CHECK)
+            self._observe()
             return k
+
+    def _observe(self) -> None:
+        """The observers due now (under lock)."""
+        for o in self._observers:
+            if self.data.time >= o.next_time - 1e-9:
+                o.next_time += o.period
+                o.callback(self)
 
     def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> '_Observer':
         """Call callback(sim) every `period` s of sim time while stepping (e.g. camera
@@ -648,11 +730,17 @@ class SnapbotSim:
             raise ValueError('plan joint order differs from the joint table')
         with self.lock:  # no idle() chunk starts after this
             self._running = True
+            self._wake()
+            # What observers sample (poses, joints, frames) falls at the same
+            # points along every goal: their grid restarts at its start.
+            for o in self._observers:
+                o.next_time = float(self.data.time)
         try:
             return self._execute(plan, feedback, should_cancel)
         finally:
             with self.lock:
                 self._running = False
+                self._wake()
                 self._woken()
 
     @property
@@ -671,6 +759,7 @@ class SnapbotSim:
         err = np.zeros(len(self.table))
         with self.lock:
             t0 = self.data.time
+            started = self._clock_base + float(t0)
             start = np.array(self.body_pose())
             warn0 = int(self.data.warning.number.sum())
         done, canceled, message = 0, False, ''
@@ -711,4 +800,4 @@ class SnapbotSim:
         return ExecutionResult(success=not canceled and not message, message=message,
                                max_tracking_error=float(err.max()), joint_tracking_errors=err,
                                duration=float(self.data.time - t0), points_executed=done,
-                               canceled=canceled)
+                               canceled=canceled, started=started)
