@@ -129,3 +129,18 @@ def test_bench_gym_refuses_settings_that_could_pass_for_another_run(tmp_path):
     bench.main(common + ['--set', 'noise_min=0.02', '--tag', 'low'])  # same settings: reused
     assert sorted(p.name for p in (tmp_path / 'runs').iterdir()) == ['halfcheetah_dlpg-low_seed5_ep20.csv.gz',
                                                                        'halfcheetah_dlpg-low_seed5_ep20.json']
+
+
+def test_a_rollout_reports_the_start_state_it_could_not_choose():
+    for env_id, dims in (('HalfCheetah-v5', 8 + 9), ('Ant-v5', 13 + 14)):
+        task = GymTask(TaskConfig(env_id, episode_seconds=0.5))
+        path = sine_path(task, 0.5)
+        runs = []
+        for seed in (3, 3, 4):
+            task.env.reset(seed=seed)            # the rollout's own reset then draws from this stream
+            runs.append(task(path))
+        a, b, c = (r.covariates for r in runs)
+        assert a.shape == (dims,) and np.abs(a).max() > 0
+        np.testing.assert_array_equal(a, b)
+        assert runs[0].reward == runs[1].reward
+        assert not np.allclose(a, c)

@@ -193,3 +193,76 @@ def test_an_exported_policy_deploys_the_same_paths_without_optimiser_or_data(tmp
     back = Trainer.from_policy(tmp_path / 'policy.pt')
     for c in range(2):
         np.testing.assert_array_equal(back.deploy_path(c).anchors, t.deploy_path(c).anchors)
+
+
+def covariate_sets(n=60, seed=0):
+    """Two sets whose rewards are a path quality plus three times a start state's linear effect."""
+    rng = np.random.default_rng(seed)
+    beta = np.array([1.0, -2.0, 0.5])
+    sets, quality = [], []
+    for offset in (0.0, 5.0):                  # the two sets come from different policies
+        q = rng.normal(size=n)
+        s = rng.normal(size=(n, 3)) * [1.0, 0.1, 10.0]
+        r = offset + q + 3.0 * (s / [1.0, 0.1, 10.0]) @ beta
+        sets.append([{'tau': np.zeros(4), 'context': 0, 'reward': float(ri), 'source': 'policy', 'group': '',
+                      'covariates': si} for ri, si in zip(r, s)])
+        quality.append(q)
+    return sets, quality
+
+
+def test_covariate_baseline_leaves_the_path_quality_and_never_fits_an_episode_to_itself():
+    (d_prev, d_step), (q_prev, q_step) = covariate_sets()
+    for ridge, least in ((0.0, 0.9), (0.1, 0.7)):             # the ridge shrinks the slope a little
+        trainer = Trainer(small_config(covariate_baseline=True, covariate_ridge=ridge), synthetic_task())
+        a, b = trainer.baseline_rewards(d_prev, d_step)
+        for adj, raw, q in ((a, d_prev, q_prev), (b, d_step, q_step)):
+            r_adj, r_raw = np.array([d['reward'] for d in adj]), np.array([d['reward'] for d in raw])
+            assert np.corrcoef(r_raw, q)[0, 1] < 0.5
+            assert np.corrcoef(r_adj, q)[0, 1] > least
+            assert r_adj.mean() == pytest.approx(r_raw.mean(), abs=1.0)   # each set's level kept
+    assert d_prev[0]['reward'] != a[0]['reward']                      # the inputs are not changed
+    # an episode's own reward only fits the other set's correction
+    d_step[0] = {**d_step[0], 'reward': d_step[0]['reward'] + 10.0}
+    a2, b2 = trainer.baseline_rewards(d_prev, d_step)
+    assert b2[0]['reward'] == pytest.approx(b[0]['reward'] + 10.0)
+    assert [d['reward'] for d in b2[1:]] == pytest.approx([d['reward'] for d in b[1:]])
+    assert [d['reward'] for d in a2] != pytest.approx([d['reward'] for d in a])
+    # too few episodes of a key in one set: left as they are
+    a3, b3 = trainer.baseline_rewards(d_prev[:1], d_step)
+    assert [d['reward'] for d in b3] == [d['reward'] for d in d_step]
+
+
+def covariate_task(seed=0):
+    """The synthetic task plus a start-state term the path cannot change."""
+    score, rng = synthetic_task(), np.random.default_rng(seed)
+
+    def rollout(path, context):
+        s = rng.normal(size=2)
+        return RolloutResult(score(path, context) + 0.3 * s[0] - 0.2 * s[1], covariates=s)
+    return rollout
+
+
+def test_covariate_baseline_needs_covariates_and_survives_a_checkpoint(tmp_path):
+    cfg = small_config(seed=4, rollouts_per_update=10, n_iters=20, covariate_baseline=True)
+    trainer = Trainer(cfg, synthetic_task())
+    with pytest.raises(ValueError, match='covariates'):
+        trainer.record(trainer.propose(), RolloutResult(1.0))
+    with pytest.raises(ValueError, match='covariates'):
+        trainer.record(trainer.propose(), RolloutResult(1.0, covariates=[0.0, float('nan')]))
+    assert trainer.n_episodes == 0 and trainer.d_step == []
+    with pytest.raises(ValueError):
+        small_config(covariate_ridge=-1.0)
+
+    straight = Trainer(cfg, covariate_task())
+    straight.run(36)
+    first = Trainer(cfg, covariate_task())
+    first.run(23)
+    first.save(tmp_path / 'ckpt.pt')
+    rollout = covariate_task()
+    for _ in range(23):                       # the resumed rollout continues the same start states
+        rollout(first.deploy_path(0), 0)
+    resumed = Trainer.load(tmp_path / 'ckpt.pt', rollout)
+    np.testing.assert_array_equal(resumed.d_prev[0]['covariates'], first.d_prev[0]['covariates'])
+    resumed.run(13)
+    for x, y in zip(straight.policy.state_dict().values(), resumed.policy.state_dict().values()):
+        assert torch.equal(x, y)

@@ -135,6 +135,7 @@ class GymTask:
         m, d = self.model, self.data
         self.env.reset()                 # gymnasium's start state and reset noise (seeded once)
         self.reward.begin(d)
+        start = self.start_state()
         h = m.opt.timestep
         t = h * np.arange(1, self.n_steps * self.frame_skip + 1)
         q_des = np.clip(path.positions(t), self.lower, self.upper)
@@ -166,7 +167,13 @@ class GymTask:
             if not self.reward.healthy(d):
                 break
         return RolloutResult(total, True, {'steps': steps, 'tracking_error': err / (steps * self.frame_skip),
-                                           'x': float(d.qpos[0]), **terms_sum})
+                                           'x': float(d.qpos[0]), **terms_sum}, covariates=start)
+
+    def start_state(self) -> np.ndarray:
+        """The reset's draw the path cannot react to: qpos and qvel away from the model's initial
+        state, without the horizontal position the rewards are relative to (x; Ant also y)."""
+        d, skip = self.data, 2 if self.reward.ant else 1
+        return np.concatenate([d.qpos[skip:] - self.model.qpos0[skip:], d.qvel])
 
 
 class PaperRewardWrapper(gym.Wrapper):

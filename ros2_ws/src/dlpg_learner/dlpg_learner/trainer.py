@@ -103,6 +103,15 @@ class DLPGConfig:
     """Fraction of D_train kept by the 'rank' transform."""
     weights_per_context: bool = True
     """Transform rewards within each context: contexts' rewards differ in scale."""
+    covariate_baseline: bool = False
+    """Weight by the reward minus the part a linear model of the episode's covariates explains
+    (``RolloutResult.covariates``: what the path did not choose, e.g. the start state an open-loop
+    path cannot react to): a control variate, so that weights rank paths, not lucky starts.
+    Cross-fitted: D_step's slope corrects D_{step-1} and the other way round (an episode's own
+    reward never fits its correction). An extension of the paper; measured on HalfCheetah
+    (docs/dlpg.md), where the start state is about 2/3 of a fixed path's reward spread."""
+    covariate_ridge: float = 0.1
+    """Ridge penalty of that fit, per sample, on standardised covariates."""
     mirror: bool = False
     """Learn from every episode and from its left-right mirror image (the robot's mirror map,
     Trainer's ``mirror``), which earns the same reward on a symmetric robot: twice the data,
@@ -135,6 +144,8 @@ class DLPGConfig:
             raise ValueError('n_joints, n_contexts and rollouts_per_update must be at least 1')
         if self.period <= 0 or self.length_ratio <= 0:
             raise ValueError('period and length_ratio must be positive')
+        if self.covariate_ridge < 0:
+            raise ValueError('covariate_ridge must be non-negative')
 
     @property
     def length(self) -> float:
@@ -175,6 +186,9 @@ class RolloutResult:
     group: str = ''
     """Rewards are weighted against each other only within one (context, group):
     the graph puts the reward profile here, since two profiles' rewards do not compare."""
+    covariates: np.ndarray | None = None
+    """(K,) observed quantities the path did not choose (gym: the start state), for
+    DLPGConfig.covariate_baseline."""
 
 
 @dataclass(frozen=True)
@@ -341,10 +355,13 @@ class Trainer:
             return None
         if not math.isfinite(result.reward):
             raise ValueError(f'reward of episode {proposal.id} is not finite: {result.reward}')
+        cov = None if result.covariates is None else np.asarray(result.covariates, float).ravel()
+        if self.cfg.covariate_baseline and (cov is None or not np.all(np.isfinite(cov))):
+            raise ValueError(f'covariate_baseline: episode {proposal.id} has no finite covariates')
         self.n_episodes += 1
         self.d_step.append({'tau': np.asarray(proposal.tau, float).ravel(), 'context': proposal.context,
                             'reward': float(result.reward), 'source': proposal.source,
-                            'group': str(result.group)})
+                            'group': str(result.group), 'covariates': cov})
         self.episodes.append({'episode': self.n_episodes, 'context': proposal.context,
                               'reward': float(result.reward), 'source': proposal.source})
         if len(self.d_step) >= self.cfg.rollouts_per_update:
@@ -377,10 +394,40 @@ class Trainer:
             w[m] = reward_weights(rewards[m], c.weight_transform, c.weight_temperature, c.top_fraction)
         return w
 
+    def baseline_rewards(self, d_prev: list[dict], d_step: list[dict]) -> tuple[list[dict], list[dict]]:
+        """Both sets with each reward minus its covariates' linear effect, cross-fitted.
+
+        Within each (context, group) key, a ridge slope of reward on standardised
+        covariates is fitted in one set (centred on its own means, since the two
+        sets come from different policies) and subtracted in the other. A key
+        with fewer than 2 episodes in either set is left as it is."""
+        c = self.cfg
+        out = [[dict(d) for d in d_prev], [dict(d) for d in d_step]]
+        keys = {(d['context'] if c.weights_per_context else 0, d.get('group', '')) for d in d_prev + d_step}
+        for key in keys:
+            idx = [[i for i, d in enumerate(ds) if (d['context'] if c.weights_per_context else 0,
+                                                    d.get('group', '')) == key] for ds in (d_prev, d_step)]
+            if min(len(i) for i in idx) < 2:
+                continue
+            X = [np.stack([ds[i]['covariates'] for i in ii]) for ds, ii in zip((d_prev, d_step), idx)]
+            y = [np.array([ds[i]['reward'] for i in ii]) for ds, ii in zip((d_prev, d_step), idx)]
+            scale = np.concatenate(X).std(0)
+            scale[scale < 1e-12] = 1.0
+            Xc = [(x - x.mean(0)) / scale for x in X]
+            slopes = [np.linalg.solve(x.T @ x + c.covariate_ridge * len(x) * np.eye(x.shape[1]), x.T @ (v - v.mean()))
+                      for x, v in zip(Xc, y)]
+            for h in (0, 1):
+                adj = y[h] - Xc[h] @ slopes[1 - h]
+                for i, r in zip(idx[h], adj):
+                    out[h][i]['reward'] = float(r)
+        return out[0], out[1]
+
     def update(self) -> dict:
         """One update on D_train = D_{step-1} U D_step, then step += 1 and D_step = {}."""
         c = self.cfg
         d_train = self.d_prev + self.d_step
+        if c.covariate_baseline and c.algorithm == 'dlpg':
+            d_train = sum(self.baseline_rewards(self.d_prev, self.d_step), [])
         if c.mirror:
             d_train = d_train + [self.mirrored(d) for d in d_train]
         tau = np.stack([d['tau'] for d in d_train])
@@ -409,7 +456,9 @@ class Trainer:
         def pack(ds):
             return {'tau': torch.as_tensor(np.stack([d['tau'] for d in ds])) if ds else torch.zeros(0),
                     'context': [d['context'] for d in ds], 'reward': [d['reward'] for d in ds],
-                    'source': [d['source'] for d in ds], 'group': [d.get('group', '') for d in ds]}
+                    'source': [d['source'] for d in ds], 'group': [d.get('group', '') for d in ds],
+                    'covariates': [None if d.get('covariates') is None else [float(v) for v in d['covariates']]
+                                   for d in ds]}
         return {'config': dataclasses.asdict(self.cfg),
                 'limits': {'lower': self.lower.tolist(), 'upper': self.upper.tolist(), 'home': self.home.tolist()},
                 'mirror': self.mirror,
@@ -458,9 +507,11 @@ class Trainer:
         t.optimizer.load_state_dict(s['optimizer'])
 
         def unpack(p):
+            cov = p.get('covariates', [None] * len(p['context']))
             return [{'tau': p['tau'][i].numpy().astype(float), 'context': int(p['context'][i]),
                      'reward': float(p['reward'][i]), 'source': p['source'][i],
-                     'group': p.get('group', [''] * len(p['context']))[i]}
+                     'group': p.get('group', [''] * len(p['context']))[i],
+                     'covariates': None if cov[i] is None else np.asarray(cov[i], float)}
                     for i in range(len(p['context']))]
         t.d_prev, t.d_step = unpack(s['d_prev']), unpack(s['d_step'])
         t.step, t.n_episodes, t._next_id = s['step'], s['n_episodes'], s['next_id']
