@@ -10,7 +10,8 @@ the state an episode started from, and where the poses fell along it, depended
 on the wall clock, and a flailing trajectory turned that into centimetres. Now
 the sim holds a robot at rest exactly (rest_hold) and its reset leaves it
 held, the lead-in and the episode are one goal, and the reward node picks the
-start and end pose by their sim-time stamps relative to the goal's start. So
+start and end pose, and the tilts (an Imu stamped like the poses), by their
+sim-time stamps relative to the goal's start. So
 the rewards are equal to the last bit, and so are the trajectories after the
 updates, which learn from them."""
 import math
@@ -28,11 +29,9 @@ pytestmark = pytest.mark.integration
 SIM_TIME = {'use_sim_time': True}
 #: snapbot_sim config/training.yaml, what train_sim.sh trains on.
 TRAINING_SIM = {'friction_scale': [0.8, 1.2], 'mass_scale': [1.25, 1.25]}
-#: The episode log's fields that must be equal (EpisodeResult's names). Not
-#: max_tilt: the tilt (std_msgs/Float64) has no stamp, and the reward node
-#: takes the tilts that arrived while the episode ran, a sample more or less.
+#: The episode log's fields that must be equal (EpisodeResult's names).
 FIELDS = ('valid', 'outcome', 'reward', 'r_fwd', 'r_rot', 'r_mov', 'r_track', 'd_fwd', 'd_total',
-          'heading_change', 'tracking_error', 'truncated', 'message')
+          'heading_change', 'tracking_error', 'max_tilt', 'truncated', 'message')
 
 
 def train(ros, procs, run_dir, factor, episodes=8):

@@ -7,9 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import Imu
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
-from std_msgs.msg import Float64, String
+from std_msgs.msg import String
+
+from snapbot_ros.tilt import tilt
 
 pytestmark = pytest.mark.integration
 POLICY = Path(__file__).resolve().parents[2] / 'ros2_ws/src/dlpg_learner/policies/snapbot_gaits'
@@ -27,7 +30,7 @@ def test_the_shipped_policy_turns_left_then_walks_forward_upright_on_command(ros
     procs.launch('dlpg_learner', 'learner_node', name='learner',
                  params={'mode': 'deploy', 'run_dir': str(POLICY)})
     truth = ros.collect(PoseStamped, GROUND_TRUTH, 20000, publishers=1)
-    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 20000, publishers=1)
+    tilts = ros.collect(Imu, '/snapbot_sim/imu', 20000, publishers=1)
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     pub = ros.publisher(String, '/snapbot/command')
@@ -42,7 +45,7 @@ def test_the_shipped_policy_turns_left_then_walks_forward_upright_on_command(ros
         ros.spin_until(lambda: len(truth) > marks[-1] + 30, 30, 'poses after it')
     assert [e.context for e in episodes] == ['turn_left', 'go_straight']
     assert all(e.outcome == 'valid' for e in episodes), [e.message for e in episodes]
-    assert max(m.data for m in tilts) < math.radians(45), 'the robot tipped'
+    assert max(tilt(m) for m in tilts) < math.radians(45), 'the robot tipped'
 
     # turn left: counter-clockwise on the ground truth, by more than 90 degrees, on the spot
     turn = truth[marks[0]:marks[1]]

@@ -11,13 +11,13 @@ import pytest
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Image, JointState
+from sensor_msgs.msg import Image, Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
-from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
+from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
@@ -26,6 +26,7 @@ pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
 ACTION = '/snapbot/execute_trajectory'
 POSE = '/snapbot_sim/ground_truth_pose'
+IMU = '/snapbot_sim/imu'
 
 
 def pose_of(msg: PoseStamped):
@@ -174,12 +175,12 @@ def test_fallen_robot_has_no_ground_truth_pose_but_its_tilt(ros, sim_node):
     assert model.last_run.tilt[-1] > math.radians(150) and not model.last_run.visible[-1], \
         'gaits.flip no longer flips this model: pick another seed'
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
-    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    tilts = ros.collect(Imu, IMU, 1000, publishers=1)
     ros.spin_until(lambda: len(tilts) > 3, 10.0, 'tilt of the standing robot')
-    assert all(m.data < math.radians(5) for m in tilts)
+    assert all(tilt(m) < math.radians(5) for m in tilts)
     status, _ = ros.execute(client, goal_of(gaits.flip()))
     assert status == GoalStatus.STATUS_SUCCEEDED
-    ros.spin_until(lambda: tilts[-1].data > math.radians(150), 10.0, 'the tilt of a robot on its back')
+    ros.spin_until(lambda: tilt(tilts[-1]) > math.radians(150), 10.0, 'the tilt of a robot on its back')
     poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
     count = len(tilts)
     ros.spin_for(1.0)
@@ -188,7 +189,7 @@ def test_fallen_robot_has_no_ground_truth_pose_but_its_tilt(ros, sim_node):
     reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
     assert ros.call(reset, Trigger.Request()).success
     np.testing.assert_allclose(latest_pose(ros), [0.0, 0.0, 0.0], atol=2e-3)
-    ros.spin_until(lambda: tilts[-1].data < math.radians(5), 10.0, 'upright again after the reset')
+    ros.spin_until(lambda: tilt(tilts[-1]) < math.radians(5), 10.0, 'upright again after the reset')
 
 
 def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
@@ -198,11 +199,11 @@ def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
     model = SnapbotSim(camera_x=0.8)
     assert not model.markers_visible()
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
-    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    tilts = ros.collect(Imu, IMU, 1000, publishers=1)
     poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
     ros.spin_until(lambda: len(tilts) > 10, 10.0, 'tilt while out of view')
     assert not poses
-    assert all(m.data < math.radians(5) for m in tilts)
+    assert all(tilt(m) < math.radians(5) for m in tilts)
     status, _ = ros.execute(client, goal_of(gaits.trot()))
     assert status == GoalStatus.STATUS_SUCCEEDED
     ros.spin_until(lambda: len(poses) > 30, 10.0, 'poses once the robot walked into view')
@@ -218,7 +219,7 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     clocks = ros.collect(Clock, '/clock', 1000, publishers=1)
     poses = ros.collect(PoseStamped, POSE, 1000, publishers=1)
-    tilts = ros.collect(Float64, '/snapbot_sim/tilt', 1000, publishers=1)
+    tilts = ros.collect(Imu, IMU, 1000, publishers=1)
     joints = ros.collect(JointState, '/joint_states', 1000, publishers=1)
     # Idle: the clock runs, poses come at the pose rate in sim time, stamped in sim time.
     ros.spin_until(lambda: len(poses) > 20 and len(joints) > 20, 30.0, 'idle poses and joint states')

@@ -7,9 +7,11 @@
     # Names are relative: a reward node started in a namespace (a rollout
     # worker, `-r __ns:=/w1`) talks to the sim or robot of that namespace.
     pose_topic: snapbot/pose            # or snapbot_sim/ground_truth_pose
-    # The torso's tilt from the vertical (std_msgs/Float64, rad): the sim's
-    # physics. '' = none (the robot): falls are then judged from the markers.
-    tilt_topic: snapbot_sim/tilt
+    # Where the torso's tilt from the vertical comes from: a sensor_msgs/Imu of
+    # the torso (its orientation; stamped, so each tilt falls in its episode):
+    # the sim's physics, or an IMU on the robot. '' = none (the robot without
+    # one): falls are then judged from the markers.
+    tilt_topic: snapbot_sim/imu
     action: snapbot/execute_trajectory
     # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
     # robot is seen at rest inside `workspace` (the operator carries it back);

@@ -18,7 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
@@ -33,6 +33,7 @@ from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
+from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
 #: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
@@ -65,7 +66,7 @@ class GraphIO:
         # Deep: the fast sim sends a whole episode's path in a burst.
         node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
         if self.has_tilt:
-            node.create_subscription(Float64, p['tilt_topic'], self.on_tilt, 1000)
+            node.create_subscription(Imu, p['tilt_topic'], self.on_tilt, 1000)
         node.create_subscription(JointState, 'joint_states', self.on_joints, 10)
         self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
         self.reset_client = node.create_client(Trigger, p['reset_service'])
@@ -73,9 +74,8 @@ class GraphIO:
     def on_pose(self, msg: PoseStamped):
         self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
 
-    def on_tilt(self, msg: Float64):
-        # Float64 has no stamp: the tilt is taken as of its arrival, in ROS time.
-        self.tilts.add(self.now(), msg.data)
+    def on_tilt(self, msg: Imu):
+        self.tilts.add(seconds(msg.header.stamp), tilt(msg))
 
     def on_joints(self, msg: JointState):
         if list(msg.name) == list(self.table.names):

@@ -37,7 +37,7 @@ class RewardSettings(NodeSettings):
     READ_ONLY = frozenset({'pose_topic', 'tilt_topic', 'action', 'reset_service'})
 
     pose_topic: str                # geometry_msgs/PoseStamped: the localizer's or the sim's ground truth
-    tilt_topic: str                # std_msgs/Float64, rad from the vertical; '' = none (the robot)
+    tilt_topic: str                # sensor_msgs/Imu of the torso, its tilt from the vertical; '' = none (the robot)
     action: str                    # ExecuteTrajectory of the driver or the sim
     reset: str                     # between episodes: 'sim' (reset_service), 'workspace' (wait), 'none'
     reset_service: str

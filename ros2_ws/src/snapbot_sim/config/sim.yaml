@@ -61,7 +61,7 @@
     # sim_node only
     camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
     joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_sim_time); 0 disables
-    pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt; 0 disables
+    pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/imu; 0 disables
     clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
     frame_id: floor         # frame of the ground-truth pose
 

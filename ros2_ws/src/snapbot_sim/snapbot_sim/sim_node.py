@@ -2,7 +2,7 @@
 
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
-markers), /snapbot_sim/tilt (rad, always), /camera/image_raw (+ camera_info)
+markers), /snapbot_sim/imu (the torso's orientation, always), /camera/image_raw (+ camera_info)
 and /snapbot_sim/reset. Parameters: config/sim.yaml (simulator.SimConfig); a
 rate, frame_id, settle_time, reset_noise, marker_view_limit and the
 friction and mass ranges (at the next reset) can change while it runs, the rest
@@ -43,8 +43,8 @@ from rclpy.node import Node
 from rclpy.time import Time as RosTime
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Float64, Header, String
+from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
+from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 
 from snapbot_ros.floor_pose import floor_pose_msg
@@ -52,6 +52,7 @@ from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
 from snapbot_ros.stamps import time_msg
+from snapbot_ros.tilt import imu_msg
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_sim.simulator import SimConfig, SnapbotSim
 
@@ -85,7 +86,7 @@ class SimNode(Node):
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
-        self.tilt_pub = self.create_publisher(Float64, 'snapbot_sim/tilt', 1000)
+        self.imu_pub = self.create_publisher(Imu, 'snapbot_sim/imu', 1000)
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
@@ -212,12 +213,14 @@ class SimNode(Node):
     def publish_pose(self):
         """The ground truth only while the camera could see both discs (a fallen
         robot's face away, a robot off the floor's view is not there); the
-        physics' tilt always, so that a fall is named by its cause."""
+        physics' orientation of the torso always, stamped alike, so that a fall
+        is named by its cause and put in the episode it belongs to."""
         with self.sim.lock:
-            pose, visible, tilt = self.sim.body_pose(), self.sim.markers_visible(), self.sim.tilt()
+            pose, visible, quat = self.sim.body_pose(), self.sim.markers_visible(), self.sim.orientation()
+            stamp = self.stamp()
         if visible:
-            self.pose_pub.publish(floor_pose_msg(*pose, self.p['frame_id'], self.stamp()))
-        self.tilt_pub.publish(Float64(data=tilt))
+            self.pose_pub.publish(floor_pose_msg(*pose, self.p['frame_id'], stamp))
+        self.imu_pub.publish(imu_msg(quat, stamp))
 
     def sim_frame(self, sim):
         frame = self.frame()

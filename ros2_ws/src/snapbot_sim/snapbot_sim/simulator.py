@@ -105,7 +105,7 @@ class SimConfig(NodeSettings):
     # sim_node: rates (Hz; 0 disables, except the clock's) and the pose frame.
     camera_rate: float             # /camera/image_raw
     joint_state_rate: float        # /joint_states
-    pose_rate: float               # /snapbot_sim/ground_truth_pose and /snapbot_sim/tilt
+    pose_rate: float               # /snapbot_sim/ground_truth_pose and /snapbot_sim/imu
     clock_rate: float              # /clock of sim time, under use_sim_time
     frame_id: str                  # of the ground-truth pose
     # sim_node: the robot's stack against the sim.
@@ -647,6 +647,11 @@ class SnapbotSim:
         order; 1 = at the limit): how much margin a gait leaves the servos."""
         with self.lock:
             return np.abs(self.data.actuator_force[self._act]) / self.table.effort
+
+    def orientation(self) -> np.ndarray:
+        """The torso's orientation in the world frame, a unit quaternion (w, x, y, z)."""
+        with self.lock:
+            return self.data.xquat[self._torso].copy()
 
     def tilt(self) -> float:
         """Angle between the torso's up axis and the world's, rad: 0 upright, pi on its back."""

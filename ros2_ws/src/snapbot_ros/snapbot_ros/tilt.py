@@ -1,0 +1,31 @@
+"""The torso's orientation as sensor_msgs/Imu, and its tilt, in one place.
+
+The sim publishes the torso's orientation as an IMU on the torso would
+(orientation only: angular velocity and acceleration marked not provided,
+REP 145), stamped in the clock of its poses, so that a client can put each
+tilt in the episode it belongs to. The tilt is the angle between the
+torso's up axis and the world's: 0 upright, pi on its back."""
+from __future__ import annotations
+
+import math
+
+from sensor_msgs.msg import Imu
+
+
+def imu_msg(quaternion_wxyz, stamp, frame_id: str = 'torso') -> Imu:
+    """An orientation-only Imu of the torso in the world frame (w, x, y, z)."""
+    msg = Imu()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    o = msg.orientation
+    o.w, o.x, o.y, o.z = (float(v) for v in quaternion_wxyz)
+    msg.angular_velocity_covariance[0] = -1.0      # not provided
+    msg.linear_acceleration_covariance[0] = -1.0   # not provided
+    return msg
+
+
+def tilt(msg: Imu) -> float:
+    """rad between the up axis of an Imu's orientation and the vertical."""
+    q = msg.orientation
+    n = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z
+    up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y) / n if n > 0 else 1.0
+    return math.acos(max(-1.0, min(1.0, up_z)))
