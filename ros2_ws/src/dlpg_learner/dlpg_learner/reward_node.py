@@ -43,6 +43,8 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
+#: s of ROS time after a sim reset's reply that the lead-in's joint state is stamped at least (GraphIO.joints).
+RESET_MARGIN = 0.5
 #: s of wall time a wait for another node's reply lasts at least: at factor 50
 #: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
 #: load 16 a goal accepted later than that was abandoned while the sim played it.
@@ -63,6 +65,7 @@ class GraphIO:
         self.poses, self.tilts = Track(4), Track(2)
         self.has_tilt = bool(p['tilt_topic'])
         self._joints = None
+        self._reset_done = False   # a sim reset replied since the last joints()
         # Deep: the fast sim sends a whole episode's path in a burst.
         node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
         if self.has_tilt:
@@ -121,8 +124,13 @@ class GraphIO:
 
     def joints(self, timeout: float) -> np.ndarray:
         """The first joint state stamped after now: one from before a reset just
-        done would start the lead-in where the last episode ended."""
-        after = self.now()
+        done would start the lead-in where the last episode ended. After the
+        sim's reset, stamped RESET_MARGIN later still: this node's clock lags
+        the sim's (steps of 0.125 s of sim time at 50x, more under load), so a
+        state from just before the reset could pass for one after it. The
+        reset leaves the robot held at rest, so the wait changes nothing."""
+        after = self.now() + (RESET_MARGIN if self._reset_done else 0.0)
+        self._reset_done = False
         self.until(lambda: self._joints is not None and self._joints[0] > after, timeout,
                    'fresh /joint_states (is the driver or the sim running?)')
         return self._joints[1]
@@ -150,6 +158,7 @@ class GraphIO:
             res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset')
             if not res.success:
                 raise EpisodeFailed(f'reset refused: {res.message}')
+            self._reset_done = True
         elif mode == 'workspace':
             self.wait_in_workspace()
 
