@@ -17,6 +17,7 @@ import time
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
@@ -183,7 +184,11 @@ class LearnerNode(Node):
             self.lock.acquire(timeout=10.0)   # held for good: the workers stop at the lock
 
     def publish_status(self):
-        self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))
+        try:
+            self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))
+        except (RCLError, InvalidHandle):  # a worker ending its episode after Ctrl-C's shutdown
+            if self.context.ok():
+                raise
 
 
 def main():
