@@ -387,12 +387,17 @@ class Trainer:
         against another's; each group's weights have mean 1."""
         c = self.cfg
         groups = np.full(len(rewards), '') if groups is None else np.asarray(groups, dtype=str)
-        keys = [(k if c.weights_per_context else 0, g) for k, g in zip(contexts, groups)]
+        keys = [self.weight_key(k, g) for k, g in zip(contexts, groups)]
         w = np.empty_like(rewards)
         for key in set(keys):
             m = np.array([k == key for k in keys])
             w[m] = reward_weights(rewards[m], c.weight_transform, c.weight_temperature, c.top_fraction)
         return w
+
+    def weight_key(self, context: int, group: str) -> tuple:
+        """The set an episode's reward is weighted within: (its context when
+        weights_per_context, else 0; its group)."""
+        return (context if self.cfg.weights_per_context else 0, group)
 
     def baseline_rewards(self, d_prev: list[dict], d_step: list[dict]) -> tuple[list[dict], list[dict]]:
         """Both sets with each reward minus its covariates' linear effect, cross-fitted.
@@ -403,10 +408,10 @@ class Trainer:
         with fewer than 2 episodes in either set is left as it is."""
         c = self.cfg
         out = [[dict(d) for d in d_prev], [dict(d) for d in d_step]]
-        keys = {(d['context'] if c.weights_per_context else 0, d.get('group', '')) for d in d_prev + d_step}
+        keys = {self.weight_key(d['context'], d.get('group', '')) for d in d_prev + d_step}
         for key in keys:
-            idx = [[i for i, d in enumerate(ds) if (d['context'] if c.weights_per_context else 0,
-                                                    d.get('group', '')) == key] for ds in (d_prev, d_step)]
+            idx = [[i for i, d in enumerate(ds) if self.weight_key(d['context'], d.get('group', '')) == key]
+                   for ds in (d_prev, d_step)]
             if min(len(i) for i in idx) < 2:
                 continue
             X = [np.stack([ds[i]['covariates'] for i in ii]) for ds, ii in zip((d_prev, d_step), idx)]

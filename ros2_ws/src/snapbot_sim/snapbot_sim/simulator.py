@@ -538,9 +538,7 @@ class SnapbotSim:
             if not hold:
                 self._wake()
             if hold and self._held:
-                k = n
-                for o in self._observers:
-                    k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+                k = self._steps_to_observer(n)
                 d.time += k * m.opt.timestep
                 self._observe()
                 return k
@@ -553,9 +551,7 @@ class SnapbotSim:
             else:
                 # Goal reached: one MuJoCo call up to the next observer (Python per step is slow).
                 self._target[:] = self._goal
-                k = n
-                for o in self._observers:
-                    k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+                k = self._steps_to_observer(n)
             if hold:  # rest checks every REST_CHECK steps from the wake, whatever the observers
                 k = min(k, REST_CHECK - self._awake_steps % REST_CHECK)
             d.ctrl[self._act] = self._target
@@ -568,6 +564,14 @@ class SnapbotSim:
                     self._rest_check(REST_CHECK)
             self._observe()
             return k
+
+    def _steps_to_observer(self, n: int) -> int:
+        """Steps, up to n and at least 1, until the next observer is due (under lock)."""
+        m, d = self.model, self.data
+        k = n
+        for o in self._observers:
+            k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
+        return k
 
     def _observe(self) -> None:
         """The observers due now (under lock)."""
