@@ -52,11 +52,12 @@ class NodeProcess:
     def alive(self) -> bool:
         return self.proc.poll() is None
 
-    def output(self, tail: int = 4000) -> str:
+    def output(self, tail: int | None = 4000) -> str:
+        """The last `tail` characters of the log (None: all of it)."""
         if not self._log.closed:
             self._log.flush()
         text = self.log_path.read_text(errors='replace')
-        return text[-tail:]
+        return text if tail is None else text[-tail:]
 
     def signal(self, sig: int) -> None:
         """Signal the whole process group (the node and anything it spawned)."""
@@ -144,6 +145,14 @@ class ProcessGroup:
                     continue
                 raise RuntimeError(
                     f'{p.name} (pid {p.pid}) exited with {p.returncode}:\n{p.output()}')
+
+    def log_tails(self, tail: int = 1500) -> str:
+        """The end of every process's log, for a wait that timed out."""
+        return '\n'.join(f'--- {p.name} (pid {p.pid}) ---\n{p.output(tail)}' for p in self.procs)
+
+    def count_in_logs(self, text: str) -> int:
+        """How often `text` was logged so far by all processes of the group."""
+        return sum(p.output(None).count(text) for p in self.procs)
 
     def stop_all(self) -> dict[str, int]:
         return {p.name: p.stop() for p in reversed(self.procs)}

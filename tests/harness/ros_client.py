@@ -55,7 +55,8 @@ class RosClient:
                         return value
                     raise
             if time.monotonic() > deadline:
-                raise WaitTimeout(f'timed out after {timeout:.1f} s waiting for {what}')
+                logs = f'\n{self._procs.log_tails()}' if self._procs is not None else ''
+                raise WaitTimeout(f'timed out after {timeout:.1f} s waiting for {what}{logs}')
             self.executor.spin_once(timeout_sec=0.05)
 
     def spin_for(self, seconds: float) -> None:
@@ -91,12 +92,40 @@ class RosClient:
         self.spin_for(self.DISCOVERY_SETTLE)
         return client
 
+    #: What rclpy's action server logs when rmw could not send a goal response
+    #: (Fast DDS: our reply reader not matched within 100 ms, ros2/rmw_fastrtps#467).
+    #: The goal is then dropped unexecuted (rclpy.action.server), so it is safe to send again.
+    DROPPED_GOAL_RESPONSE = 'Failed to send goal response'
+
     def send_goal(self, client: ActionClient, goal, feedback: list | None = None,
                   timeout: float = 30.0):
-        """Send a goal; return its handle (accepted or not)."""
+        """Send a goal; return its handle (accepted or not).
+
+        Sent again, under a new goal ID, if a server of this test's processes
+        logs that it could not send the response: CI once waited 30 s for a
+        goal response that a driver started seconds before had dropped."""
         cb = (lambda fb: feedback.append(fb.feedback)) if feedback is not None else None
-        return self.wait_future(client.send_goal_async(goal, feedback_callback=cb), timeout,
-                                'goal response')
+        deadline = time.monotonic() + timeout
+        while True:
+            dropped = self._dropped_goal_responses()
+            future = client.send_goal_async(goal, feedback_callback=cb)
+            next_look = [time.monotonic() + 0.5]
+
+            def answered_or_dropped():
+                if future.done():
+                    return True
+                if time.monotonic() < next_look[0]:
+                    return False
+                next_look[0] = time.monotonic() + 0.5
+                return self._dropped_goal_responses() > dropped
+
+            self.spin_until(answered_or_dropped, max(0.0, deadline - time.monotonic()), 'goal response')
+            if future.done():
+                return future.result()
+            self.node.get_logger().warning('the server dropped its goal response: sending the goal again')
+
+    def _dropped_goal_responses(self) -> int:
+        return self._procs.count_in_logs(self.DROPPED_GOAL_RESPONSE) if self._procs is not None else 0
 
     def get_result(self, goal_handle, timeout: float = 60.0):
         """(status, result) of an accepted goal."""

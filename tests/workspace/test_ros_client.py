@@ -1,0 +1,60 @@
+"""The test client's own recovery: a goal whose response a server dropped is sent again."""
+import sys
+from pathlib import Path
+
+from snapbot_interfaces.action import ExecuteTrajectory
+
+SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src' / 'snapbot_ros'
+
+# An action server whose first goal meets what Fast DDS does to a reply whose
+# reader has not matched yet (ros2/rmw_fastrtps#467): rclpy's server logs the
+# failed send and drops the goal unexecuted. That race cannot be made to
+# happen on demand, so the first request takes rclpy's own failure branch.
+SERVER = f'''
+import sys
+sys.path.insert(0, {str(SRC)!r})
+from rclpy.action import ActionServer
+from rclpy.node import Node
+from snapbot_interfaces.action import ExecuteTrajectory
+from snapbot_ros.node_main import run_node
+
+
+class DropsFirstResponse(ActionServer):
+    dropped = 0
+
+    async def _execute_goal_request(self, request_header_and_message):
+        if self.dropped == 0:
+            self.dropped += 1
+            self._logger.warn('Failed to send goal response (the client may have gone away)')
+            return
+        await super()._execute_goal_request(request_header_and_message)
+
+
+class Server(Node):
+    def __init__(self):
+        super().__init__('drops_first')
+        self.executed = 0
+        self.server = DropsFirstResponse(self, ExecuteTrajectory, 'drops_first', self.execute)
+
+    def execute(self, goal_handle):
+        self.executed += 1
+        self.get_logger().info(f'executed goal {{self.executed}}')
+        goal_handle.succeed()
+        return ExecuteTrajectory.Result(success=True, message=f'goal {{self.executed}}')
+
+
+run_node(Server)
+'''
+
+
+def test_a_goal_whose_response_was_dropped_is_sent_again_and_runs_once(procs, ros):
+    server = procs.run([sys.executable, '-c', SERVER], 'drops_first')
+    client = ros.wait_for_action(ExecuteTrajectory, 'drops_first')
+    status, result = ros.execute(client, ExecuteTrajectory.Goal(repeats=1), timeout=30.0)
+    assert result.success and result.message == 'goal 1', result.message
+    log = server.output()
+    assert log.count('Failed to send goal response') == 1 and log.count('executed goal') == 1, log
+    # A second goal goes through at once: nothing is dropped or sent twice any more.
+    status, result = ros.execute(client, ExecuteTrajectory.Goal(repeats=1), timeout=30.0)
+    assert result.message == 'goal 2', result.message
+    assert server.output().count('Failed to send goal response') == 1
