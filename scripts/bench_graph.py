@@ -27,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import yaml
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))  # the process harness of the tests
 
@@ -89,6 +91,8 @@ def main() -> None:
     ap.add_argument('--idle-time-factor', type=float, help="the sim's between goals (default: config/sim.yaml's)")
     ap.add_argument('--idle-fast-time', type=float, help='s of sim time after a goal or a reset at '
                     'the real-time factor (default: config/sim.yaml\'s)')
+    ap.add_argument('--sim', action='append', default=[], metavar='NAME=VALUE',
+                    help="another sim_node parameter (config/sim.yaml), e.g. --sim pose_rate=10")
     args = ap.parse_args()
     isolate_ros_environment()
     os.environ.setdefault('OMP_NUM_THREADS', '1')
@@ -133,6 +137,11 @@ def main() -> None:
         sim_params['idle_time_factor'] = args.idle_time_factor
     if args.idle_fast_time is not None:
         sim_params['idle_fast_time'] = args.idle_fast_time
+    for item in args.sim:
+        name, sep, value = item.partition('=')
+        if not sep:
+            ap.error(f'--sim {item!r}: expected NAME=VALUE')
+        sim_params[name] = yaml.safe_load(value)
     sim_config = SimConfig.from_values(sim_params)
     walls, timings, results, cpu = graph_episodes([(ep, repeats) for ep in eps], sim_params, tmp / 'logs')
     records = []

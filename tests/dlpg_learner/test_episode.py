@@ -1,5 +1,6 @@
 """The reward node's ROS-free core: lead-in, pose track, episode score, the runner."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from dlpg_learner.episode import (
     EpisodeFailed,
     EpisodeLimits,
     EpisodeRunner,
+    EpisodeSettings,
     Executed,
     PoseTrack,
     Track,
@@ -176,3 +178,50 @@ def test_poses_queued_behind_the_clock_are_late_not_lost():
     assert run.score.outcome == 'valid', run.score.message
     assert run.score.measurement.d_fwd == pytest.approx(0.1, abs=1e-6)
     assert set(run.timing) == set(STAGES)
+
+
+class FallIO(BacklogIO):
+    """The same trot, but the robot tips onto its back 2 s into the goal: its
+    poses stop there (markers facing away), its tilts go on at 180 degrees.
+    Each pose and tilt arrives within 10 ms of the clock after its stamp."""
+
+    def __init__(self, has_tilt):
+        super().__init__()
+        self.has_tilt = has_tilt
+        self.tilt_queue = []
+
+    def until(self, condition, timeout, what):
+        end = self.t + timeout
+        while not condition():
+            if self.t >= end:
+                raise EpisodeFailed(f'timed out waiting for {what}')
+            self.t += 0.01
+            for queue, track in ((self.queue, self.poses), (self.tilt_queue, self.tilts)):
+                while queue and queue[0][0] <= self.t:
+                    track.add(*queue.pop(0))
+
+    def execute(self, times, positions, repeats, what):
+        t0 = self.t
+        executed = super().execute(times, positions, repeats, what)
+        fall = t0 + 2.0
+        self.tilt_queue += [(s, 0.1 if s < fall else math.pi) for s, *_ in self.queue]
+        self.queue = [row for row in self.queue if row[0] < fall]
+        self.t = t0
+        return executed
+
+
+def test_a_robot_lying_fallen_ends_its_episode_without_waiting_out_the_pose_gap():
+    t, q = trot()
+    limits = EpisodeLimits(max_pose_gap=1.0)
+    settings = replace(EpisodeSettings(), limits=limits)
+    runner = EpisodeRunner(FallIO(has_tilt=True), TABLE, settings)
+    run = runner.run(PROFILE, 'go_straight', t, q, 3)
+    assert run.score.outcome == 'fall', run.score.message
+    end_time = run.executed.started + run.executed.duration + runner.s.settle_time
+    # Done with the first tilt after the end (within a pose period and a tick), not a second later.
+    assert runner.io.now() < end_time + 0.05
+    # Without a tilt source the lost markers are all there is: the gap is waited out.
+    runner = EpisodeRunner(FallIO(has_tilt=False), TABLE, settings)
+    run = runner.run(PROFILE, 'go_straight', t, q, 3)
+    assert run.score.outcome == 'fall', run.score.message
+    assert runner.io.now() >= end_time + limits.max_pose_gap - 0.02

@@ -421,22 +421,36 @@ class EpisodeRunner:
         return executed, t_start, end_time
 
     def _end_pose(self, end_time: float) -> None:
-        """Wait for the first pose stamped after end_time (or give up: the score says why)."""
+        """Wait for the first pose stamped after end_time (or give up: the score says why).
+
+        Not for a robot that lies fallen then: a tilt stamped after end_time
+        past ``fall_tilt`` says that the camera sees no markers and the
+        episode is a fall. Waiting out ``max_pose_gap`` for a pose that
+        cannot come cost every fall half a second of wall time (the reward
+        node's wall-clock floor of a wait) in sim time at 50x. The poses from
+        before the fall have come by then: each was published before the
+        tilts stamped after it."""
+        def lies_fallen() -> bool:
+            last = self.io.tilts.latest() if self.io.has_tilt else None
+            return last is not None and last[0] > end_time - 1e-9 and last[1] > self.s.limits.fall_tilt
         try:
-            self.pose_after(end_time - 1e-9, self.s.limits.max_pose_gap)
+            self.pose_after(end_time - 1e-9, self.s.limits.max_pose_gap, give_up=lies_fallen)
         except EpisodeFailed:
             pass  # lost markers, a fall, out of view
 
-    def pose_after(self, after: float, gap: float) -> tuple[float, ...]:
+    def pose_after(self, after: float, gap: float, give_up=None) -> tuple[float, ...] | None:
         """The latest pose once one stamped after ``after`` (the IO's clock) has arrived.
 
         Fails only after ``gap`` s in which no pose arrived at all: poses still
         on their way (a loaded host, the clock running ahead of a queue of
-        poses) are late, not lost."""
+        poses) are late, not lost. None once ``give_up()`` holds."""
         def stamp():
             return (self.io.poses.latest() or (-math.inf,))[0]
+        stop = give_up or (lambda: False)
         while True:
             last = stamp()
             if last > after:
                 return self.io.poses.latest()
-            self.io.until(lambda: stamp() != last, gap, f'a pose (none for {gap:.1f} s)')
+            if stop():
+                return None
+            self.io.until(lambda: stamp() != last or stop(), gap, f'a pose (none for {gap:.1f} s)')
