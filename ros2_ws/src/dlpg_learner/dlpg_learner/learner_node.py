@@ -192,7 +192,7 @@ class LearnerNode(Node):
 
 
 def main():
-    run_node(LearnerNode, threads=4)
+    run_node(LearnerNode)
 
 
 if __name__ == '__main__':
