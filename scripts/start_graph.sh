@@ -12,8 +12,9 @@
 #                   camera and no localizer. Without it the sim renders the
 #                   camera for the localizer.
 #   --real-time-factor F  sim only: how much faster than real time the sim may
-#                   run (default 50 with --ground-truth, 5 with the camera;
-#                   0 = as fast as it can, docs/sim.md). Every node runs on the
+#                   run (default 50 with --ground-truth; 0 = as fast as it
+#                   can, the default with the camera, whose frames then wait
+#                   for the localizer; docs/sim.md). Every node runs on the
 #                   sim's /clock (use_sim_time), so the localizer's speed checks
 #                   and the reward node's waits hold at any factor.
 #   --wall-clock    sim only: no sim time, as before sim time existed: every
@@ -86,13 +87,15 @@ reward_args=()
 clock=()
 if [[ $target == sim && $wall_clock == 0 ]]; then
   clock=(-p use_sim_time:=true)
-  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 50.0 || echo 5.0)
+  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 50.0 || echo 0.0)
 elif [[ $target == sim ]]; then
   [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 0.0 || echo 1.0)
 fi
 if [[ $target == sim ]]; then
   sim_args=(--ros-args -p real_time_factor:="$factor" "${clock[@]}")
   ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
+  # In sim time the camera waits for the localizer (snapbot_sim.frame_gate).
+  ((ground_truth || wall_clock)) || sim_args+=(-p camera_ack_topic:=snapbot_localizer/frame)
   start sim snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}"
   reward_args=(--ros-args -p reset:=sim "${clock[@]}")
 elif [[ $target == robot-sim ]]; then

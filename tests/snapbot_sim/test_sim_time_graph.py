@@ -7,8 +7,11 @@ import math
 
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import Image
 from snapbot_interfaces.srv import RunEpisode
+from std_msgs.msg import Header
 
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
@@ -18,7 +21,6 @@ from snapbot_sim.gaits import trot
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
 SIM_TIME = {'use_sim_time': True}
-
 
 
 def floor(msg):
@@ -78,3 +80,34 @@ def test_localizer_in_sim_time_publishes_idle_poses_at_the_camera_rate(ros, proc
         gt, got = floor(truth[i]), floor(m)
         assert np.hypot(*(got[:2] - gt[:2])) < 0.005
         assert abs(math.remainder(got[2] - gt[2], 2 * math.pi)) < math.radians(2)
+
+
+def test_camera_frames_in_sim_time_wait_for_the_localizer_to_answer(ros, procs):
+    # The test plays the localizer: it answers each frame on the ack topic, or not.
+    procs.launch('snapbot_sim', 'sim_node', params={
+        **SIM_TIME, 'real_time_factor': 0.0, 'camera_rate': 10.0,
+        'camera_ack_topic': '/test_camera_acks', 'camera_ahead': 1})
+    acks = ros.publisher(Header, '/test_camera_acks')
+    answering = [False]
+    frames = []
+
+    def on_frame(msg):
+        frames.append(stamp_s(msg.header.stamp))
+        if answering[0]:
+            acks.publish(Header(stamp=msg.header.stamp))
+
+    ros.node.create_subscription(Image, '/camera/image_raw', on_frame, 10)
+    ros.spin_until(lambda: acks.get_subscription_count() >= 1 and frames, 60.0, 'the sim subscribed, a frame')
+    # Unanswered, one frame in flight: the next waits GATE_TIMEOUT (0.5 s) of wall time.
+    n0 = len(frames)
+    ros.spin_for(2.0)
+    silent = len(frames) - n0
+    # Answered, frames come at the idle world's pace (real time: 10 a second).
+    answering[0] = True
+    acks.publish(Header(stamp=Time(sec=10**6)))   # whatever is in flight
+    n1 = len(frames)
+    ros.spin_for(2.0)
+    answered = len(frames) - n1
+    assert silent <= 6, f'{silent} frames in 2 s without an answer'
+    assert answered >= 12, f'only {answered} frames in 2 s, each answered'
+    assert np.all(np.diff(frames) > 0)   # in order, none twice

@@ -11,6 +11,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>snapbot_ros</exec_depend>

@@ -4,7 +4,8 @@ Only wiring: parameters -> snapbot_localizer.localizer.Localizer, images from
 /camera/image_raw (or a camera device the node opens itself when
 ``camera_device`` is set), the pose stamped with the image's time in frame
 ``frame_id``; a frame without a trustworthy pose publishes nothing but a
-diagnostic on /diagnostics.
+diagnostic on /diagnostics. Every frame processed is stamped on
+snapbot_localizer/frame (std_msgs/Header, the image's stamp).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import MarkerDetector, draw_markers
@@ -51,6 +53,9 @@ class LocalizerNode(Node):
         self.localizer = Localizer(Calibration.load(cal_file), p)
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot/pose', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # Every frame processed, pose or not, by its image's stamp: the sim's camera
+        # in sim time waits for these (snapbot_sim.frame_gate).
+        self.frame_pub = self.create_publisher(Header, 'snapbot_localizer/frame', 10)
         self.debug_pub = (self.create_publisher(Image, 'snapbot_localizer/debug_image', 1)
                           if p.publish_debug_image else None)
         self.counts = {'frames': 0, 'poses': 0}
@@ -99,6 +104,7 @@ class LocalizerNode(Node):
     def process_frame(self, img, order, stamp, header) -> None:
         est = self.localizer.process(img, seconds(stamp), order)
         self.counts['frames'] += 1
+        self.frame_pub.publish(Header(stamp=stamp, frame_id=header.frame_id if header else 'camera'))
         if est.ok:
             self.counts['poses'] += 1
             self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, self.p['frame_id'], stamp))

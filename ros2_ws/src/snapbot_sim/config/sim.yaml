@@ -64,6 +64,14 @@
     pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/imu; 0 disables
     clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
     frame_id: floor         # frame of the ground-truth pose
+    # Under use_sim_time, with a topic here (the localizer's snapbot_localizer/frame,
+    # std_msgs/Header stamped like each image it processed), a camera frame waits
+    # until all but camera_ahead of those sent have been processed (at most 0.5 s
+    # of wall time for one never answered): the world then runs as fast as
+    # rendering and localization allow and no frame is lost to a queue
+    # (snapbot_sim.frame_gate). '' = frames never wait, as a real camera's.
+    camera_ack_topic: ''
+    camera_ahead: 2
 
     # The robot's stack against the sim (scripts/start_graph.sh robot-sim)
     servo_bus: ''           # '' = the sim offers the action and /joint_states; a path = the

@@ -3,7 +3,8 @@
 Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/imu (the torso's orientation, always), /camera/image_raw (+ camera_info)
-and /snapbot_sim/reset. Parameters: config/sim.yaml (simulator.SimConfig); a
+and /snapbot_sim/reset (and, with camera_ack_topic under use_sim_time,
+takes the localizer's per-frame stamps: frame_gate). Parameters: config/sim.yaml (simulator.SimConfig); a
 rate, frame_id, settle_time, reset_noise, marker_view_limit and the
 friction and mass ranges (at the next reset) can change while it runs, the rest
 is read-only.
@@ -51,9 +52,10 @@ from snapbot_ros.floor_pose import floor_pose_msg
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
-from snapbot_ros.stamps import time_msg
+from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import imu_msg
 from snapbot_ros.trajectory_server import TrajectoryActionServer
+from snapbot_sim.frame_gate import FrameGate
 from snapbot_sim.simulator import SimConfig, SnapbotSim
 
 
@@ -118,6 +120,11 @@ class SimNode(Node):
                 every('pose_rate', self.idle_pose, timer=True)
         self.frames: queue.Queue = queue.Queue(maxsize=1)
         self.renderer = None
+        self.gate = None
+        if p.camera_rate > 0 and self.sim_time and p.camera_ack_topic:
+            acks = self.create_subscription(Header, p.camera_ack_topic,
+                                            lambda m: self.gate.answered(seconds(m.stamp)), 10)
+            self.gate = FrameGate(p.camera_ahead, GATE_TIMEOUT, connected=lambda: acks.get_publisher_count() > 0)
         if p.camera_rate > 0:
             every('camera_rate', self.sim_frame)
             if not self.free_running:
@@ -235,6 +242,8 @@ class SimNode(Node):
         sim.defer(lambda: self.queue_frame(frame))  # wait outside the sim's lock
 
     def queue_frame(self, frame):
+        if self.gate is not None:
+            self.gate.send(seconds(frame[0]))  # and for the localizer (frame_gate)
         try:  # waits for the renderer: frames in sim time are not dropped
             self.frames.put(frame, timeout=2.0)
         except queue.Full:
@@ -310,6 +319,8 @@ class SimNode(Node):
 #: s of sim time the physics thread steps between looks at whether a goal started
 #: (a goal waits for the chunk in progress: under a millisecond of wall time).
 IDLE_CHUNK = 0.05
+#: s of wall time a camera frame waits at most for the localizer's answer to an earlier one.
+GATE_TIMEOUT = 0.5
 #: s of wall time at least between /clock (and, under use_sim_time, /joint_states) messages.
 WALL_PERIOD = 0.0025
 #: The settings that pace a publisher.

@@ -75,7 +75,7 @@ class SimConfig(NodeSettings):
         'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
         'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed',
         'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
-        'operator_tilt'})
+        'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
 
     # The ceiling camera (a straight-down pinhole) and its images.
     camera_height: float           # m above the floor
@@ -108,6 +108,8 @@ class SimConfig(NodeSettings):
     pose_rate: float               # /snapbot_sim/ground_truth_pose and /snapbot_sim/imu
     clock_rate: float              # /clock of sim time, under use_sim_time
     frame_id: str                  # of the ground-truth pose
+    camera_ack_topic: str          # '' or where the localizer stamps each frame it processed (sim time: frames wait)
+    camera_ahead: int              # frames sent but not yet processed, at most (with camera_ack_topic)
     # sim_node: the robot's stack against the sim.
     servo_bus: str                 # '' or the path of a pty where the servos answer as a Dynamixel bus
     servo_model: str               # that bus's control table (snapbot_driver: xl320, xm430_w210)
@@ -131,6 +133,7 @@ class SimConfig(NodeSettings):
         require(0 <= self.marker_view_limit <= 90,
                 f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
         require(bool(self.frame_id), 'frame_id must not be empty')
+        require(self.camera_ahead >= 1, f'camera_ahead must be >= 1, got {self.camera_ahead}')
         require(not self.servo_bus or self.real_time_factor == self.idle_time_factor == 1.0,
                 'servo_bus: driver_node plays trajectories on the wall clock; run the sim with '
                 'real_time_factor and idle_time_factor 1 and without use_sim_time')
