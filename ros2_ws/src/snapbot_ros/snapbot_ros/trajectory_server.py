@@ -16,6 +16,7 @@ from builtin_interfaces.msg import Time
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 from snapbot_interfaces.action import ExecuteTrajectory
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -66,10 +67,12 @@ class TrajectoryActionServer:
 
     def __init__(self, node: Node, executor: TrajectoryExecutor, table: JointTable,
                  action_name: str = 'snapbot/execute_trajectory', callback_group=None,
-                 executor_clock: bool = True):
+                 executor_clock: bool = True, own_thread: bool = False):
         """executor_clock: whether the executor's ExecutionResult.started is in
         this node's ROS time; if not (or it is not known), the result's start is
-        when execute() was called."""
+        when execute() was called. own_thread: each goal runs in a thread of its
+        own, awaited by the execute callback, so that a node on a
+        single-threaded executor goes on serving everything else meanwhile."""
         self._executor_clock = executor_clock
         self._node = node
         self._executor = executor
@@ -77,7 +80,7 @@ class TrajectoryActionServer:
         self._busy = threading.Lock()
         self._server = ActionServer(
             node, ExecuteTrajectory, action_name,
-            execute_callback=self._execute,
+            execute_callback=self._execute_in_thread if own_thread else self._execute,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
             cancel_callback=lambda _handle: CancelResponse.ACCEPT,
             callback_group=callback_group or ReentrantCallbackGroup())
@@ -90,6 +93,21 @@ class TrajectoryActionServer:
         goal_handle.abort()
         return ExecuteTrajectory.Result(success=False, message=f'refused: {reason}',
                                         joint_names=list(self._table.names))
+
+    async def _execute_in_thread(self, goal_handle) -> ExecuteTrajectory.Result:
+        done = Future(executor=self._node.executor)
+
+        def work():
+            try:
+                done.set_result(self._execute(goal_handle))
+            except BaseException as e:  # noqa: BLE001 - raised again in the awaiting callback
+                done.set_exception(e)
+            executor = self._node.executor
+            if executor is not None:
+                executor.wake()   # resume the callback now, not at the next event
+
+        threading.Thread(target=work, name='goal', daemon=True).start()
+        return await done
 
     def _execute(self, goal_handle) -> ExecuteTrajectory.Result:
         goal = goal_handle.request

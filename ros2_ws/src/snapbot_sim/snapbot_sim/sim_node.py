@@ -94,8 +94,8 @@ class SimNode(Node):
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         # With a servo bus, driver_node offers the action and the joint states.
         # Its goals' start in sim time is the stamps' clock only under use_sim_time.
-        self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, executor_clock=self.sim_time)
-                       if not bus else None)
+        self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, executor_clock=self.sim_time,
+                                              own_thread=True) if not bus else None)
         # What each rate paces (sim-time observers, wall-clock timers): changed with it.
         self.paced: dict[str, list] = {k: [] for k in RATES}
 
@@ -328,7 +328,10 @@ RATES = ('camera_rate', 'joint_state_rate', 'pose_rate', 'clock_rate')
 
 
 def main():
-    run_node(SimNode, threads=4)
+    # One thread: goals run in threads of their own (TrajectoryActionServer
+    # own_thread). rclpy's multi-threaded executor spun a core re-dispatching
+    # work that waited for a pool thread (docs/speed.md).
+    run_node(SimNode)
 
 
 if __name__ == '__main__':
