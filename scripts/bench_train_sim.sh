@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The whole graph's speed: a short scripts/train_sim.sh run (learner, reward
+# node, sim and, with --camera, the localizer, each its own process), timed
+# from its 10th episode to its 70th, with the CPU time each node spent an
+# episode, beside the sim alone playing a 6 s episode in the same run.
+#   scripts/bench_train_sim.sh [--camera] [train_sim.sh options...]
+# Prints x real time (6 s x episodes / wall s) and the ratio to the sim alone.
+# Uses ROS_DOMAIN_ID 94 unless ROS_DOMAIN_ID is set; the run goes to a temporary directory.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$ROOT/scripts/setup.sh" > /dev/null
+source "$ROOT/scripts/env.sh"
+export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-94}
+run=$(mktemp -d /tmp/bench_train_sim.XXXXXX)/run
+first=10 last=70
+"$ROOT/scripts/train_sim.sh" "$@" "$run" --ros-args -p "stage_episodes:=[60,20]" > "$run.log" 2>&1 &
+train=$!
+trap 'kill -INT $(pgrep -P $train) $train 2> /dev/null || true' EXIT
+episodes() { [[ -f $run/episodes.jsonl ]] && wc -l < "$run/episodes.jsonl" || echo 0; }
+until (($(episodes) >= first)); do kill -0 $train 2> /dev/null || { cat "$run.log"; exit 1; }; sleep 0.2; done
+cpu() {  # pid, CPU ticks, name: each node on this run's domain
+  for p in $(pgrep -f 'lib/[a-z_]+/[a-z_]+_node'); do
+    tr '\0' '\n' < /proc/$p/environ 2> /dev/null | grep -qx "ROS_DOMAIN_ID=$ROS_DOMAIN_ID" || continue
+    name=$(tr '\0' ' ' < /proc/$p/cmdline | grep -o 'lib/[a-z_]*/[a-z_]*_node' | head -1) || continue
+    echo "$p $(awk '{print $14 + $15}' /proc/$p/stat) ${name##*/}"
+  done | sort
+}
+c0=$(cpu) n0=$(episodes) t0=$(date +%s.%N)
+until (($(episodes) >= last)); do kill -0 $train 2> /dev/null || break; sleep 0.2; done
+c1=$(cpu) n1=$(episodes) t1=$(date +%s.%N)
+baseline=$(python - <<'EOF'
+import time
+from snapbot_description import load_joint_table, make_plan
+from snapbot_sim.gaits import trot
+from snapbot_sim.simulator import SnapbotSim
+sim, table = SnapbotSim(seed=0), load_joint_table()
+t, q = trot()
+plan = make_plan(table.names, t, q, 3, table)
+walls = []
+for _ in range(5):
+    sim.reset()
+    t0 = time.perf_counter()
+    sim.execute(plan)
+    walls.append(time.perf_counter() - t0)
+print(float(plan.duration) / sorted(walls)[2])
+EOF
+)
+python - "$n0" "$n1" "$t0" "$t1" "$baseline" "$(nproc)" "$(cut -d' ' -f1 /proc/loadavg)" <<EOF
+import sys
+n0, n1, t0, t1, base = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+x = 6.0 * (n1 - n0) / (t1 - t0)
+print(f'{n1 - n0} episodes in {t1 - t0:.1f} s: {x:.1f}x real time; the sim alone {base:.0f}x '
+      f'(graph / sim alone {x / base:.3f}); {sys.argv[6]} cores, load {sys.argv[7]}')
+before = {l.split()[0]: (int(l.split()[1]), l.split()[2]) for l in """$c0""".splitlines() if l.strip()}
+for line in """$c1""".splitlines():
+    if line.strip() and line.split()[0] in before:
+        pid, ticks, name = line.split()
+        print(f'  {name}: {10 * (int(ticks) - before[pid][0]) / (n1 - n0):.0f} ms of CPU an episode')
+EOF
