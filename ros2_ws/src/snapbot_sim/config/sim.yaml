@@ -71,7 +71,8 @@
     # rendering and localization allow and no frame is lost to a queue
     # (snapbot_sim.frame_gate). '' = frames never wait, as a real camera's.
     camera_ack_topic: ''
-    camera_ahead: 2
+    camera_ahead: 3         # 2 gave 3.9x real time against 4.5x, twice each (docs/speed.md); the
+                            # localizer's image queue holds 5
 
     # The robot's stack against the sim (scripts/start_graph.sh robot-sim)
     servo_bus: ''           # '' = the sim offers the action and /joint_states; a path = the
