@@ -151,8 +151,12 @@ class BacklogIO:
             if self.t >= end:
                 raise EpisodeFailed(f'timed out waiting for {what}')
             self.t += 0.01
-            if self.queue:
-                self.poses.add(*self.queue.pop(0))
+            self.deliver()
+
+    def deliver(self):
+        """What arrives in one 10 ms tick of the clock: the next queued pose."""
+        if self.queue:
+            self.poses.add(*self.queue.pop(0))
 
     def reset(self):
         self.poses.add(self.t, 0.0, 0.0, 0.0)
@@ -190,15 +194,10 @@ class FallIO(BacklogIO):
         self.has_tilt = has_tilt
         self.tilt_queue = []
 
-    def until(self, condition, timeout, what):
-        end = self.t + timeout
-        while not condition():
-            if self.t >= end:
-                raise EpisodeFailed(f'timed out waiting for {what}')
-            self.t += 0.01
-            for queue, track in ((self.queue, self.poses), (self.tilt_queue, self.tilts)):
-                while queue and queue[0][0] <= self.t:
-                    track.add(*queue.pop(0))
+    def deliver(self):
+        for queue, track in ((self.queue, self.poses), (self.tilt_queue, self.tilts)):
+            while queue and queue[0][0] <= self.t:
+                track.add(*queue.pop(0))
 
     def execute(self, times, positions, repeats, what):
         t0 = self.t
