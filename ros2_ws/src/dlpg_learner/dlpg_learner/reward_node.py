@@ -17,7 +17,6 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.task import Future
 from sensor_msgs.msg import Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
@@ -30,7 +29,7 @@ from dlpg_learner.rewards import load_reward_profiles
 from dlpg_learner.settings import RewardSettings
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
-from snapbot_ros.node_main import run_node
+from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
 from snapbot_ros.tilt import tilt
@@ -212,19 +211,7 @@ class RewardNode(Node):
         """A coroutine: the episode runs in a worker thread and this callback
         awaits its future, so the node's one executor goes on serving what the
         episode waits on (poses, joints, /clock, the action, the reset)."""
-        done = Future(executor=self.executor)
-
-        def work():
-            try:
-                done.set_result(self.serve(request, response))
-            except BaseException as e:  # noqa: BLE001 - raised again in the awaiting callback
-                done.set_exception(e)
-            executor = self.executor
-            if executor is not None:
-                executor.wake()   # resume the callback now, not at the next message
-
-        threading.Thread(target=work, name='episode', daemon=True).start()
-        return await done
+        return await in_thread(self, lambda: self.serve(request, response), 'episode')
 
     def serve(self, request, response):
         # Episodes queue up: one robot, one episode at a time (a restarted

@@ -8,17 +8,39 @@ and any error raised once a signal has come is the shutdown racing the
 spin loop, not a fault. A node's optional shutdown() runs
 before it is destroyed (torque off, render thread joined); a configuration
 the node refuses in its constructor exits with code 2 and the reason, before
-anything has moved.
+anything has moved. ``in_thread`` is how a callback of such a node does
+long work without holding its one executor thread.
 """
 from __future__ import annotations
 
 import signal
 import sys
+import threading
 from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
+
+
+async def in_thread(node: Node, work: Callable[[], object], name: str):
+    """Run work() in a thread of its own and await its result (or exception):
+    from a coroutine callback, so that the node's executor goes on serving
+    everything else meanwhile (rclpy runs coroutine callbacks)."""
+    done = Future(executor=node.executor)
+
+    def run():
+        try:
+            done.set_result(work())
+        except BaseException as e:  # noqa: BLE001 - raised again in the awaiting callback
+            done.set_exception(e)
+        executor = node.executor
+        if executor is not None:
+            executor.wake()   # resume the callback now, not at the next event
+
+    threading.Thread(target=run, name=name, daemon=True).start()
+    return await done
 
 
 def run_node(make_node: Callable[[], Node], threads: int = 1,

@@ -16,7 +16,6 @@ from builtin_interfaces.msg import Time
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.task import Future
 from snapbot_interfaces.action import ExecuteTrajectory
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -29,6 +28,7 @@ from snapbot_description.trajectory import (
     TrajectoryExecutor,
     make_plan,
 )
+from snapbot_ros.node_main import in_thread
 from snapbot_ros.stamps import duration_msg, seconds, time_msg
 
 
@@ -95,19 +95,7 @@ class TrajectoryActionServer:
                                         joint_names=list(self._table.names))
 
     async def _execute_in_thread(self, goal_handle) -> ExecuteTrajectory.Result:
-        done = Future(executor=self._node.executor)
-
-        def work():
-            try:
-                done.set_result(self._execute(goal_handle))
-            except BaseException as e:  # noqa: BLE001 - raised again in the awaiting callback
-                done.set_exception(e)
-            executor = self._node.executor
-            if executor is not None:
-                executor.wake()   # resume the callback now, not at the next event
-
-        threading.Thread(target=work, name='goal', daemon=True).start()
-        return await done
+        return await in_thread(self._node, lambda: self._execute(goal_handle), 'goal')
 
     def _execute(self, goal_handle) -> ExecuteTrajectory.Result:
         goal = goal_handle.request
