@@ -27,8 +27,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'tests'))  # the process harness of the tests
 
@@ -40,6 +38,7 @@ from dlpg_learner.sim_io import SimIO  # noqa: E402
 from dlpg_learner.trainer import load_config  # noqa: E402
 from harness.domain import isolate_ros_environment  # noqa: E402
 from snapbot_description import load_joint_table, make_plan  # noqa: E402
+from snapbot_ros.params import parse_overrides  # noqa: E402
 from snapbot_sim.simulator import SimConfig, SnapbotSim  # noqa: E402
 
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
@@ -137,11 +136,10 @@ def main() -> None:
         sim_params['idle_time_factor'] = args.idle_time_factor
     if args.idle_fast_time is not None:
         sim_params['idle_fast_time'] = args.idle_fast_time
-    for item in args.sim:
-        name, sep, value = item.partition('=')
-        if not sep:
-            ap.error(f'--sim {item!r}: expected NAME=VALUE')
-        sim_params[name] = yaml.safe_load(value)
+    try:
+        sim_params.update(parse_overrides(args.sim, '--sim'))
+    except ValueError as e:
+        ap.error(str(e))
     sim_config = SimConfig.from_values(sim_params)
     walls, timings, results, cpu = graph_episodes([(ep, repeats) for ep in eps], sim_params, tmp / 'logs')
     records = []

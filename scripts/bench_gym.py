@@ -81,21 +81,14 @@ def parse_sets(items: list[str] | None) -> dict:
     Keys are checked here, before any run: a DLPGConfig field or task.FIELD of TaskConfig."""
     import dataclasses
 
-    import yaml
-
     from dlpg_learner.gym_tasks import TaskConfig
     from dlpg_learner.trainer import DLPGConfig
+    from snapbot_ros.params import parse_overrides
     known = {f.name for f in dataclasses.fields(DLPGConfig)} - {'seed', 'algorithm'}
     task_known = {f.name for f in dataclasses.fields(TaskConfig)} - {'env_id'}
-    out = {}
-    for item in items or []:
-        key, eq, value = item.partition('=')
-        key = key.strip()
-        if not eq or not key:
-            raise ValueError(f'--set {item!r}: expected KEY=VALUE')
-        if key in known or (key.startswith('task.') and key[5:] in task_known):
-            out[key] = yaml.safe_load(value)
-        else:
+    out = parse_overrides(items, '--set')
+    for key in out:
+        if not (key in known or (key.startswith('task.') and key[5:] in task_known)):
             raise ValueError(f'--set {key}: not a DLPG setting (one of {sorted(known)}) '
                              f'nor task.FIELD (one of {sorted(task_known)})')
     return out

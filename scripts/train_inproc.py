@@ -18,8 +18,6 @@ import json
 import math
 import time
 
-import yaml
-
 from dlpg_learner.episode import EpisodeFailed, EpisodeRunner
 from dlpg_learner.evaluate import evaluate_run
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
@@ -28,7 +26,7 @@ from dlpg_learner.settings import LearnerSettings, RewardSettings
 from dlpg_learner.sim_io import SimIO
 from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
-from snapbot_ros.params import node_defaults
+from snapbot_ros.params import node_defaults, parse_overrides
 from snapbot_sim.simulator import SnapbotSim
 
 
@@ -57,7 +55,7 @@ def main() -> None:
     args = ap.parse_args()
 
     learner = LearnerSettings.from_values().as_dict()
-    overrides = {k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.set)}
+    overrides = parse_overrides(args.set, '--set')
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()
     profiles = load_reward_profiles()
@@ -66,7 +64,7 @@ def main() -> None:
     settings = RewardSettings.from_values().episode_settings()
     # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed.
     sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
-    sim_overrides.update({k: yaml.safe_load(v) for k, v in (s.split('=', 1) for s in args.sim)})
+    sim_overrides.update(parse_overrides(args.sim, '--sim'))
     runner = EpisodeRunner(SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides})), table, settings)
     t0, outcomes = time.time(), []
     while not run.done():

@@ -37,6 +37,17 @@ def node_defaults(package: str, filename: str) -> dict:
     return copy.deepcopy(_read(str(Path(share_dir(package)) / 'config' / filename)))
 
 
+def parse_overrides(items, option: str = '--set') -> dict:
+    """['name=value', ...] from a command line -> {name: value}, each value read as YAML."""
+    out = {}
+    for item in items or []:
+        name, eq, value = item.partition('=')
+        name = name.strip()
+        require(bool(eq and name), f'{option} {item!r}: expected NAME=VALUE')
+        out[name] = yaml.safe_load(value)
+    return out
+
+
 def require(ok: bool, reason: str) -> None:
     """The one way a check refuses: ValueError with the reason the user sees."""
     if not ok:
