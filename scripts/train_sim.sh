@@ -2,7 +2,8 @@
 # The main job: train DLPG on the simulated Snapbot through the node graph
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
-#   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--resume] [RUN_DIR] [learner --ros-args ...]
+#   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--resume] [--sim-param NAME:=VALUE]...
+#                        [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
@@ -12,21 +13,29 @@
 # the learner's seed, and on a 25 % heavier robot (snapbot_sim
 # config/training.yaml); --nominal trains on the nominal model alone.
 # Episodes are scored on the sim's ground-truth pose; --camera puts the
-# rendered camera and the localizer in the loop instead. Every node runs on
-# the sim's clock (use_sim_time), the sim many times faster than real time
-# (start_graph.sh's factors); --wall-clock runs without sim time (then the
-# camera path plays in real time, 6 s an episode).
+# rendered camera and the localizer in the loop instead. The episode side
+# runs on the sim's clock (use_sim_time), the sim many times faster than real
+# time (start_graph.sh's factors); --wall-clock runs without sim time (then the
+# camera path plays in real time, 6 s an episode). The learner keeps no time
+# of the sim's (its episode_timeout is a wait for a reply, its status a
+# heartbeat a wall second), so it does not take the sim's /clock.
+# --sim-param sets one sim parameter (repeatable), e.g. real_time_factor:=100.0
+# (start_graph.sh's --sim-param; snapbot_sim config/sim.yaml).
 # Watch it: `ros2 topic echo /dlpg/reward` (on a ROS install), or
 # tail -f RUN_DIR/episodes.jsonl; logs in RUN_DIR/logs.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-run_dir="" pose=--ground-truth clock=(-p use_sim_time:=true) graph_args=() resume=false
+run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
-while [[ ${1:-} == --camera || ${1:-} == --wall-clock || ${1:-} == --resume || ${1:-} == --nominal ]]; do
+sim_set=()
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|sim-param)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
-  else clock=(); graph_args+=(--wall-clock); fi
+  elif [[ $1 == --sim-param ]]; then
+    [[ ${2:-} == *:=* ]] || { echo "--sim-param needs NAME:=VALUE, got '${2:-}'" >&2; exit 2; }
+    sim_set+=(--sim-param "$2"); shift
+  else graph_args+=(--wall-clock); fi
   shift
 done
 if (($#)) && [[ $1 != --* ]]; then run_dir=$(realpath -m "$1"); shift; fi
@@ -38,6 +47,7 @@ for a in "$@"; do
   [[ $a == seed:=* ]] && seed=${a#seed:=}
 done
 ((seed < 0)) || sim_params+=(--sim-param seed:="$seed")  # else the sim's own seed (sim.yaml)
+sim_params+=("${sim_set[@]}")
 if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
   run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
 from dlpg_learner.run import fresh_run_dir
@@ -53,4 +63,4 @@ graph=$!
 trap 'kill -TERM $graph 2>/dev/null; wait $graph 2>/dev/null || true' EXIT
 extra=("$@")
 [[ ${extra[0]:-} == --ros-args ]] && extra=("${extra[@]:1}")
-"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p run_dir:="$run_dir" -p resume:=$resume "${clock[@]}" "${extra[@]}"
+"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p run_dir:="$run_dir" -p resume:=$resume "${extra[@]}"

@@ -48,6 +48,26 @@ def walk(n=60, dx=0.002, dyaw=0.0, dt=0.1):
     return track.array()
 
 
+def test_a_track_keeps_only_its_last_seconds_of_stamps():
+    track = Track(2, keep=10.0)
+    for i in range(3000):  # 300 s at 10 Hz
+        track.add(0.1 * i, float(i))
+    a = track.array()
+    assert a[0, 0] == pytest.approx(289.9) and a[-1, 0] == pytest.approx(299.9)
+    assert len(track) == 101
+    np.testing.assert_array_equal(track.array(since=299.0)[:, 1], np.arange(2990, 3000))
+
+
+def test_a_track_whose_clock_starts_again_forgets_the_old_rows():
+    track = Track(2, keep=10.0)
+    for t in (500.0, 501.0, 502.0):
+        track.add(t, 1.0)
+    track.add(495.0, 2.0)   # a little out of order: kept
+    assert len(track) == 4
+    track.add(0.5, 3.0)     # a restarted sim: sim time from zero
+    np.testing.assert_array_equal(track.array(), [[0.5, 3.0]])
+
+
 def test_a_good_episode_is_valid_and_scored():
     s = score_episode(PROFILE, 'go_straight', walk(), tracking_error=0.01, executed=True)
     assert s.valid and s.message == ''

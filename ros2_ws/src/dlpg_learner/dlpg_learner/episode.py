@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -61,18 +62,29 @@ def lead_in(current: np.ndarray, target: np.ndarray, max_speed: np.ndarray,
 class Track:
     """Stamped rows as they arrive (stamp s, values...), thread-safe.
 
-    Poses are (stamp, x m, y m, yaw rad); tilts (stamp, tilt rad)."""
+    Poses are (stamp, x m, y m, yaw rad); tilts (stamp, tilt rad). Only the
+    last ``keep`` s of stamps are kept, more than any episode looks back: a
+    track that kept everything held 260 000 poses after a 1200-episode run,
+    and copying it for each episode's score cost 60 ms a copy. A stamp more
+    than ``keep`` s before the newest means the clock started again (a
+    restarted sim): the rows from before are dropped."""
 
-    def __init__(self, width: int = 4):
-        self.width = width
+    def __init__(self, width: int = 4, keep: float = 120.0):
+        self.width, self.keep = width, keep
         self._lock = threading.Lock()
-        self._rows: list[tuple[float, ...]] = []
+        self._rows: deque[tuple[float, ...]] = deque()
 
     def add(self, stamp: float, *values: float) -> None:
         if len(values) != self.width - 1:
             raise ValueError(f'a row has {self.width - 1} values after the stamp, got {len(values)}')
+        stamp = float(stamp)
         with self._lock:
-            self._rows.append((float(stamp), *map(float, values)))
+            rows = self._rows
+            if rows and stamp < rows[-1][0] - self.keep:
+                rows.clear()
+            rows.append((stamp, *map(float, values)))
+            while rows[0][0] < stamp - self.keep:
+                rows.popleft()
 
     def clear(self) -> None:
         with self._lock:

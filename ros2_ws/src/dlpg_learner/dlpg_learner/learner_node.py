@@ -17,6 +17,7 @@ import time
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
@@ -59,7 +60,11 @@ class LearnerNode(Node):
         self.status_pub = self.create_publisher(String, 'dlpg/status', 10)
         self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
-        self.create_timer(1.0, self.publish_status, callback_group=group)
+        # A heartbeat for whoever watches: once a wall second, also under sim
+        # time (in ROS time at 50x it was 50 a second). The learner keeps no
+        # time of the sim's: its episode_timeout is a wait for a reply.
+        self.create_timer(1.0, self.publish_status, callback_group=group,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"{p['mode']} in {run_dir}"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         if p['mode'] == 'deploy':

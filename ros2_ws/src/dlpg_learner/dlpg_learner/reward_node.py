@@ -29,6 +29,7 @@ from dlpg_learner.rewards import load_reward_profiles
 from dlpg_learner.settings import RewardSettings
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
+from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
@@ -54,9 +55,11 @@ class GraphIO:
     """EpisodeIO over the graph, on the reward node.
 
     The episode runs in a worker thread of its own (RewardNode.run_episode)
-    that owns no executor: it polls what the node's one executor feeds in
-    (poses, tilts, joints, the action's and the reset's futures, /clock), so
-    no callback blocks the executor while an episode runs."""
+    that owns no executor: it polls the futures of the action and the reset,
+    which the node's one executor completes, so no callback blocks the
+    executor while an episode runs. The poses, tilts, joints and /clock it
+    takes itself each time it looks (snapbot_ros.intake): through the
+    executor they cost four times the CPU."""
 
     def __init__(self, node: Node, p: dict, table):
         self.p, self.table, self.node = p, table, node
@@ -65,11 +68,13 @@ class GraphIO:
         self.has_tilt = bool(p['tilt_topic'])
         self._joints = None
         self._reset_done = False   # a sim reset replied since the last joints()
+        self.intake = Intake(node)
         # Deep: the fast sim sends a whole episode's path in a burst.
-        node.create_subscription(PoseStamped, p['pose_topic'], self.on_pose, 1000)
+        self.intake.subscribe(PoseStamped, p['pose_topic'], self.on_pose, 1000)
         if self.has_tilt:
-            node.create_subscription(Imu, p['tilt_topic'], self.on_tilt, 1000)
-        node.create_subscription(JointState, 'joint_states', self.on_joints, 10)
+            self.intake.subscribe(Imu, p['tilt_topic'], self.on_tilt, 1000)
+        self.intake.subscribe(JointState, 'joint_states', self.on_joints, 10)
+        self.intake.take_clock()
         self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
         self.reset_client = node.create_client(Trigger, p['reset_service'])
 
@@ -85,6 +90,7 @@ class GraphIO:
 
     # --- EpisodeIO ---------------------------------------------------------
     def now(self) -> float:
+        self.intake.take()  # under use_sim_time the clock, and whatever else came
         return self.clock.now().nanoseconds * 1e-9
 
     def ok(self) -> bool:
@@ -102,6 +108,7 @@ class GraphIO:
         while True:
             if not self.ok():
                 raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
+            self.intake.take()
             if condition():
                 return
             now = self.now()

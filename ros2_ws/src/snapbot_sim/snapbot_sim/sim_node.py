@@ -49,6 +49,7 @@ from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 
 from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
@@ -161,9 +162,7 @@ class SimNode(Node):
         its own /clock topic. That subscription woke this node's executor
         for every /clock message, and its Python took the GIL from the
         physics: a 6 s goal took 4 times as long as the physics alone."""
-        for sub in list(self.subscriptions):
-            if sub.msg_type is Clock:  # the TimeSource's, whatever the remapping
-                self.destroy_subscription(sub)
+        drop_clock_subscription(self)
         self.get_clock().set_ros_time_override(RosTime.from_msg(time_msg(self.sim.clock)))
 
     def physics_loop(self):
