@@ -6,7 +6,8 @@ callback's task); the sim's ground truth and tilt at 30 Hz of sim time, 50 to
 100 times faster than real time, are thousands of messages a wall second,
 and they were most of the reward node's CPU (docs/speed.md). A thread that
 polls anyway, as the reward node's episode does, takes what has arrived
-each time it looks, at about a fifth of that cost: ``Intake.take()``.
+each time it looks, at about a fifth of that cost: ``Intake.take()``
+(``Subscription.handle.take_message``, as rclpy's own wait_for_message).
 
 The subscriptions live on a node of their own that no executor spins (on
 the owner's node its executor would take them first). Topic names are
