@@ -38,6 +38,7 @@ import io
 import json
 import os
 import re
+import shutil
 import sys
 import time
 from dataclasses import asdict
@@ -163,8 +164,12 @@ def read_run(path: Path) -> dict:
 
 
 def run_one(task, method, seed, episodes, out: Path, rollouts_per_update=None, sets: dict | None = None,
-            tag: str = '') -> Path:
-    """One run into its files; an existing run is reused only if it ran with the same ``sets``."""
+            tag: str = '', segment: int | None = None, state_root: Path | None = None) -> Path | None:
+    """One run into its files; an existing run is reused only if it ran with the same ``sets``.
+
+    With ``segment`` (SAC and TD3, gym_baselines.RESUMABLE), at most that many
+    more episodes now: the run pauses into state_root/NAME and the same call
+    goes on from there; None until the run is complete."""
     sets = dict(sets or {})
     if sets and not tag:
         raise ValueError('settings other than the config file (--set) need a --tag: the run must not pass '
@@ -186,8 +191,17 @@ def run_one(task, method, seed, episodes, out: Path, rollouts_per_update=None, s
     if method in TRAJECTORY_METHODS:
         res = run_trajectory_method(task, method, seed, episodes, rollouts_per_update, sets)
     else:
-        from dlpg_learner.gym_baselines import run_baseline
-        res = run_baseline(method, task, TASKS[task], seed, episodes)
+        from dlpg_learner.gym_baselines import RESUMABLE, run_baseline
+        state = None
+        if segment is not None and method in RESUMABLE:
+            state = (state_root or ROOT / 'runs' / 'bench_state') / path.name.replace('.csv.gz', '')
+        res = run_baseline(method, task, TASKS[task], seed, episodes, state, segment if state else None)
+        if not res.pop('done'):
+            print(f'[bench]   paused at {len(res["rewards"])} of {episodes} episodes ({res["cpu_s"]:.0f} CPU s so '
+                  f'far; state in {state}): the same command goes on', flush=True)
+            return None
+        if state is not None:
+            shutil.rmtree(state, ignore_errors=True)
     res.update(task=task, method=key, seed=seed, episodes=episodes)
     if len(res['rewards']) != episodes:
         raise RuntimeError(f'{path.name}: {len(res["rewards"])} episodes recorded, {episodes} asked for')
@@ -461,6 +475,11 @@ def main(argv=None) -> dict | None:
     ap.add_argument('--plots', type=Path, default=None, help='where the PNGs go (default: --out)')
     ap.add_argument('--report', action='store_true', help='only tabulate and plot saved runs')
     ap.add_argument('--no-report', action='store_true', help='only run')
+    ap.add_argument('--segment', type=int, default=None, metavar='N',
+                    help='SAC and TD3: at most N more episodes a run now, then pause (state in --state); '
+                         'the same command goes on, so a long run fits into sessions')
+    ap.add_argument('--state', type=Path, default=None,
+                    help='where paused runs keep their learner and replay buffer (default runs/bench_state)')
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds is not None else ([0] if a.quick else [0, 1, 2, 3])
     try:
@@ -473,6 +492,8 @@ def main(argv=None) -> dict | None:
         ap.error(f'--tag {a.tag!r}: lower-case letters and digits only')
     if (sets or a.tag) and set(a.methods) - set(TRAJECTORY_METHODS):
         ap.error(f'--set and --tag apply to {TRAJECTORY_METHODS} only')
+    if a.segment is not None and a.segment < 1:
+        ap.error(f'--segment must be at least 1, got {a.segment}')
     if a.out is None:
         a.out = ROOT / 'runs' / 'bench_quick' if a.quick else ROOT / 'docs' / 'bench_gym' / 'full'
     if not a.report:
@@ -481,7 +502,7 @@ def main(argv=None) -> dict | None:
             for task in a.tasks:
                 n = a.episodes or (QUICK_EPISODES if a.quick else FULL_EPISODES)[task]
                 for method in a.methods:
-                    run_one(task, method, seed, n, a.out, a.rollouts_per_update, sets, a.tag)
+                    run_one(task, method, seed, n, a.out, a.rollouts_per_update, sets, a.tag, a.segment, a.state)
     return None if a.no_report else report(a.out, a.plots, a.window)
 
 

@@ -42,6 +42,34 @@ def test_run_baseline_stops_at_the_episode_budget_with_early_terminations():
     assert out['config']['kwargs']['learning_starts'] == 10000
 
 
+@pytest.mark.parametrize('method', gb.RESUMABLE)
+def test_a_paused_run_goes_on_where_it_stopped(method, tmp_path, monkeypatch):
+    """Learning starts before the pause (a short warm-up here), so the resumed
+    learner must bring its weights, optimisers and replay buffer along."""
+    cls, kw, norm = gb.HYPERPARAMS[(method, 'halfcheetah')]
+    monkeypatch.setitem(gb.HYPERPARAMS, (method, 'halfcheetah'), (cls, {**kw, 'learning_starts': 150}, norm))
+    whole = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4)
+    state = tmp_path / 'state'
+    first = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=2)
+    assert not first['done'] and len(first['rewards']) == 2
+    assert first['rewards'] == whole['rewards'][:2]   # the same run up to the pause
+    assert {p.name for p in state.iterdir()} == {'model.zip', 'replay_buffer.pkl', 'episodes.json'}
+    saved = getattr(__import__('stable_baselines3'), cls).load(state / 'model.zip', device='cpu')
+    assert saved.num_timesteps == 201   # past learning_starts: it had learned (+1: the step into episode 3)
+    second = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=1)
+    assert not second['done'] and second['rewards'][:2] == first['rewards'] and len(second['rewards']) == 3
+    # The replay buffer came along: every transition of the 3 episodes, none of the uncounted steps.
+    saved = getattr(__import__('stable_baselines3'), cls).load(state / 'model.zip', device='cpu')
+    saved.load_replay_buffer(state / 'replay_buffer.pkl')
+    assert saved.replay_buffer.size() == 300 and saved.num_timesteps == 302
+    third = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=10)
+    assert third['done'] and len(third['rewards']) == 4 and third['steps'] == [100] * 4
+    assert third['rewards'][:3] == second['rewards']
+    assert third['cpu_s'] > second['cpu_s'] > first['cpu_s']
+    with pytest.raises(ValueError, match='cannot pause'):
+        gb.run_baseline('ppo_zoo', 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=1)
+
+
 @pytest.mark.parametrize('method, task', sorted(gb.HYPERPARAMS))
 def test_each_baseline_builds_with_its_published_settings(method, task):
     model, log, used = gb.build_model(method, task, {'halfcheetah': 'HalfCheetah-v5', 'ant': 'Ant-v5'}[task], 0, 10)
@@ -179,3 +207,17 @@ def test_run_files_round_trip(tmp_path):
     assert list(run['steps']) == [100, 37, 100, 100] and run['cpu_s'] == 2.0
     with pytest.raises(ValueError):
         bench.read_run(tmp_path / 'nonsense.csv.gz')
+
+
+def test_bench_runs_sac_in_segments_and_writes_the_run_once_complete(tmp_path, capsys):
+    bench = load_script('bench_gym')
+    state = tmp_path / 'state'
+    assert bench.run_one('ant', 'sac', 1, 5, tmp_path, segment=3, state_root=state) is None
+    assert 'paused at 3 of 5 episodes' in capsys.readouterr().out
+    assert not (tmp_path / 'runs').exists() and (state / 'ant_sac_seed1_ep5' / 'model.zip').exists()
+    path = bench.run_one('ant', 'sac', 1, 5, tmp_path, segment=3, state_root=state)
+    run = bench.read_run(path)
+    assert len(run['rewards']) == 5 and 'done' not in run
+    assert not (state / 'ant_sac_seed1_ep5').exists()   # the learner's state goes once the run is written
+    # PPO is not resumable: --segment leaves it a run in one piece.
+    assert bench.run_one('ant', 'ppo', 1, 2, tmp_path, segment=1, state_root=state) is not None

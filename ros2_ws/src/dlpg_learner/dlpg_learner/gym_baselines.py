@@ -17,9 +17,12 @@ noise (``ParamNoiseDDPG``).
 from __future__ import annotations
 
 import copy
+import json
 import math
+import shutil
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -227,21 +230,76 @@ def _stop_after(log: EpisodeLog, episodes: int):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class StopAfterEpisodes(BaseCallback):
+        """Stops at the first step after the budget's last episode: SB3 stores a
+        step's transition only after this callback lets it, and a paused run
+        must keep the last transition of its last episode. The step taken
+        into the next episode is not counted (that episode never ends)."""
+
         def _on_step(self) -> bool:
-            return len(log.returns) < episodes
+            return len(log.returns) < episodes or log._len == 0
 
     return StopAfterEpisodes()
 
 
-def run_baseline(method: str, task: str, env_id: str, seed: int, episodes: int) -> dict:
-    """Train until ``episodes`` episodes have finished; every episode's paper reward and length."""
+#: Methods whose runs can stop and go on (``run_baseline(state=...)``): the
+#: off-policy learners that take hours on a CPU. A pause saves the model, its
+#: optimisers and the replay buffer (SB3's save / save_replay_buffer).
+RESUMABLE = ('sac', 'td3')
+
+
+def run_baseline(method: str, task: str, env_id: str, seed: int, episodes: int,
+                 state: Path | None = None, more: int | None = None) -> dict:
+    """Train until ``episodes`` episodes have finished; every episode's paper reward and length.
+
+    With ``state`` (a directory; RESUMABLE methods) and ``more``, stop after
+    at most ``more`` further episodes: the learner, its replay buffer and the
+    episodes so far go to ``state``, and the next call with the same
+    ``state`` goes on from there ('done' says whether the budget was
+    reached). A pause falls between two episodes; the resumed learner starts
+    a fresh one and its random streams are seeded anew from the seed and the
+    episodes done, so a run in segments is reproducible for the same
+    segments, but not equal to one run straight through.
+    """
     torch.set_num_threads(1)
+    if state is not None and method not in RESUMABLE:
+        raise ValueError(f'{method} runs cannot pause and resume (only {RESUMABLE})')
     model, log, used = build_model(method, task, env_id, seed, episodes)
+    spent = {'wall_s': 0.0, 'cpu_s': 0.0}
+    if state is not None and (state / 'model.zip').exists():
+        model, spent = _resume(model, log, state, seed)
+    target = episodes if more is None else min(episodes, len(log.returns) + more)
     t0, c0 = time.time(), time.process_time()
     # A step cap far above any budget (Ant episodes may end early); the callback stops the run.
-    model.learn(total_timesteps=episodes * log.env.max_steps * 10, callback=_stop_after(log, episodes))
-    out = {'rewards': log.returns[:episodes], 'steps': log.lengths[:episodes], 'wall_s': time.time() - t0,
-           'cpu_s': time.process_time() - c0, 'config': used, 'source': ZOO_SOURCE if method != 'ppo' else 'SB3 defaults'}
+    model.learn(total_timesteps=episodes * log.env.max_steps * 10, callback=_stop_after(log, target),
+                reset_num_timesteps=not model.num_timesteps)
+    spent = {'wall_s': spent['wall_s'] + time.time() - t0, 'cpu_s': spent['cpu_s'] + time.process_time() - c0}
+    done = len(log.returns) >= episodes
+    if state is not None and not done:
+        _pause(model, log, state, spent)
+    out = {'rewards': log.returns[:episodes], 'steps': log.lengths[:episodes], **spent, 'done': done,
+           'config': used, 'source': ZOO_SOURCE if method != 'ppo' else 'SB3 defaults'}
     if hasattr(model, 'noise_log'):
         out['param_noise'] = model.noise_log[::20]
     return out
+
+
+def _pause(model, log: EpisodeLog, state: Path, spent: dict) -> None:
+    """Everything a resumed run needs, written to a fresh directory first and then swapped in."""
+    tmp = state.with_name(state.name + '.tmp')
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / 'model.zip')
+    model.save_replay_buffer(tmp / 'replay_buffer.pkl')
+    (tmp / 'episodes.json').write_text(json.dumps({'returns': log.returns, 'lengths': log.lengths, **spent}))
+    shutil.rmtree(state, ignore_errors=True)
+    tmp.rename(state)
+
+
+def _resume(fresh, log: EpisodeLog, state: Path, seed: int):
+    """(the paused learner on the fresh env, the time it had spent); log gets its episodes back."""
+    saved = json.loads((state / 'episodes.json').read_text())
+    log.returns, log.lengths = list(saved['returns']), list(saved['lengths'])
+    model = type(fresh).load(state / 'model.zip', env=fresh.get_env(), device='cpu')
+    model.load_replay_buffer(state / 'replay_buffer.pkl')
+    model.set_random_seed(seed * 100_003 + len(log.returns))
+    return model, {'wall_s': saved['wall_s'], 'cpu_s': saved['cpu_s']}
