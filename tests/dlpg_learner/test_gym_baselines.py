@@ -53,15 +53,17 @@ def test_a_paused_run_goes_on_where_it_stopped(method, tmp_path, monkeypatch):
     first = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=2)
     assert not first['done'] and len(first['rewards']) == 2
     assert first['rewards'] == whole['rewards'][:2]   # the same run up to the pause
-    assert {p.name for p in state.iterdir()} == {'model.zip', 'replay_buffer.pkl', 'episodes.json'}
+    assert {p.name for p in state.iterdir()} == {'model.zip', 'replay_buffer.npz', 'episodes.json'}
     saved = getattr(__import__('stable_baselines3'), cls).load(state / 'model.zip', device='cpu')
     assert saved.num_timesteps == 201   # past learning_starts: it had learned (+1: the step into episode 3)
     second = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=1)
     assert not second['done'] and second['rewards'][:2] == first['rewards'] and len(second['rewards']) == 3
     # The replay buffer came along: every transition of the 3 episodes, none of the uncounted steps.
     saved = getattr(__import__('stable_baselines3'), cls).load(state / 'model.zip', device='cpu')
-    saved.load_replay_buffer(state / 'replay_buffer.pkl')
+    gb.load_buffer(saved.replay_buffer, state / 'replay_buffer.npz')
     assert saved.replay_buffer.size() == 300 and saved.num_timesteps == 302
+    stored = saved.replay_buffer.rewards[:300, 0]
+    assert np.count_nonzero(stored) == 300 and not saved.replay_buffer.rewards[300:].any()
     third = gb.run_baseline(method, 'halfcheetah', 'HalfCheetah-v5', seed=3, episodes=4, state=state, more=10)
     assert third['done'] and len(third['rewards']) == 4 and third['steps'] == [100] * 4
     assert third['rewards'][:3] == second['rewards']

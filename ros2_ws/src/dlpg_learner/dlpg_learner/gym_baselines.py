@@ -242,8 +242,8 @@ def _stop_after(log: EpisodeLog, episodes: int):
 
 
 #: Methods whose runs can stop and go on (``run_baseline(state=...)``): the
-#: off-policy learners that take hours on a CPU. A pause saves the model, its
-#: optimisers and the replay buffer (SB3's save / save_replay_buffer).
+#: off-policy learners that take hours on a CPU. A pause saves the model and
+#: its optimisers (SB3's save) and the filled part of the replay buffer.
 RESUMABLE = ('sac', 'td3')
 
 
@@ -289,10 +289,32 @@ def _pause(model, log: EpisodeLog, state: Path, spent: dict) -> None:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     model.save(tmp / 'model.zip')
-    model.save_replay_buffer(tmp / 'replay_buffer.pkl')
+    save_buffer(model.replay_buffer, tmp / 'replay_buffer.npz')
     (tmp / 'episodes.json').write_text(json.dumps({'returns': log.returns, 'lengths': log.lengths, **spent}))
     shutil.rmtree(state, ignore_errors=True)
     tmp.rename(state)
+
+
+#: What a ReplayBuffer holds per transition (next_observations is None with optimize_memory_usage).
+BUFFER_FIELDS = ('observations', 'next_observations', 'actions', 'rewards', 'dones', 'timeouts')
+
+
+def save_buffer(buffer, path: Path) -> None:
+    """The filled part of a replay buffer. SB3's save_replay_buffer pickles the
+    whole allocation: 1.7 GB for Ant's million transitions after 2 episodes."""
+    n = buffer.buffer_size if buffer.full else buffer.pos
+    with open(path, 'wb') as f:
+        np.savez(f, pos=buffer.pos, full=buffer.full,
+                 **{k: getattr(buffer, k)[:n] for k in BUFFER_FIELDS if getattr(buffer, k, None) is not None})
+
+
+def load_buffer(buffer, path: Path) -> None:
+    """Into a buffer of the same shape (the one the loaded learner allocated)."""
+    with np.load(path) as saved:
+        for k in BUFFER_FIELDS:
+            if k in saved:
+                getattr(buffer, k)[:len(saved[k])] = saved[k]
+        buffer.pos, buffer.full = int(saved['pos']), bool(saved['full'])
 
 
 def _resume(fresh, log: EpisodeLog, state: Path, seed: int):
@@ -300,6 +322,6 @@ def _resume(fresh, log: EpisodeLog, state: Path, seed: int):
     saved = json.loads((state / 'episodes.json').read_text())
     log.returns, log.lengths = list(saved['returns']), list(saved['lengths'])
     model = type(fresh).load(state / 'model.zip', env=fresh.get_env(), device='cpu')
-    model.load_replay_buffer(state / 'replay_buffer.pkl')
+    load_buffer(model.replay_buffer, state / 'replay_buffer.npz')
     model.set_random_seed(seed * 100_003 + len(log.returns))
     return model, {'wall_s': saved['wall_s'], 'cpu_s': saved['cpu_s']}
