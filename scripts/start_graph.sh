@@ -24,6 +24,12 @@
 #   --sim-params FILE    sim and robot-sim: a ros__parameters YAML over the sim's
 #                   defaults (e.g. snapbot_sim config/training.yaml); repeatable
 #   --sim-param NAME:=VALUE  sim and robot-sim: one sim parameter; repeatable
+#   --workers N     sim only: N sims, each with its own reward node (and
+#                   localizer), in namespaces /w1 ... /wN, each on its own sim's
+#                   clock (/wN/clock), the sims seeded seed, seed+1, ...; a
+#                   learner with workers:=[w1,...,wN] keeps them all busy. Not
+#                   reproducible (episodes come back in any order). Default 1:
+#                   one sim, no namespace.
 #   --logs DIR      node logs (default runs/logs)
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (default 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
@@ -35,8 +41,8 @@
 # Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor=""
-sim_extra=()
+target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor="" workers=1
+sim_extra=() sim_extra_w=()
 while (($#)); do
   case $1 in
     sim|robot|robot-sim) target=$1 ;;
@@ -45,16 +51,19 @@ while (($#)); do
     --wall-clock) wall_clock=1 ;;
     --sim-params) sim_extra+=(--params-file "$(realpath "$2")"); shift ;;
     --sim-param) sim_extra+=(-p "$2"); shift ;;
+    --workers) workers=$2; shift ;;
     --logs) logs=$2; shift ;;
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
     --network) export SNAPBOT_NETWORK=1 ;;
-    *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--real-time-factor F] [--wall-clock] [--sim-params FILE] [--sim-param NAME:=VALUE] [--logs DIR]" \
+    *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--real-time-factor F] [--wall-clock] [--sim-params FILE] [--sim-param NAME:=VALUE] [--workers N] [--logs DIR]" \
             "[--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
   shift
 done
+if ! [[ $workers =~ ^[1-9][0-9]*$ ]]; then echo "--workers needs a count of at least 1, got '$workers'" >&2; exit 2; fi
+if ((workers > 1)) && [[ $target != sim ]]; then echo "--workers: $target has one robot" >&2; exit 2; fi
 if [[ $target == robot && ${#sim_extra[@]} -gt 0 ]]; then
   echo "robot: --sim-params and --sim-param need a sim" >&2; exit 2
 fi
@@ -92,12 +101,26 @@ elif [[ $target == sim ]]; then
   [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 0.0 || echo 1.0)
 fi
 if [[ $target == sim ]]; then
-  sim_args=(--ros-args -p real_time_factor:="$factor" "${clock[@]}")
-  ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
-  # In sim time the camera waits for the localizer (snapbot_sim.frame_gate).
-  ((ground_truth || wall_clock)) || sim_args+=(-p camera_ack_topic:=snapbot_localizer/frame)
-  start sim snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}"
-  reward_args=(--ros-args -p reset:=sim "${clock[@]}")
+  seed=0  # the sims' seeds: the last seed:= given (else sim.yaml's), then one up a worker
+  for a in "${sim_extra[@]}"; do [[ $a == seed:=* ]] && seed=${a#seed:=}; done
+  for ((i = 1; i <= workers; i++)); do
+    # Relative names throughout: a worker is the same graph in a namespace of its own.
+    ns=() w=""
+    ((workers == 1)) || { w=_w$i; ns=(-r __ns:=/w$i -r /clock:=/w$i/clock); }
+    sim_args=(--ros-args "${ns[@]}" -p real_time_factor:="$factor" "${clock[@]}")
+    ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
+    # In sim time the camera waits for the localizer (snapbot_sim.frame_gate).
+    ((ground_truth || wall_clock)) || sim_args+=(-p camera_ack_topic:=snapbot_localizer/frame)
+    ((workers == 1)) || sim_extra_w=(-p seed:=$((seed + i - 1)))
+    start sim$w snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}" "${sim_extra_w[@]}"
+    if ((ground_truth)); then
+      pose=(-p pose_topic:=snapbot_sim/ground_truth_pose)
+    else
+      pose=()
+      start localizer$w snapbot_localizer localizer_node --ros-args "${ns[@]}" "${clock[@]}"
+    fi
+    start reward$w dlpg_learner reward_node --ros-args "${ns[@]}" -p reset:=sim "${clock[@]}" "${pose[@]}"
+  done
 elif [[ $target == robot-sim ]]; then
   ((ground_truth || wall_clock)) || [[ -n $factor ]] && {
     echo "robot-sim runs the robot's configuration: real time, wall clock, the camera" >&2; exit 2; }
@@ -112,15 +135,14 @@ else
   # No tilt source on the robot: falls are judged from the markers (docs/graph.md).
   reward_args=(--ros-args -p reset:=workspace -p "tilt_topic:=''")
 fi
-if [[ $ground_truth == 1 ]]; then
-  reward_args+=(-p pose_topic:=/snapbot_sim/ground_truth_pose)
-elif [[ $target == robot ]]; then
+if [[ $target == robot ]]; then
   start localizer snapbot_localizer localizer_node --ros-args \
     -p camera_device:="$camera_device" -p calibration_file:="$calibration"
-else
-  start localizer snapbot_localizer localizer_node --ros-args "${clock[@]}"
+elif [[ $target == robot-sim ]]; then
+  start localizer snapbot_localizer localizer_node --ros-args
 fi
-start reward dlpg_learner reward_node "${reward_args[@]}"
+[[ $target == sim ]] || start reward dlpg_learner reward_node "${reward_args[@]}"
+((workers == 1)) || echo "$workers workers: /w1 ... /w$workers (learner: -p \"workers:=[$(seq -s, -f 'w%g' 1 "$workers")]\")"
 echo "graph up ($target, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE); Ctrl-C stops it"
 wait -n "${pids[@]}" || true
 echo "a node exited; stopping the graph (logs in $logs)" >&2

@@ -3,7 +3,7 @@
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
 #   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--resume] [--sim-param NAME:=VALUE]...
-#                        [RUN_DIR] [learner --ros-args ...]
+#                        [--workers N] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
@@ -20,7 +20,9 @@
 # of the sim's (its episode_timeout is a wait for a reply, its status a
 # heartbeat a wall second), so it does not take the sim's /clock.
 # --sim-param sets one sim parameter (repeatable), e.g. real_time_factor:=100.0
-# (start_graph.sh's --sim-param; snapbot_sim config/sim.yaml).
+# (start_graph.sh's --sim-param; snapbot_sim config/sim.yaml). --workers N
+# trains on N sims at once (start_graph.sh --workers; faster where there are
+# cores for them, not reproducible; their rewards on /wN/dlpg/reward).
 # Watch it: `ros2 topic echo /dlpg/reward` (on a ROS install), or
 # tail -f RUN_DIR/episodes.jsonl; logs in RUN_DIR/logs.
 set -euo pipefail
@@ -28,13 +30,17 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
 sim_set=()
-while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|sim-param)$ ]]; do
+workers=1
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|sim-param|workers)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
   elif [[ $1 == --sim-param ]]; then
     [[ ${2:-} == *:=* ]] || { echo "--sim-param needs NAME:=VALUE, got '${2:-}'" >&2; exit 2; }
     sim_set+=(--sim-param "$2"); shift
+  elif [[ $1 == --workers ]]; then
+    [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || { echo "--workers needs a count of at least 1, got '${2:-}'" >&2; exit 2; }
+    workers=$2; shift
   else graph_args+=(--wall-clock); fi
   shift
 done
@@ -58,9 +64,12 @@ print(fresh_run_dir(seed if seed >= 0 else load_config(sys.argv[1] or None).seed
 fi
 echo "run directory: $run_dir"
 mkdir -p "$run_dir/logs"
-bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --logs "$run_dir/logs" &
+bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --workers "$workers" \
+  --logs "$run_dir/logs" &
 graph=$!
 trap 'kill -TERM $graph 2>/dev/null; wait $graph 2>/dev/null || true' EXIT
 extra=("$@")
 [[ ${extra[0]:-} == --ros-args ]] && extra=("${extra[@]:1}")
-"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p run_dir:="$run_dir" -p resume:=$resume "${extra[@]}"
+learner=(-p run_dir:="$run_dir" -p resume:=$resume)
+((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
+"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args "${learner[@]}" "${extra[@]}"
