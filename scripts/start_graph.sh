@@ -51,7 +51,7 @@ while (($#)); do
     --wall-clock) wall_clock=1 ;;
     --sim-params) sim_extra+=(--params-file "$(realpath "$2")"); shift ;;
     --sim-param) sim_extra+=(-p "$2"); shift ;;
-    --workers) workers=$2; shift ;;
+    --workers) workers=${2:-}; shift ;;
     --logs) logs=$2; shift ;;
     --camera-device) camera_device=$2; shift ;;
     --calibration) calibration=$(realpath "$2"); shift ;;
