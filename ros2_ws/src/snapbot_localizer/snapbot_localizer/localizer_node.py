@@ -26,6 +26,7 @@ from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import MarkerDetector, draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
@@ -60,6 +61,12 @@ class LocalizerNode(Node):
                           if p.publish_debug_image else None)
         self.counts = {'frames': 0, 'poses': 0}
         self.last_reason = ''
+        # Under use_sim_time the ROS time (the diagnostics' timer and stamps;
+        # poses carry their images' stamps) from the latest /clock as each
+        # image comes: through the executor, the fast sim's 400 /clock a wall
+        # second were a tenth of a core (snapbot_ros.intake).
+        self.intake = Intake(self)
+        self.intake.take_clock()
         self.create_timer(1.0, self.publish_diagnostics)
         device = p.camera_device
         if device:
@@ -87,6 +94,7 @@ class LocalizerNode(Node):
         return QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 
     def on_image(self, msg: Image) -> None:
+        self.intake.take()
         try:
             img, order = image_to_array(msg)
         except (KeyError, ValueError) as e:
