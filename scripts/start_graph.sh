@@ -42,7 +42,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 target=sim ground_truth=0 logs="$ROOT/runs/logs" camera_device=0 calibration="" wall_clock=0 factor="" workers=1
-sim_extra=() sim_extra_w=()
+sim_extra=()
 while (($#)); do
   case $1 in
     sim|robot|robot-sim) target=$1 ;;
@@ -105,14 +105,13 @@ if [[ $target == sim ]]; then
   for a in "${sim_extra[@]}"; do [[ $a == seed:=* ]] && seed=${a#seed:=}; done
   for ((i = 1; i <= workers; i++)); do
     # Relative names throughout: a worker is the same graph in a namespace of its own.
-    ns=() w=""
-    ((workers == 1)) || { w=_w$i; ns=(-r __ns:=/w$i -r /clock:=/w$i/clock); }
+    ns=() w="" seed_w=()
+    ((workers == 1)) || { w=_w$i; ns=(-r __ns:=/w$i -r /clock:=/w$i/clock); seed_w=(-p seed:=$((seed + i - 1))); }
     sim_args=(--ros-args "${ns[@]}" -p real_time_factor:="$factor" "${clock[@]}")
     ((ground_truth)) && sim_args+=(-p camera_rate:=0.0)
     # In sim time the camera waits for the localizer (snapbot_sim.frame_gate).
     ((ground_truth || wall_clock)) || sim_args+=(-p camera_ack_topic:=snapbot_localizer/frame)
-    ((workers == 1)) || sim_extra_w=(-p seed:=$((seed + i - 1)))
-    start sim$w snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}" "${sim_extra_w[@]}"
+    start sim$w snapbot_sim sim_node "${sim_args[@]}" "${sim_extra[@]}" "${seed_w[@]}"
     if ((ground_truth)); then
       pose=(-p pose_topic:=snapbot_sim/ground_truth_pose)
     else

@@ -102,16 +102,15 @@ class GraphIO:
     def until(self, condition, timeout: float, what: str | None, min_wall: float = MIN_WAIT_WALL):
         """Poll `condition` until true or `timeout` s of ROS time, and at least
         `min_wall` s of wall time; what=None: just wait the ROS time."""
-        deadline = self.now() + timeout
-        last, moved = self.now(), time.monotonic()
+        last = self.now()
+        deadline, moved = last + timeout, time.monotonic()
         wall_floor = moved + min_wall
         while True:
             if not self.ok():
                 raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
-            self.intake.take()
+            now = self.now()  # and what has arrived since the last look
             if condition():
                 return
-            now = self.now()
             if now >= deadline and (what is None or time.monotonic() >= wall_floor):
                 if what is None:
                     return

@@ -39,14 +39,14 @@ class Intake:
                          context=owner.context, use_global_arguments=False, start_parameter_services=False,
                          enable_rosout=False,
                          parameter_overrides=[Parameter('start_type_description_service', value=False)])
-        self._subs: list[tuple[object, Callable]] = []
+        self._subs: list = []
         self._lock = threading.Lock()
 
     def subscribe(self, msg_type, topic: str, callback: Callable, qos: int | QoSProfile):
         """Like Node.create_subscription, but ``callback`` runs in take(), in
         the thread that calls it."""
         sub = self.node.create_subscription(msg_type, self.owner.resolve_topic_name(topic), callback, qos)
-        self._subs.append((sub, callback))
+        self._subs.append(sub)
         return sub
 
     def take(self) -> int:
@@ -54,10 +54,10 @@ class Intake:
         per topic; returns how many."""
         n = 0
         with self._lock:
-            for sub, callback in self._subs:
+            for sub in self._subs:
                 with sub.handle:
                     while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                        callback(taken[0])
+                        sub.callback(taken[0])
                         n += 1
         return n
 
