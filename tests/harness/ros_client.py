@@ -7,15 +7,18 @@ under test are still alive (a dead node fails the wait with its log).
 from __future__ import annotations
 
 import time
+import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import rclpy
 from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from unique_identifier_msgs.msg import UUID
 
 from harness.processes import ProcessGroup
 
@@ -76,6 +79,8 @@ class RosClient:
     #: 100 ms (ros2/rmw_fastrtps#467), and under load the server's discovery
     #: lags ours: CI once waited 30 s for a goal response that was never sent.
     DISCOVERY_SETTLE = 0.5
+    #: s between the probes of wait_for_action (a probe's answer can be lost too).
+    PROBE_EVERY = 1.0
 
     def wait_for_service(self, srv_type, name: str, timeout: float = 30.0):
         client = self.node.create_client(srv_type, name)
@@ -87,9 +92,34 @@ class RosClient:
         return self.wait_future(client.call_async(request), timeout, f'response of {client.srv_name}')
 
     def wait_for_action(self, action_type, name: str, timeout: float = 30.0) -> ActionClient:
+        """An action client whose server has answered it.
+
+        server_is_ready() is not enough: a goal response the server sends
+        before it has matched our reply reader is lost, and rclpy's server
+        then runs the goal anyway (it only warns "failed to send response
+        (timeout)"), so the goal can neither be awaited nor safely sent again.
+        CI lost a goal that way half a second after server_is_ready(). A
+        cancel request for a goal ID the server never had changes nothing
+        there, and its answer comes back through the same participants as
+        the goal response will, so it is sent until one is answered."""
+        deadline = time.monotonic() + timeout
         client = ActionClient(self.node, action_type, name)
         self.spin_until(client.server_is_ready, timeout, f'action server {name}')
-        self.spin_for(self.DISCOVERY_SETTLE)
+        never_sent = action_type.Impl.SendGoalService.Response(accepted=False)
+        probes: list = []
+        next_probe = [0.0]
+
+        def answered():
+            if any(f.done() for f in probes):
+                return True
+            if time.monotonic() >= next_probe[0]:
+                goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+                probes.append(ClientGoalHandle(client, goal_id, never_sent).cancel_goal_async())
+                next_probe[0] = time.monotonic() + self.PROBE_EVERY
+            return False
+
+        self.spin_until(answered, max(0.0, deadline - time.monotonic()),
+                        f'an answer from action server {name}')
         return client
 
     #: What rclpy's action server logs when rmw could not send a goal response

@@ -1,8 +1,12 @@
-"""The test client's own recovery: a goal whose response a server dropped is sent again."""
+"""The test client's own guards against lost service replies (ros2/rmw_fastrtps#467)."""
+import signal
 import sys
 from pathlib import Path
 
+import pytest
 from snapbot_interfaces.action import ExecuteTrajectory
+
+from harness.ros_client import WaitTimeout
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src' / 'snapbot_ros'
 
@@ -58,3 +62,22 @@ def test_a_goal_whose_response_was_dropped_is_sent_again_and_runs_once(procs, ro
     status, result = ros.execute(client, ExecuteTrajectory.Goal(repeats=1), timeout=30.0)
     assert result.message == 'goal 2', result.message
     assert server.output().count('Failed to send goal response') == 1
+
+
+def test_an_action_server_counts_as_ready_only_once_it_has_answered(procs, ros):
+    """Our graph can list a server that cannot answer us yet (there, one that
+    has not matched our reply readers; here, one that is stopped)."""
+    server = procs.run([sys.executable, '-c', SERVER], 'drops_first')
+    ros.wait_for_action(ExecuteTrajectory, 'drops_first')
+    server.signal(signal.SIGSTOP)
+    try:
+        with pytest.raises(WaitTimeout, match='an answer from action server drops_first'):
+            ros.wait_for_action(ExecuteTrajectory, 'drops_first', timeout=3.0)
+    finally:
+        server.signal(signal.SIGCONT)
+    client = ros.wait_for_action(ExecuteTrajectory, 'drops_first', timeout=10.0)
+    # The probes were cancels of goals the server never had: the first goal
+    # to run is ours.
+    assert 'executed goal' not in server.output()
+    status, result = ros.execute(client, ExecuteTrajectory.Goal(repeats=1), timeout=30.0)
+    assert result.message == 'goal 1', result.message
