@@ -13,6 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import rclpy
+from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
 from rclpy.action.client import ClientGoalHandle
 from rclpy.executors import SingleThreadedExecutor
@@ -73,39 +74,56 @@ class RosClient:
         return future.result()
 
     # -- services and actions --------------------------------------------------
-    #: s to spin once a server is ready on our side. service_is_ready() says
-    #: that we matched the server's endpoints, not that it matched our reply
-    #: reader; Fast DDS drops a reply whose reader has not matched within
-    #: 100 ms (ros2/rmw_fastrtps#467), and under load the server's discovery
-    #: lags ours: CI once waited 30 s for a goal response that was never sent.
-    DISCOVERY_SETTLE = 0.5
-    #: s between the probes of wait_for_action (a probe's answer can be lost too).
+    # A server that our graph lists may not have matched our reply reader yet;
+    # Fast DDS drops a reply whose reader is not matched within 100 ms
+    # (ros2/rmw_fastrtps#467). A lost service reply leaves its call waiting
+    # for ever; a lost goal response leaves the goal running with no handle
+    # here (rclpy's server only warns "failed to send response (timeout)"),
+    # so it can neither be awaited nor safely sent again. CI lost a goal
+    # response that way half a second after server_is_ready(). So a server
+    # is ready once it has answered a request that changes nothing there,
+    # made after ours: discovery announces a participant's endpoints in
+    # order on a reliable channel, so the server then knows our reply reader.
+    #: s between such probes (a probe's answer can be lost too).
     PROBE_EVERY = 1.0
 
     def wait_for_service(self, srv_type, name: str, timeout: float = 30.0):
+        """A client whose server has answered a get_parameters of its node."""
+        deadline = time.monotonic() + timeout
         client = self.node.create_client(srv_type, name)
         self.spin_until(client.service_is_ready, timeout, f'service {name}')
-        self.spin_for(self.DISCOVERY_SETTLE)
+        node = self.spin_until(lambda: self._node_offering(name), max(0.0, deadline - time.monotonic()),
+                               f'the node of service {name} in the graph')
+        probe = self.node.create_client(GetParameters, f'{node}/get_parameters')
+        self._until_answered(lambda: probe.call_async(GetParameters.Request()), deadline,
+                             f'an answer from the node of service {name}')
+        self.node.destroy_client(probe)
         return client
+
+    def _node_offering(self, service: str) -> str | None:
+        full = self.node.resolve_service_name(service)
+        for node, ns in self.node.get_node_names_and_namespaces():
+            if any(s == full for s, _ in self.node.get_service_names_and_types_by_node(node, ns)):
+                return f'{ns.rstrip("/")}/{node}'
+        return None
 
     def call(self, client, request, timeout: float = 60.0):
         return self.wait_future(client.call_async(request), timeout, f'response of {client.srv_name}')
 
     def wait_for_action(self, action_type, name: str, timeout: float = 30.0) -> ActionClient:
-        """An action client whose server has answered it.
-
-        server_is_ready() is not enough: a goal response the server sends
-        before it has matched our reply reader is lost, and rclpy's server
-        then runs the goal anyway (it only warns "failed to send response
-        (timeout)"), so the goal can neither be awaited nor safely sent again.
-        CI lost a goal that way half a second after server_is_ready(). A
-        cancel request for a goal ID the server never had changes nothing
-        there, and its answer comes back through the same participants as
-        the goal response will, so it is sent until one is answered."""
+        """A client whose server has answered a cancel of a goal it never had."""
         deadline = time.monotonic() + timeout
         client = ActionClient(self.node, action_type, name)
         self.spin_until(client.server_is_ready, timeout, f'action server {name}')
         never_sent = action_type.Impl.SendGoalService.Response(accepted=False)
+
+        def cancel_unknown_goal():
+            goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+            return ClientGoalHandle(client, goal_id, never_sent).cancel_goal_async()
+        self._until_answered(cancel_unknown_goal, deadline, f'an answer from action server {name}')
+        return client
+
+    def _until_answered(self, send: Callable, deadline: float, what: str) -> None:
         probes: list = []
         next_probe = [0.0]
 
@@ -113,14 +131,10 @@ class RosClient:
             if any(f.done() for f in probes):
                 return True
             if time.monotonic() >= next_probe[0]:
-                goal_id = UUID(uuid=list(uuid.uuid4().bytes))
-                probes.append(ClientGoalHandle(client, goal_id, never_sent).cancel_goal_async())
+                probes.append(send())
                 next_probe[0] = time.monotonic() + self.PROBE_EVERY
             return False
-
-        self.spin_until(answered, max(0.0, deadline - time.monotonic()),
-                        f'an answer from action server {name}')
-        return client
+        self.spin_until(answered, max(0.0, deadline - time.monotonic()), what)
 
     #: What rclpy's action server logs when rmw could not send a goal response
     #: (Fast DDS: our reply reader not matched within 100 ms, ros2/rmw_fastrtps#467).

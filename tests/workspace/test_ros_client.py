@@ -1,10 +1,12 @@
 """The test client's own guards against lost service replies (ros2/rmw_fastrtps#467)."""
 import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 from snapbot_interfaces.action import ExecuteTrajectory
+from std_srvs.srv import Trigger
 
 from harness.ros_client import WaitTimeout
 
@@ -20,6 +22,7 @@ sys.path.insert(0, {str(SRC)!r})
 from rclpy.action import ActionServer
 from rclpy.node import Node
 from snapbot_interfaces.action import ExecuteTrajectory
+from std_srvs.srv import Trigger
 from snapbot_ros.node_main import run_node
 
 
@@ -64,20 +67,60 @@ def test_a_goal_whose_response_was_dropped_is_sent_again_and_runs_once(procs, ro
     assert server.output().count('Failed to send goal response') == 1
 
 
-def test_an_action_server_counts_as_ready_only_once_it_has_answered(procs, ros):
-    """Our graph can list a server that cannot answer us yet (there, one that
-    has not matched our reply readers; here, one that is stopped)."""
-    server = procs.run([sys.executable, '-c', SERVER], 'drops_first')
-    ros.wait_for_action(ExecuteTrajectory, 'drops_first')
+TRIGGER_SERVER = f'''
+import sys
+sys.path.insert(0, {str(SRC)!r})
+from rclpy.node import Node
+from std_srvs.srv import Trigger
+from snapbot_ros.node_main import run_node
+
+
+class Server(Node):
+    def __init__(self):
+        super().__init__('counts_calls', namespace='/probe')
+        self.calls = 0
+        self.create_service(Trigger, 'count', self.count)
+
+    def count(self, _request, response):
+        self.calls += 1
+        response.success, response.message = True, f'call {{self.calls}}'
+        return response
+
+
+run_node(Server)
+'''
+
+
+@contextmanager
+def stopped(server):
     server.signal(signal.SIGSTOP)
     try:
-        with pytest.raises(WaitTimeout, match='an answer from action server drops_first'):
-            ros.wait_for_action(ExecuteTrajectory, 'drops_first', timeout=3.0)
+        yield
     finally:
         server.signal(signal.SIGCONT)
+
+
+# Our graph can list a server that cannot answer us yet: there, one that has
+# not matched our reply reader; here, one that is stopped.
+
+def test_an_action_server_counts_as_ready_only_once_it_has_answered(procs, ros):
+    server = procs.run([sys.executable, '-c', SERVER], 'drops_first')
+    ros.wait_for_action(ExecuteTrajectory, 'drops_first')
+    with stopped(server), pytest.raises(WaitTimeout, match='an answer from action server drops_first'):
+        ros.wait_for_action(ExecuteTrajectory, 'drops_first', timeout=3.0)
     client = ros.wait_for_action(ExecuteTrajectory, 'drops_first', timeout=10.0)
     # The probes were cancels of goals the server never had: the first goal
     # to run is ours.
     assert 'executed goal' not in server.output()
     status, result = ros.execute(client, ExecuteTrajectory.Goal(repeats=1), timeout=30.0)
     assert result.message == 'goal 1', result.message
+
+
+def test_a_service_counts_as_ready_only_once_its_node_has_answered(procs, ros):
+    server = procs.run([sys.executable, '-c', TRIGGER_SERVER], 'counts_calls')
+    ros.wait_for_service(Trigger, '/probe/count')
+    with stopped(server), pytest.raises(WaitTimeout, match='the node of service /probe/count'):
+        ros.wait_for_service(Trigger, '/probe/count', timeout=3.0)
+    client = ros.wait_for_service(Trigger, '/probe/count', timeout=10.0)
+    # The probes asked the node for parameters: the first call is ours.
+    assert ros.call(client, Trigger.Request(), timeout=10.0).message == 'call 1'
