@@ -77,6 +77,42 @@ def test_servo_goal_moves_at_most_at_the_joint_velocity(sim):
     assert sim.joint_state()[0][j] == pytest.approx(TABLE.upper[j], abs=0.05)
 
 
+def test_the_rate_limit_is_the_same_a_step_at_a_time_and_in_runs_of_steps():
+    """Each servo target moves velocity x timestep a step towards its goal and
+    takes the goal once within that: bit for bit the same floats whether the
+    physics runs a step at a time (an observer every step) or in runs, where
+    one numpy call makes a run's targets (SnapbotSim._ramp)."""
+    lo, hi = TABLE.lower, TABLE.upper
+    goal = np.where(np.arange(len(TABLE)) % 2 == 0, lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo))
+    goal[0] = TABLE.home[0] + 0.01  # within a step of its goal from the start
+
+    def run(every_step):
+        s = SnapbotSim(seed=0)
+        act = [s.model.actuator(n).id for n in TABLE.names]
+        ctrl = []
+        if every_step:
+            s.add_observer(s.model.opt.timestep, lambda sim: ctrl.append(sim.data.ctrl[act].copy()))
+        start = s.data.ctrl[act].copy()
+        s.set_command(goal)
+        with s.lock:
+            ramp = s._ramp(150)
+        s.step(150)
+        return s.data.qpos.copy(), ctrl, ramp, start, s.goal
+
+    (a, ctrl, ramp, target, quantized), (b, *_) = run(True), run(False)
+    np.testing.assert_array_equal(a, b)
+    most = TABLE.velocity * SnapbotSim().model.opt.timestep
+    reference = []
+    while not np.array_equal(target, quantized):
+        diff = quantized - target
+        target = np.where(np.abs(diff) <= most, quantized, target + np.clip(diff, -most, most))
+        reference.append(target)
+    assert 20 < len(reference) < 150
+    np.testing.assert_array_equal(ramp, reference)  # up to the step that reaches the goal
+    np.testing.assert_array_equal(ctrl[:len(reference)], reference)
+    assert all(np.array_equal(c, quantized) for c in ctrl[len(reference):]) and len(ctrl) == 150
+
+
 def test_same_seed_same_run_different_seed_different_run():
     def track(seed):
         s = SnapbotSim(seed=seed, reset_noise=0.05)

@@ -7,8 +7,11 @@ import math
 from geometry_msgs.msg import PoseStamped
 
 
-def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None) -> PoseStamped:
-    msg = PoseStamped()
+def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None,
+                   into: PoseStamped | None = None) -> PoseStamped:
+    """``into``: a message made here before, written over (a fast publisher's
+    message costs as much to build as to publish)."""
+    msg = PoseStamped() if into is None else into
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp

@@ -60,9 +60,11 @@
 
     # sim_node only
     camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
-    joint_state_rate: 50.0  # Hz of /joint_states (wall clock; sim time under use_sim_time); 0 disables
+    joint_state_rate: 50.0  # Hz of /joint_states (wall clock; under use_sim_time: sim time, at most
+                            # one each 2.5 ms of wall time); 0 disables
     pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/imu; 0 disables
-    clock_rate: 100.0       # Hz of sim time: /clock messages under use_sim_time
+    clock_rate: 100.0       # Hz of sim time at most: /clock under use_sim_time (and at most one each
+                            # 2.5 ms of wall time), sent after a run of physics steps, not on a grid
     frame_id: floor         # frame of the ground-truth pose
     # Under use_sim_time, with a topic here (the localizer's snapbot_localizer/frame,
     # std_msgs/Header stamped like each image it processed), a camera frame waits

@@ -32,6 +32,7 @@ robot back (carry_back.CarryBack), as the person at the robot would.
 Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 """
+import math
 import queue
 import threading
 import time
@@ -87,9 +88,11 @@ class SimNode(Node):
             self.carry = CarryBack(p.operator_area, p.operator_tilt)
             self.sim.add_observer(0.25, self.carry_back)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
+        self.joint_msg = JointState(name=list(self.sim.table.names))
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
         self.imu_pub = self.create_publisher(Imu, 'snapbot_sim/imu', 1000)
+        self.pose_msg, self.imu_msg = PoseStamped(), Imu()  # written over at each pose: publish() copies
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
@@ -106,12 +109,13 @@ class SimNode(Node):
                                     else self.sim.add_observer(period, callback))
         if self.sim_time:
             self.clock_pub = self.create_publisher(Clock, 'clock', 10)
-            every('clock_rate', lambda _sim: self.publish_clock())
-            self.last_clock = self.last_joints = 0.0
+            self.next_clock = Capped('clock_rate')
+            self.sim.after_steps(lambda _sim: self.publish_clock())
             self.own_clock()
         if p.joint_state_rate > 0 and not bus:
             if self.free_running:
-                every('joint_state_rate', lambda _sim: self.fast_joints())
+                self.next_joints = Capped('joint_state_rate')
+                self.sim.after_steps(lambda _sim: self.fast_joints())
             else:
                 every('joint_state_rate', self.publish_joints, timer=True)
         if p.pose_rate > 0:
@@ -169,8 +173,13 @@ class SimNode(Node):
         """Between goals the world goes on: servos hold their last goal, a robot
         left tipping falls. A goal's execute() steps the physics itself."""
         while not self.stopping.is_set():
-            if not self.sim.idle(IDLE_CHUNK):
-                time.sleep(0.002)  # a goal is executing
+            try:
+                if not self.sim.idle(IDLE_CHUNK):
+                    time.sleep(0.002)  # a goal is executing
+            except RCLError:
+                if self.context.ok():
+                    raise
+                return  # Ctrl-C shut the context down before shutdown() stopped this thread
 
     def stamp(self) -> Time:
         """Now: the sim's clock (use_sim_time) or the wall clock."""
@@ -193,40 +202,33 @@ class SimNode(Node):
         log(f'servo fault {msg.data!r}: {answer}')
 
     def publish_clock(self):
-        # At most every WALL_PERIOD of wall time: each node's TimeSource takes
-        # every /clock message in Python; far faster than real time, 100 Hz of
-        # sim time would be thousands a second for every node.
-        now = time.monotonic()
-        if now - self.last_clock >= WALL_PERIOD:
-            self.last_clock = now
+        if self.next_clock.due(self.sim.clock, self.p.value):
             stamp = time_msg(self.sim.clock)
             self.get_clock().set_ros_time_override(RosTime.from_msg(stamp))
             self.clock_pub.publish(Clock(clock=stamp))
 
     def fast_joints(self):
-        # The same cap: the reward node only needs the latest joint state.
-        now = time.monotonic()
-        if now - self.last_joints >= WALL_PERIOD:
-            self.last_joints = now
+        if self.next_joints.due(self.sim.clock, self.p.value):
             self.publish_joints()
 
     def publish_joints(self):
-        q, dq = self.sim.joint_state()
-        self.joint_pub.publish(JointState(
-            header=self.header(''), name=list(self.sim.table.names),
-            position=q.tolist(), velocity=dq.tolist()))
+        with self.sim.lock:  # guards the message written over
+            q, dq = self.sim.joint_state()
+            m = self.joint_msg
+            m.header.stamp, m.position, m.velocity = self.stamp(), q.tolist(), dq.tolist()
+            self.joint_pub.publish(m)
 
     def publish_pose(self):
         """The ground truth only while the camera could see both discs (a fallen
         robot's face away, a robot off the floor's view is not there); the
         physics' orientation of the torso always, stamped alike, so that a fall
         is named by its cause and put in the episode it belongs to."""
-        with self.sim.lock:
-            pose, visible, quat = self.sim.body_pose(), self.sim.markers_visible(), self.sim.orientation()
+        with self.sim.lock:  # an observer holds it anyway; here it guards the messages written over
             stamp = self.stamp()
-        if visible:
-            self.pose_pub.publish(floor_pose_msg(*pose, self.p['frame_id'], stamp))
-        self.imu_pub.publish(imu_msg(quat, stamp))
+            if self.sim.markers_visible():
+                self.pose_pub.publish(floor_pose_msg(*self.sim.body_pose(), self.p['frame_id'], stamp,
+                                                     into=self.pose_msg))
+            self.imu_pub.publish(imu_msg(self.sim.orientation(), stamp, into=self.imu_msg))
 
     def sim_frame(self, sim):
         frame = self.frame()
@@ -296,9 +298,6 @@ class SimNode(Node):
         self.publish_pose()
         return response
 
-    def header(self, frame_id):
-        return Header(stamp=self.stamp(), frame_id=frame_id)
-
     def shutdown(self):
         self.stopping.set()
         if self.physics is not None:
@@ -324,6 +323,27 @@ GATE_TIMEOUT = 0.5
 WALL_PERIOD = 0.0025
 #: The settings that pace a publisher.
 RATES = ('camera_rate', 'joint_state_rate', 'pose_rate', 'clock_rate')
+
+
+class Capped:
+    """When a message kept to its rate in sim time but to at most one every
+    WALL_PERIOD of wall time is due: each node's TimeSource takes every /clock
+    message in Python, and far faster than real time 100 Hz of sim time would
+    be thousands a second for every node; the reward node needs only the
+    latest joint state. Asked after each run of physics steps
+    (SnapbotSim.after_steps), not on a grid of sim time: what the clock reads
+    between poses changes no result, and a grid would cut the physics into a
+    MuJoCo call every 1/rate s."""
+
+    def __init__(self, rate: str):
+        self.rate, self.sim_next, self.wall_last = rate, -math.inf, -math.inf
+
+    def due(self, sim_time: float, settings) -> bool:
+        now = time.monotonic()
+        if sim_time < self.sim_next - 1e-9 or now - self.wall_last < WALL_PERIOD:
+            return False
+        self.sim_next, self.wall_last = sim_time + 1.0 / getattr(settings, self.rate), now
+        return True
 
 
 def main():

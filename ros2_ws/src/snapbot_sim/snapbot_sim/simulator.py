@@ -315,6 +315,7 @@ class SnapbotSim:
         self.dynamics = (1.0, 1.0)
         self._driving = np.ones(len(self.table), dtype=bool)
         self._observers: list[_Observer] = []
+        self._after_steps: list[Callable[['SnapbotSim'], None]] = []
         self._deferred: list[Callable[[], None]] = []
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
@@ -531,34 +532,36 @@ class SnapbotSim:
             self._idle_pacer.restart()
 
     def _chunk(self, n: int, idle: bool) -> int:
-        """Up to n steps in one go (one while a servo's goal still moves, else
-        up to the next observer; idle, up to the next rest check); the
-        observers due then; returns the steps. Idle and held (rest_hold), the
-        clock moves on and the state stays."""
+        """Up to n steps in one go, up to the next observer (idle, up to the
+        next rest check too); the observers due then; returns the steps.
+        While a servo's goal still moves (rate_limit), its targets step by
+        step (`_ramp`), then one MuJoCo call for the rest. Idle and held
+        (rest_hold), the clock moves on and the state stays."""
         m, d = self.model, self.data
         with self.lock:
             hold = idle and self.config.rest_hold
             if not hold:
                 self._wake()
+            k = self._steps_to_observer(n)
             if hold and self._held:
-                k = self._steps_to_observer(n)
                 d.time += k * m.opt.timestep
                 self._observe()
                 return k
-            if self.config.rate_limit and not np.array_equal(self._target, self._goal):
-                diff = self._goal - self._target
-                near = np.abs(diff) <= self._max_step
-                self._target = np.where(near, self._goal, self._target + np.clip(
-                    diff, -self._max_step, self._max_step))
-                k = 1
-            else:
-                # Goal reached: one MuJoCo call up to the next observer (Python per step is slow).
-                self._target[:] = self._goal
-                k = self._steps_to_observer(n)
             if hold:  # rest checks every REST_CHECK steps from the wake, whatever the observers
                 k = min(k, REST_CHECK - self._awake_steps % REST_CHECK)
-            d.ctrl[self._act] = self._target
-            mujoco.mj_step(m, d, k)
+            done = 0
+            if self.config.rate_limit and not np.array_equal(self._target, self._goal):
+                ctrl, act = d.ctrl, self._act
+                for target in self._ramp(k):  # Python per step: only while a goal moves
+                    ctrl[act] = target
+                    mujoco.mj_step(m, d)
+                    done += 1
+                self._target = target
+            else:
+                self._target[:] = self._goal
+            if done < k:
+                d.ctrl[self._act] = self._target
+                mujoco.mj_step(m, d, k - done)
             # Positions of the state reached, not of the one stepped from.
             mujoco.mj_kinematics(m, d)
             if hold:
@@ -568,20 +571,35 @@ class SnapbotSim:
             self._observe()
             return k
 
+    def _ramp(self, k: int) -> np.ndarray:
+        """The servo targets of the next steps, at most k, up to the one that
+        reaches the goal: each moves at most `_max_step` towards its goal and
+        takes it once within that (under lock). The same floating-point sums
+        as one step at a time (accumulate adds in order), in one numpy call."""
+        goal, ms = self._goal, self._max_step
+        step = np.where(goal > self._target, ms, -ms)
+        path = np.add.accumulate(np.vstack([self._target, np.broadcast_to(step, (k, len(ms)))]))
+        # Row i is reached from row i - 1 of path; from the first within a step of its goal, the goal.
+        at_goal = np.logical_or.accumulate(np.abs(goal - path[:-1]) <= ms, axis=0)
+        targets = np.where(at_goal, goal, path[1:])
+        reached = np.flatnonzero(at_goal.all(axis=1))
+        return targets[:reached[0] + 1] if reached.size else targets
+
     def _steps_to_observer(self, n: int) -> int:
         """Steps, up to n and at least 1, until the next observer is due (under lock)."""
-        m, d = self.model, self.data
-        k = n
-        for o in self._observers:
-            k = min(k, max(1, math.ceil((o.next_time - d.time) / m.opt.timestep - 1e-6)))
-        return k
+        if not self._observers:
+            return n
+        due = min(o.next_time for o in self._observers)
+        return min(n, max(1, math.ceil((due - self.data.time) / self.model.opt.timestep - 1e-6)))
 
     def _observe(self) -> None:
-        """The observers due now (under lock)."""
+        """The observers due now, then every after_steps callback (under lock)."""
         for o in self._observers:
             if self.data.time >= o.next_time - 1e-9:
                 o.next_time += o.period
                 o.callback(self)
+        for callback in self._after_steps:
+            callback(self)
 
     def add_observer(self, period: float, callback: Callable[['SnapbotSim'], None]) -> '_Observer':
         """Call callback(sim) every `period` s of sim time while stepping (e.g. camera
@@ -592,6 +610,14 @@ class SnapbotSim:
             observer = _Observer(period, callback, self.data.time)
             self._observers.append(observer)
             return observer
+
+    def after_steps(self, callback: Callable[['SnapbotSim'], None]) -> None:
+        """Call callback(sim) after each run of steps (under lock), idle or
+        not: for what keeps to the wall clock rather than to a grid of sim
+        time. An observer cuts the physics into one MuJoCo call per period,
+        and each call costs Python; this adds none."""
+        with self.lock:
+            self._after_steps.append(callback)
 
     @property
     def time(self) -> float:
@@ -668,18 +694,23 @@ class SnapbotSim:
     def markers_visible(self) -> bool:
         """Whether the ceiling camera could see both discs now: each centre inside
         the image by a disc radius, each face turned towards the camera within
-        ``marker_view_limit``. The truth the localizer can at best report."""
+        ``marker_view_limit``. The truth the localizer can at best report.
+        In floats, not numpy: numpy's call costs dwarf 3-vector arithmetic, and
+        the sim node asks this at every pose."""
         cam = self._camera
+        (px, py, pz), rot = cam.position.tolist(), cam.rotation.tolist()
         limit = math.cos(math.radians(self.config.marker_view_limit))
         with self.lock:
-            for c, g in self._markers.items():
-                centre = self.data.geom_xpos[g]
-                normal = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
-                to_cam = cam.position - centre
-                if normal @ to_cam < limit * np.linalg.norm(to_cam):
+            for g in self._markers.values():
+                x, y, z = self.data.geom_xpos[g].tolist()
+                mat = self.data.geom_xmat[g].tolist()  # row-major 3x3: the face's normal is column 2
+                tx, ty, tz = px - x, py - y, pz - z
+                if mat[2] * tx + mat[5] * ty + mat[8] * tz < limit * math.sqrt(tx * tx + ty * ty + tz * tz):
                     return False
-                u, v = cam.project(centre)
-                r = cam.fx * self.model.geom_size[g, 0] / max(1e-6, cam.position[2] - centre[2])
+                # CameraModel.project: (centre - position) @ rotation, then the pinhole.
+                cx_, cy_, cz_ = (-tx * rot[0][i] - ty * rot[1][i] - tz * rot[2][i] for i in range(3))
+                u, v = cam.fx * cx_ / cz_ + cam.cx, cam.fy * cy_ / cz_ + cam.cy
+                r = cam.fx * float(self.model.geom_size[g, 0]) / max(1e-6, pz - z)
                 if not (r <= u <= cam.width - 1 - r and r <= v <= cam.height - 1 - r):
                     return False
         return True
