@@ -7,21 +7,18 @@ under test are still alive (a dead node fails the wait with its log).
 from __future__ import annotations
 
 import time
-import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.srv import GetParameters
 from rclpy.action import ActionClient
-from rclpy.action.client import ClientGoalHandle
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from unique_identifier_msgs.msg import UUID
 
 from harness.processes import ProcessGroup
+from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
 
 
 class WaitTimeout(AssertionError):
@@ -75,37 +72,18 @@ class RosClient:
 
     # -- services and actions --------------------------------------------------
     # A server that our graph lists may not have matched our reply reader yet;
-    # Fast DDS drops a reply whose reader is not matched within 100 ms
-    # (ros2/rmw_fastrtps#467). A lost service reply leaves its call waiting
-    # for ever; a lost goal response leaves the goal running with no handle
-    # here (rclpy's server only warns "failed to send response (timeout)"),
-    # so it can neither be awaited nor safely sent again. CI lost a goal
-    # response that way half a second after server_is_ready(). So a server
-    # is ready once it has answered a request that changes nothing there,
-    # made after ours: discovery announces a participant's endpoints in
-    # order on a reliable channel, so the server then knows our reply reader.
-    #: s between such probes (a probe's answer can be lost too).
-    PROBE_EVERY = 1.0
+    # its reply would be lost: a server is ready once it has answered us
+    # (snapbot_ros.ready). CI lost a goal response half a second after
+    # server_is_ready().
 
     def wait_for_service(self, srv_type, name: str, timeout: float = 30.0):
-        """A client whose server has answered a get_parameters of its node."""
+        """A client whose server's node has answered a get_parameters."""
         deadline = time.monotonic() + timeout
         client = self.node.create_client(srv_type, name)
         self.spin_until(client.service_is_ready, timeout, f'service {name}')
-        node = self.spin_until(lambda: self._node_offering(name), max(0.0, deadline - time.monotonic()),
-                               f'the node of service {name} in the graph')
-        probe = self.node.create_client(GetParameters, f'{node}/get_parameters')
-        self._until_answered(lambda: probe.call_async(GetParameters.Request()), deadline,
-                             f'an answer from the node of service {name}')
-        self.node.destroy_client(probe)
+        self.spin_until(Answered(get_parameters_of(self.node, name)), max(0.0, deadline - time.monotonic()),
+                        f'an answer from the node of service {name}')
         return client
-
-    def _node_offering(self, service: str) -> str | None:
-        full = self.node.resolve_service_name(service)
-        for node, ns in self.node.get_node_names_and_namespaces():
-            if any(s == full for s, _ in self.node.get_service_names_and_types_by_node(node, ns)):
-                return f'{ns.rstrip("/")}/{node}'
-        return None
 
     def call(self, client, request, timeout: float = 60.0):
         return self.wait_future(client.call_async(request), timeout, f'response of {client.srv_name}')
@@ -115,26 +93,9 @@ class RosClient:
         deadline = time.monotonic() + timeout
         client = ActionClient(self.node, action_type, name)
         self.spin_until(client.server_is_ready, timeout, f'action server {name}')
-        never_sent = action_type.Impl.SendGoalService.Response(accepted=False)
-
-        def cancel_unknown_goal():
-            goal_id = UUID(uuid=list(uuid.uuid4().bytes))
-            return ClientGoalHandle(client, goal_id, never_sent).cancel_goal_async()
-        self._until_answered(cancel_unknown_goal, deadline, f'an answer from action server {name}')
+        self.spin_until(Answered(cancel_unknown_goal(client)), max(0.0, deadline - time.monotonic()),
+                        f'an answer from action server {name}')
         return client
-
-    def _until_answered(self, send: Callable, deadline: float, what: str) -> None:
-        probes: list = []
-        next_probe = [0.0]
-
-        def answered():
-            if any(f.done() for f in probes):
-                return True
-            if time.monotonic() >= next_probe[0]:
-                probes.append(send())
-                next_probe[0] = time.monotonic() + self.PROBE_EVERY
-            return False
-        self.spin_until(answered, max(0.0, deadline - time.monotonic()), what)
 
     #: What rclpy's action server logs when rmw could not send a goal response
     #: (Fast DDS: our reply reader not matched within 100 ms, ros2/rmw_fastrtps#467).

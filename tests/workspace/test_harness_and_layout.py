@@ -13,7 +13,7 @@ from harness.processes import ProcessGroup
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 # Modules of snapbot_ros that are the thin ROS layer by design.
-ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'parameters', 'intake'}
+ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'parameters', 'intake', 'ready'}
 
 
 def pid_alive(pid: int) -> bool:
@@ -128,7 +128,8 @@ def test_the_procs_fixture_fails_a_test_whose_node_ended_badly(tmp_path):
     (tmp_path / 'test_crashy.py').write_text(CRASHING_TEST)
     r = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', str(tmp_path)],
                        capture_output=True, text=True, timeout=120, cwd=tmp_path,
-                       env={**os.environ, 'PYTHONPATH': str(Path(__file__).parents[1])})
+                       env={**os.environ, 'PYTHONPATH': os.pathsep.join(
+                           [str(Path(__file__).parents[1]), os.environ.get('PYTHONPATH', '')])})
     assert r.returncode == 1, r.stdout[-3000:]
     assert '1 passed, 1 error' in r.stdout and 'crashy' in r.stdout and 'exited after SIGINT with 7' in r.stdout
 

@@ -31,6 +31,7 @@ from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.ready import get_parameters_of, wait_answered
 from snapbot_ros.trajectory_server import trajectory_msg
 
 
@@ -60,6 +61,8 @@ class LearnerNode(Node):
         self.status_pub = self.create_publisher(String, 'dlpg/status', 10)
         self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
+        self.answered: set[str] = set()   # reward nodes that have answered a probe (snapbot_ros.ready)
+        self.probes: dict = {}
         # A heartbeat for whoever watches: once a wall second, also under sim
         # time (in ROS time at 50x it was 50 a second). The learner keeps no
         # time of the sim's: its episode_timeout is a wait for a reply.
@@ -171,6 +174,13 @@ class LearnerNode(Node):
         if not ready:
             self.get_logger().warning(f'{client.srv_name} is not available')
             return None
+        # Its first reply could be lost to discovery (snapbot_ros.ready): 120 s for nothing.
+        if client.srv_name not in self.answered:
+            probe = self.probes.setdefault(client.srv_name, get_parameters_of(self, client.srv_name))
+            if not wait_answered(probe, self.p['episode_timeout'], self.context.ok):
+                self.get_logger().warning(f'the node of {client.srv_name} does not answer')
+                return None
+            self.answered.add(client.srv_name)
         request = RunEpisode.Request(context=context, repeats=int(self.p['repeats']), reward_profile=profile,
                                      trajectory=trajectory_msg(self.table.names, times, positions),
                                      skip_reset=skip_reset)
@@ -179,6 +189,7 @@ class LearnerNode(Node):
         future.add_done_callback(lambda _f: done.set())
         if not done.wait(self.p['episode_timeout']):
             client.remove_pending_request(future)
+            self.answered.discard(client.srv_name)
             self.get_logger().warning(f'{client.srv_name}: no answer in {self.p["episode_timeout"]} s')
             return None
         return future.result()

@@ -32,6 +32,7 @@ from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
 from snapbot_ros.stamps import seconds
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
@@ -77,6 +78,7 @@ class GraphIO:
         self.intake.take_clock()
         self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
         self.reset_client = node.create_client(Trigger, p['reset_service'])
+        self._answered: set[str] = set()   # servers that have answered us (snapbot_ros.ready)
 
     def on_pose(self, msg: PoseStamped):
         self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
@@ -121,11 +123,23 @@ class GraphIO:
                 raise EpisodeFailed(f'the ROS clock stood still for {CLOCK_STALL:.0f} s (is /clock published?)')
             time.sleep(0.002 if now < deadline - 0.01 else 0.0005)
 
-    def wait(self, future, timeout: float, what: str):
+    def wait(self, future, timeout: float, what: str, server: str):
         """A reply (goal acceptance, result, reset): a node slow to answer on a
         loaded host is not a dead one, so the wait lasts MIN_REPLY_WALL at least."""
-        self.until(future.done, timeout, what, MIN_REPLY_WALL)
+        try:
+            self.until(future.done, timeout, what, MIN_REPLY_WALL)
+        except EpisodeFailed:
+            self._answered.discard(server)
+            raise
         return future.result()
+
+    def answered(self, server: str, probe, what: str) -> None:
+        """Once a server has answered a probe, its replies to us are not lost
+        to discovery (snapbot_ros.ready); asked again after a wait on it failed
+        (a restarted server is discovered anew)."""
+        if server not in self._answered:
+            self.until(Answered(probe), self.p['pose_timeout'], f'an answer from {what}', MIN_REPLY_WALL)
+            self._answered.add(server)
 
     def joints(self, timeout: float) -> np.ndarray:
         """The first joint state stamped after now: one from before a reset just
@@ -143,14 +157,15 @@ class GraphIO:
     def execute(self, times, positions, repeats: int, what: str) -> Executed:
         if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
             raise EpisodeFailed(f"action server {self.p['action']} is not available")
+        self.answered('action', cancel_unknown_goal(self.action), f"action server {self.p['action']}")
         goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, times, positions),
                                       repeats=int(repeats))
-        handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'the {what} goal')
+        handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'the {what} goal', 'action')
         if not handle.accepted:
             raise EpisodeFailed(f'{what} goal not accepted')
         duration = repeats * float(times[-1])
         res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
-                        f'the {what} result').result
+                        f'the {what} result', 'action').result
         started = seconds(res.start) if res.start.sec or res.start.nanosec else math.nan
         return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration),
                         started, int(res.points_executed))
@@ -160,7 +175,10 @@ class GraphIO:
         if mode == 'sim':
             if not self.reset_client.wait_for_service(timeout_sec=self.p['pose_timeout']):
                 raise EpisodeFailed(f"reset service {self.p['reset_service']} is not available")
-            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset')
+            self.answered('reset', get_parameters_of(self.node, self.p['reset_service']),
+                          f"the node of reset service {self.p['reset_service']}")
+            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset',
+                            'reset')
             if not res.success:
                 raise EpisodeFailed(f'reset refused: {res.message}')
             self._reset_done = True
