@@ -12,8 +12,8 @@
 #                   camera and no localizer. Without it the sim renders the
 #                   camera for the localizer.
 #   --real-time-factor F  sim only: how much faster than real time the sim may
-#                   run (default 100 with --ground-truth, faster than 50, 200
-#                   or 0 on 2 cores, docs/speed.md; 0 = as fast as it
+#                   run (default with --ground-truth 100, or 50 with --workers
+#                   2 or more: the fastest on 2 cores, docs/speed.md; 0 = as fast as it
 #                   can, the default with the camera, whose frames then wait
 #                   for the localizer; docs/sim.md). Every node runs on the
 #                   sim's /clock (use_sim_time), so the localizer's speed checks
@@ -97,7 +97,8 @@ reward_args=()
 clock=()
 if [[ $target == sim && $wall_clock == 0 ]]; then
   clock=(-p use_sim_time:=true)
-  [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 100.0 || echo 0.0)
+  # One worker: 100 (the sim no longer bounds the rate at 50); several share the cores: 50.
+  [[ -n $factor ]] || factor=$( ((ground_truth)) && { ((workers > 1)) && echo 50.0 || echo 100.0; } || echo 0.0)
 elif [[ $target == sim ]]; then
   [[ -n $factor ]] || factor=$( ((ground_truth)) && echo 0.0 || echo 1.0)
 fi
