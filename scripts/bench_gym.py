@@ -353,6 +353,12 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
         order = sorted(by, key=lambda k: (METHODS.index(base_method(k)) if base_method(k) in METHODS else len(METHODS),
                                           k))
         by = {m: by[m] for m in order if min(r['episodes'] for r in by[m]) >= window}
+        # A method whose seeds ran unequal budgets is cut to the shortest; its
+        # longest runs get a row of their own (fewer seeds, further along).
+        for m in list(by):
+            longest = max(r['episodes'] for r in by[m])
+            if longest > min(r['episodes'] for r in by[m]) and '-' not in m:
+                by[f'{m}-{longest} ep'] = [r for r in by[m] if r['episodes'] == longest]
         if not by:
             continue
         for m, rs in by.items():

@@ -110,6 +110,19 @@ def test_bench_gym_variant_settings_run_as_a_tagged_row_beside_the_default(tmp_p
     assert 'DLPG (quiet)' in (tmp_path / 'summary.md').read_text()
 
 
+def test_bench_gym_reports_the_longest_runs_of_a_method_beside_its_seeds_cut_to_the_shortest(tmp_path):
+    bench = load_script('bench_gym')
+    common = ['--tasks', 'halfcheetah', '--methods', 'dlpg', '--rollouts-per-update', '10', '--window', '10',
+              '--out', str(tmp_path)]
+    bench.main(common + ['--seeds', '0', '--episodes', '20', '--no-report'])
+    summary = bench.main(common + ['--seeds', '1', '--episodes', '30'])
+    met = summary['halfcheetah']['methods']
+    assert list(met) == ['dlpg', 'dlpg-30 ep']
+    assert (met['dlpg']['seeds'], met['dlpg']['budget']) == (2, 20)
+    assert (met['dlpg-30 ep']['seeds'], met['dlpg-30 ep']['budget'], met['dlpg-30 ep']['seed_ids']) == (1, 30, [1])
+    assert 'DLPG (30 ep)' in (tmp_path / 'summary.md').read_text()
+
+
 def test_bench_gym_refuses_settings_that_could_pass_for_another_run(tmp_path):
     bench = load_script('bench_gym')
     common = ['--tasks', 'halfcheetah', '--episodes', '20', '--methods', 'dlpg', '--seeds', '5',
