@@ -60,7 +60,7 @@ QUICK_EPISODES = {'halfcheetah': 300, 'ant': 300}
 WINDOW = 100          # running-mean window in episodes (DLPG's Ant update; two HalfCheetah updates)
 LEVEL = 0.95          # fraction of the best final reward
 FINAL_FRACTION = 0.1  # final reward: mean over this last fraction of a run's episodes
-RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z_]+?(?:-[a-z0-9]+)?)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)'
+RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z0-9_]+?(?:-[a-z0-9]+)?)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)'
                     r'\.csv\.gz$')
 TAG_RE = re.compile(r'^[a-z0-9]+$')
 VARIANT_COLORS = ('tab:pink', 'tab:olive', 'tab:gray', 'gold', 'black')

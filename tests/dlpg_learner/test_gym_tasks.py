@@ -110,6 +110,14 @@ def test_bench_gym_variant_settings_run_as_a_tagged_row_beside_the_default(tmp_p
     assert 'DLPG (quiet)' in (tmp_path / 'summary.md').read_text()
 
 
+def test_every_method_s_run_file_name_reads_back():
+    bench = load_script('bench_gym')
+    for method in bench.METHODS:  # td3's digit once made its runs unreadable by --report
+        for key in (method, f'{method}-quiet2'):
+            m = bench.RUN_RE.match(f'ant_{key}_seed3_ep40.csv.gz')
+            assert m and (m['task'], m['method'], m['seed'], m['episodes']) == ('ant', key, '3', '40'), key
+
+
 def test_bench_gym_reports_the_longest_runs_of_a_method_beside_its_seeds_cut_to_the_shortest(tmp_path):
     bench = load_script('bench_gym')
     common = ['--tasks', 'halfcheetah', '--methods', 'dlpg', '--rollouts-per-update', '10', '--window', '10',
