@@ -22,7 +22,6 @@ sys.path.insert(0, {str(SRC)!r})
 from rclpy.action import ActionServer
 from rclpy.node import Node
 from snapbot_interfaces.action import ExecuteTrajectory
-from std_srvs.srv import Trigger
 from snapbot_ros.node_main import run_node
 
 

@@ -110,12 +110,12 @@ class SimNode(Node):
         if self.sim_time:
             self.clock_pub = self.create_publisher(Clock, 'clock', 10)
             self.next_clock = Capped('clock_rate')
-            self.sim.after_steps(lambda _sim: self.publish_clock())
+            self.sim.after_steps(self.publish_clock)
             self.own_clock()
         if p.joint_state_rate > 0 and not bus:
             if self.free_running:
                 self.next_joints = Capped('joint_state_rate')
-                self.sim.after_steps(lambda _sim: self.fast_joints())
+                self.sim.after_steps(self.fast_joints)
             else:
                 every('joint_state_rate', self.publish_joints, timer=True)
         if p.pose_rate > 0:
@@ -201,14 +201,15 @@ class SimNode(Node):
         log = self.get_logger().info if answer == 'ok' else self.get_logger().warning
         log(f'servo fault {msg.data!r}: {answer}')
 
-    def publish_clock(self):
-        if self.next_clock.due(self.sim.clock, self.p.value):
-            stamp = time_msg(self.sim.clock)
+    def publish_clock(self, sim):
+        now = sim.clock
+        if self.next_clock.due(now, self.p.value):
+            stamp = time_msg(now)
             self.get_clock().set_ros_time_override(RosTime.from_msg(stamp))
             self.clock_pub.publish(Clock(clock=stamp))
 
-    def fast_joints(self):
-        if self.next_joints.due(self.sim.clock, self.p.value):
+    def fast_joints(self, sim):
+        if self.next_joints.due(sim.clock, self.p.value):
             self.publish_joints()
 
     def publish_joints(self):
