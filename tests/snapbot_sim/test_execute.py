@@ -1,6 +1,8 @@
 """SnapbotSim.execute: a Plan played at its timestamps, its tracking errors,
 the tracks of the last run, feedback and cancel."""
 import inspect
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -127,6 +129,25 @@ def test_idle_runs_at_the_real_time_factor_only_for_a_while_after_a_goal_or_a_re
     assert s.idle_factor == 50.0
     s.reset()
     assert s.idle_factor == 0.0
+
+
+def test_a_reset_cuts_short_the_idle_world_sleeping_at_real_time():
+    """Between episodes the world idles at real time in chunks; the reward
+    node waits on the fast world right after a reset, not for the chunk."""
+    s = SnapbotSim(real_time_factor=0.0, idle_time_factor=1.0, idle_fast_time=0.0)
+    s.idle(0.01)  # the pacer's start
+    took = []
+
+    def idle():
+        t = time.monotonic()
+        s.idle(1.0)  # one chunk (no observers), then a 1 s sleep
+        took.append(time.monotonic() - t)
+    thread = threading.Thread(target=idle)
+    thread.start()
+    time.sleep(0.1)
+    s.reset()
+    thread.join(5.0)
+    assert took and took[0] < 0.6, f'idle slept {took} s after the reset'
 
 
 def test_idle_pacing_changes_nothing_but_the_wall_clock():

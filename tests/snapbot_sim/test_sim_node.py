@@ -16,6 +16,7 @@ from snapbot_interfaces.action import ExecuteTrajectory
 from std_srvs.srv import Trigger
 
 from snapbot_description import load_joint_table
+from snapbot_ros.stamps import reset_stamp
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import trajectory_msg
@@ -231,7 +232,10 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     stamps = np.array([stamp_s(m.header.stamp) for m in poses])
     np.testing.assert_allclose(np.diff(stamps), 1 / 30.0, atol=0.0021)  # 2 ms physics steps
     assert c[0] - 0.1 < stamps[0] and stamps[-1] < c[-1] + 0.1
-    assert len(tilts) >= len(poses) - 1
+    # A tilt with every pose (each subscription has its own first message: compare where both ran).
+    tilt_stamps = {rclpy_time(m.header.stamp) for m in tilts}
+    both = [t for t in (rclpy_time(m.header.stamp) for m in poses) if min(tilt_stamps) <= t <= max(tilt_stamps)]
+    assert len(both) > 10 and set(both) <= tilt_stamps
     # A goal that ends before the servos get there: they still get there after it.
     home, last = TABLE.home.copy(), TABLE.home.copy()
     last[0] = TABLE.lower[0] * 0.8
@@ -243,8 +247,18 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     # A reset puts the robot home and the clock does not go back.
     before = stamp_s(clocks[-1].clock)
     reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
-    assert ros.call(reset, Trigger.Request()).success
+    response = ros.call(reset, Trigger.Request())
+    assert response.success, response.message
     n = len(clocks)
     ros.spin_until(lambda: len(clocks) > n + 5, 30.0, '/clock after the reset')
     c = [stamp_s(m.clock) for m in clocks]
     assert c == sorted(c) and c[-1] > before
+    # The reply says when the reset was: every joint state stamped later is the
+    # robot at home, the last one stamped no later the robot where the goal left it.
+    at = reset_stamp(response.message)
+    assert at is not None and at >= before - 1e-9, response.message  # a reset takes no time
+    ros.spin_until(lambda: stamp_s(joints[-1].header.stamp) > at + 0.1, 30.0, 'joint states after the reset')
+    later = [m.position[0] for m in joints if stamp_s(m.header.stamp) > at + 1e-6]
+    earlier = [m.position[0] for m in joints if stamp_s(m.header.stamp) <= at + 1e-6]
+    assert later and max(abs(q - home[0]) for q in later) < 0.02
+    assert earlier and abs(earlier[-1] - last[0]) < 0.02

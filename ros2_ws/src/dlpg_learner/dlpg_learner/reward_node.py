@@ -33,7 +33,7 @@ from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
-from snapbot_ros.stamps import seconds
+from snapbot_ros.stamps import reset_stamp, seconds
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
@@ -44,7 +44,8 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
-#: s of ROS time after a sim reset's reply that the lead-in's joint state is stamped at least (GraphIO.joints).
+#: s of ROS time after a sim reset's reply that the lead-in's joint state is
+#: stamped at least, when the reply does not say when the reset was (GraphIO.joints).
 RESET_MARGIN = 0.5
 #: s of wall time a wait for another node's reply lasts at least: at factor 50
 #: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
@@ -69,6 +70,7 @@ class GraphIO:
         self.has_tilt = bool(p['tilt_topic'])
         self._joints = None
         self._reset_done = False   # a sim reset replied since the last joints()
+        self._reset_at = None      # when, in the stamps' clock, if its reply said (RESET_AT)
         self.intake = Intake(node)
         # Deep: the fast sim sends a whole episode's path in a burst.
         self.intake.subscribe(PoseStamped, p['pose_topic'], self.on_pose, 1000)
@@ -144,12 +146,17 @@ class GraphIO:
     def joints(self, timeout: float) -> np.ndarray:
         """The first joint state stamped after now: one from before a reset just
         done would start the lead-in where the last episode ended. After the
-        sim's reset, stamped RESET_MARGIN later still: this node's clock lags
-        the sim's (steps of 0.125 s of sim time at 50x, more under load), so a
-        state from just before the reset could pass for one after it. The
-        reset leaves the robot held at rest, so the wait changes nothing."""
-        after = self.now() + (RESET_MARGIN if self._reset_done else 0.0)
-        self._reset_done = False
+        sim's reset, stamped after the time its reply gives; from a reset that
+        gives none, RESET_MARGIN after now: this node's clock lags the sim's
+        (0.5 s of sim time is 5 ms at 100x, less than a message may take on a
+        loaded host), so a state from just before the reset could pass for
+        one after it. The reset leaves the robot held at rest, so how long
+        the wait lasts changes nothing."""
+        if self._reset_at is not None:
+            after = self._reset_at + 1e-6  # the stamps' float rounding; the sim's clock moves in 2 ms steps
+        else:
+            after = self.now() + (RESET_MARGIN if self._reset_done else 0.0)
+        self._reset_done, self._reset_at = False, None
         self.until(lambda: self._joints is not None and self._joints[0] > after, timeout,
                    'fresh /joint_states (is the driver or the sim running?)')
         return self._joints[1]
@@ -181,7 +188,7 @@ class GraphIO:
                             'reset')
             if not res.success:
                 raise EpisodeFailed(f'reset refused: {res.message}')
-            self._reset_done = True
+            self._reset_done, self._reset_at = True, reset_stamp(res.message)
         elif mode == 'workspace':
             self.wait_in_workspace()
 

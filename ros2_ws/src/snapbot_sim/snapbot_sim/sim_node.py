@@ -33,6 +33,7 @@ Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 """
 import math
+import os
 import queue
 import threading
 import time
@@ -54,7 +55,7 @@ from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
-from snapbot_ros.stamps import seconds, time_msg
+from snapbot_ros.stamps import RESET_AT, seconds, time_msg
 from snapbot_ros.tilt import imu_msg
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_sim.frame_gate import FrameGate
@@ -292,10 +293,15 @@ class SimNode(Node):
         if self.sim.running:
             response.success, response.message = False, 'a trajectory is executing; cancel it first'
             return response
-        self.sim.reset(rest=True)
+        with self.sim.lock:  # when it was, before the physics goes on
+            self.sim.reset(rest=True)
+            at = seconds(self.stamp())
         friction, mass = self.sim.dynamics
         response.success = True
-        response.message = f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}'
+        # The reset takes no sim time, so a joint state from just before it can
+        # carry the same stamp as one after: the caller waits for a later one.
+        response.message = (f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}, '
+                            + RESET_AT.format(at))
         self.publish_pose()
         return response
 
@@ -348,6 +354,12 @@ class Capped:
 
 
 def main():
+    # The physics thread publishes some 600 poses, tilts, joint states and
+    # clocks an episode. Fast DDS's synchronous mode (ROS 2's default) pushes
+    # each into the reader's shared memory and wakes it inside publish(), with
+    # the GIL held: about 45 us a message. Asynchronous, its own thread does
+    # that, off the physics' core (docs/speed.md, session 9).
+    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'ASYNCHRONOUS')
     # One thread: goals run in threads of their own (TrajectoryActionServer
     # own_thread). rclpy's multi-threaded executor spun a core re-dispatching
     # work that waited for a pool thread (docs/speed.md).

@@ -210,7 +210,10 @@ class _Pacer:
 
     Behind by more than MAX_LAG of wall time (the CPU could not keep up, or
     the physics stood still between goals), it starts afresh from now rather
-    than racing to catch up. A new factor starts afresh too."""
+    than racing to catch up. A new factor starts afresh too. A restart from
+    another thread cuts a wait short: the idle world at real time sleeps up
+    to a chunk (50 ms) at a time, and a reset or a goal's end, after which
+    someone waits on the fast world, must not wait for that sleep."""
 
     MAX_LAG = 0.05
 
@@ -218,6 +221,7 @@ class _Pacer:
         self.name = name
         self.factor = self._checked(factor)
         self._wall = self._sim = None
+        self._restarted = threading.Event()
 
     def _checked(self, factor: float) -> float:
         if not (math.isfinite(factor) and factor >= 0):
@@ -226,6 +230,7 @@ class _Pacer:
 
     def restart(self) -> None:
         self._wall = None
+        self._restarted.set()
 
     def set_factor(self, factor: float) -> None:
         factor = self._checked(factor)
@@ -234,17 +239,19 @@ class _Pacer:
             self.restart()
 
     def wait(self, sim_time: float) -> None:
-        if self.factor <= 0:
+        self._restarted.clear()  # first: a restart from here on ends the sleep below
+        wall, factor = self._wall, self.factor
+        if factor <= 0:
             return
         now = time.monotonic()
-        if self._wall is None:
+        if wall is None:
             self._wall, self._sim = now, sim_time
             return
-        ahead = self._wall + (sim_time - self._sim) / self.factor - now
+        ahead = wall + (sim_time - self._sim) / factor - now
         if ahead < -self.MAX_LAG:
             self._wall, self._sim = now, sim_time
         elif ahead > 2e-4:
-            time.sleep(ahead)
+            self._restarted.wait(ahead)
 
 
 @dataclass
