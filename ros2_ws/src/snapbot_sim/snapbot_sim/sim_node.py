@@ -33,7 +33,6 @@ Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 """
 import math
-import os
 import queue
 import threading
 import time
@@ -354,12 +353,6 @@ class Capped:
 
 
 def main():
-    # The physics thread publishes some 600 poses, tilts, joint states and
-    # clocks an episode. Fast DDS's synchronous mode (ROS 2's default) pushes
-    # each into the reader's shared memory and wakes it inside publish(), with
-    # the GIL held: about 45 us a message. Asynchronous, its own thread does
-    # that, off the physics' core (docs/speed.md, session 9).
-    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'ASYNCHRONOUS')
     # One thread: goals run in threads of their own (TrajectoryActionServer
     # own_thread). rclpy's multi-threaded executor spun a core re-dispatching
     # work that waited for a pool thread (docs/speed.md).
