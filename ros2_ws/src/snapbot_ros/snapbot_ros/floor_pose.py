@@ -6,6 +6,8 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 
+from snapbot_ros.wire import Wire
+
 
 def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None,
                    into: PoseStamped | None = None) -> PoseStamped:
@@ -16,8 +18,24 @@ def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stam
     if stamp is not None:
         msg.header.stamp = stamp
     msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-    msg.pose.orientation.z, msg.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    msg.pose.orientation.z, msg.pose.orientation.w = _yaw_zw(yaw)
     return msg
+
+
+def _yaw_zw(yaw: float) -> tuple[float, float]:
+    return math.sin(yaw / 2), math.cos(yaw / 2)
+
+
+class FloorPoseWire:
+    """floor_pose_msg as the bytes a publisher sends (snapbot_ros.wire): the
+    sim's ground truth at its pose rate costs a third of a message object."""
+
+    def __init__(self, frame_id: str = 'floor'):
+        self._wire = Wire(floor_pose_msg(0.0, 0.0, 0.0, frame_id), 'header.stamp.sec', 'header.stamp.nanosec',
+                          'pose.position.x', 'pose.position.y', 'pose.orientation.z', 'pose.orientation.w')
+
+    def __call__(self, x: float, y: float, yaw: float, stamp) -> bytes:
+        return self._wire.pack(stamp.sec, stamp.nanosec, float(x), float(y), *_yaw_zw(yaw))
 
 
 def floor_pose(msg: PoseStamped) -> tuple[float, float, float]:

@@ -24,6 +24,20 @@ def imu_msg(quaternion_wxyz, stamp, frame_id: str = 'torso', into: Imu | None = 
     return msg
 
 
+class ImuWire:
+    """imu_msg as the bytes a publisher sends (snapbot_ros.wire), for the sim's
+    pose rate. The wire needs rclpy: imported here, so the rest of this
+    module stays ROS-free."""
+
+    def __init__(self, frame_id: str = 'torso'):
+        from snapbot_ros.wire import Wire
+        self._wire = Wire(imu_msg((1.0, 0.0, 0.0, 0.0), Imu().header.stamp, frame_id), 'header.stamp.sec', 'header.stamp.nanosec',
+                          'orientation.w', 'orientation.x', 'orientation.y', 'orientation.z')
+
+    def __call__(self, quaternion_wxyz, stamp) -> bytes:
+        return self._wire.pack(stamp.sec, stamp.nanosec, *(float(v) for v in quaternion_wxyz))
+
+
 def tilt(msg: Imu) -> float:
     """rad between the up axis of an Imu's orientation and the vertical."""
     q = msg.orientation

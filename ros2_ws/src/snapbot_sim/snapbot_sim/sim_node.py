@@ -49,14 +49,15 @@ from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
 from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 
-from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.floor_pose import FloorPoseWire
 from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
 from snapbot_ros.stamps import RESET_AT, seconds, time_msg
-from snapbot_ros.tilt import imu_msg
+from snapbot_ros.tilt import ImuWire
 from snapbot_ros.trajectory_server import TrajectoryActionServer
+from snapbot_ros.wire import Wire
 from snapbot_sim.frame_gate import FrameGate
 from snapbot_sim.simulator import SimConfig, SnapbotSim
 
@@ -88,11 +89,15 @@ class SimNode(Node):
             self.carry = CarryBack(p.operator_area, p.operator_tilt)
             self.sim.add_observer(0.25, self.carry_back)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
-        self.joint_msg = JointState(name=list(self.sim.table.names))
+        # The high-rate messages go out as bytes written in place (snapbot_ros.wire):
+        # a message object's conversion cost twice its publishing.
+        n = len(self.sim.table.names)
+        self.joint_wire = Wire(JointState(name=list(self.sim.table.names), position=[0.0] * n, velocity=[0.0] * n),
+                               'header.stamp.sec', 'header.stamp.nanosec', 'position', 'velocity')
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
         self.imu_pub = self.create_publisher(Imu, 'snapbot_sim/imu', 1000)
-        self.pose_msg, self.imu_msg = PoseStamped(), Imu()  # written over at each pose: publish() copies
+        self.pose_wire, self.imu_wire = FloorPoseWire(p.frame_id), ImuWire()
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
@@ -109,6 +114,7 @@ class SimNode(Node):
                                     else self.sim.add_observer(period, callback))
         if self.sim_time:
             self.clock_pub = self.create_publisher(Clock, 'clock', 10)
+            self.clock_wire = Wire(Clock(), 'clock.sec', 'clock.nanosec')
             self.next_clock = Capped('clock_rate')
             self.sim.after_steps(self.publish_clock)
             self.own_clock()
@@ -152,6 +158,8 @@ class SimNode(Node):
     def on_settings(self, old: SimConfig, new: SimConfig) -> None:
         with self.sim.lock:
             self.sim.config = new  # settle_time, reset_noise, marker_view_limit: read where used
+            if new.frame_id != old.frame_id:
+                self.pose_wire = FloorPoseWire(new.frame_id)
             for rate in RATES:
                 if getattr(new, rate) != getattr(old, rate):
                     for paced in self.paced[rate]:
@@ -206,30 +214,28 @@ class SimNode(Node):
         if self.next_clock.due(now, self.p.value):
             stamp = time_msg(now)
             self.get_clock().set_ros_time_override(RosTime.from_msg(stamp))
-            self.clock_pub.publish(Clock(clock=stamp))
+            self.clock_pub.publish(self.clock_wire.pack(stamp.sec, stamp.nanosec))
 
     def fast_joints(self, sim):
         if self.next_joints.due(sim.clock, self.p.value):
             self.publish_joints()
 
     def publish_joints(self):
-        with self.sim.lock:  # guards the message written over
+        with self.sim.lock:  # guards the wire's bytes written over
             q, dq = self.sim.joint_state()
-            m = self.joint_msg
-            m.header.stamp, m.position, m.velocity = self.stamp(), q.tolist(), dq.tolist()
-            self.joint_pub.publish(m)
+            stamp = self.stamp()
+            self.joint_pub.publish(self.joint_wire.pack(stamp.sec, stamp.nanosec, q, dq))
 
     def publish_pose(self):
         """The ground truth only while the camera could see both discs (a fallen
         robot's face away, a robot off the floor's view is not there); the
         physics' orientation of the torso always, stamped alike, so that a fall
         is named by its cause and put in the episode it belongs to."""
-        with self.sim.lock:  # an observer holds it anyway; here it guards the messages written over
+        with self.sim.lock:  # an observer holds it anyway; here it guards the wires' bytes written over
             stamp = self.stamp()
             if self.sim.markers_visible():
-                self.pose_pub.publish(floor_pose_msg(*self.sim.body_pose(), self.p['frame_id'], stamp,
-                                                     into=self.pose_msg))
-            self.imu_pub.publish(imu_msg(self.sim.orientation(), stamp, into=self.imu_msg))
+                self.pose_pub.publish(self.pose_wire(*self.sim.body_pose(), stamp))
+            self.imu_pub.publish(self.imu_wire(self.sim.orientation(), stamp))
 
     def sim_frame(self, sim):
         frame = self.frame()
