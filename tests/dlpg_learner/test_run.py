@@ -261,6 +261,48 @@ def test_log_and_checkpoint_agree_after_a_crash_between_the_two_writes(tmp_path)
     assert len((tmp_path / 'b' / 'updates.jsonl').read_text().splitlines()) == 2
 
 
+def test_a_checkpoint_written_while_the_next_episode_plays_is_the_one_recorded(tmp_path):
+    """The learner's order: propose the next episode, send it, then write the last
+    one's checkpoint (record(defer_checkpoint=True), flush()). The checkpoint is
+    the state at the record, not after the proposal that came before the write;
+    a learner killed before the write loses that episode's line only, and the
+    resumed run is the run never stopped."""
+    stages = [Stage('curriculum_1', 10)]
+    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE)
+    record_some(straight, 10)
+
+    def learner_order(run, n, ep=None):
+        ep = ep or run.next_episode()
+        for _ in range(n):
+            run.flush()   # while `ep` plays
+            run.record(ep, fake_reward(ep), True, defer_checkpoint=True)
+            ep = run.next_episode() if not run.done() else None
+        return ep
+
+    deferred = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE)
+    ep = learner_order(deferred, 5)   # 5 recorded (one update), the 6th proposed, the 5th's checkpoint not written
+    on_disk = torch.load(tmp_path / 'b' / 'checkpoint.pt', weights_only=True)
+    assert on_disk['n_episodes'] == 4 and on_disk['run']['episodes.jsonl'] == 4
+    deferred.flush()
+    on_disk = torch.load(tmp_path / 'b' / 'checkpoint.pt', weights_only=True)
+    proposed = deferred.trainer.state_dict()
+    assert on_disk['n_episodes'] == 5 and on_disk['run']['episodes.jsonl'] == 5
+    assert on_disk['next_id'] == proposed['next_id'] - 1                 # before the 6th proposal
+    assert on_disk['numpy_rng'] != proposed['numpy_rng']
+    assert on_disk['step'] == 1 and len(on_disk['history']) == 1
+
+    learner_order(deferred, 2, ep)   # 7 recorded; the 7th's checkpoint is never written:
+    deferred.lock.release()      # the learner dies here
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
+    assert resumed.dropped_lines == 1 and resumed.episodes_done == 6
+    assert learner_order(resumed, 4) is None
+    resumed.close()
+    assert [e['reward'] for e in read_episodes(tmp_path / 'b')] == [e['reward'] for e in read_episodes(tmp_path / 'straight')]
+    a, b = straight.trainer.policy.state_dict(), resumed.trainer.policy.state_dict()
+    for k in a:
+        torch.testing.assert_close(a[k], b[k])
+
+
 def test_reconcile_cuts_a_half_written_line_and_refuses_a_short_log(tmp_path):
     log = tmp_path / 'episodes.jsonl'
     log.write_bytes(b'{"a": 1}\n{"a": 2}\n{"a": 3')       # power cut mid-line

@@ -2,8 +2,8 @@
 
 train: propose episodes, send them to every worker's /dlpg/run_episode at
 once, record the rewards, update every N episodes, checkpoint after each
-episode (run.py); a failed episode is logged, not learned from. deploy: for
-each std_msgs/String on /snapbot/command (turn_left | go_straight |
+episode (run.py; written while the next episode plays); a failed episode is
+logged, not learned from. deploy: for each std_msgs/String on /snapbot/command (turn_left | go_straight |
 turn_right), play the policy's trajectory for it from where the robot stands
 (no reset); a command that arrives during a gait waits in a queue of one
 (`on_busy`). Progress: /dlpg/status (JSON).
@@ -93,7 +93,10 @@ class LearnerNode(Node):
             if ep is None:  # the last episodes are in flight elsewhere; one may still fail
                 time.sleep(0.1)
                 continue
-            result = self.call(client, ep.context, ep.times, ep.positions, ep.profile)
+            sent = self.send(client, ep.context, ep.times, ep.positions, ep.profile)
+            with self.lock:
+                self.run.flush()   # the last episode's checkpoint, while this one plays
+            result = self.receive(client, sent)
             with self.lock:
                 valid = result is not None and result.success and result.result.valid
                 reward = result.result.reward if valid else 0.0
@@ -102,14 +105,17 @@ class LearnerNode(Node):
                 backoff = min(5.0, 0.1 * 2 ** self.failures) if not valid else 0.0
                 info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
                     'outcome': 'invalid', 'message': message}
-                stats = self.run.record(ep, reward, valid, info)
+                stats = self.run.record(ep, reward, valid, info, defer_checkpoint=True)
                 if stats is not None:
                     self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
                                            f"max {stats['reward_max']:.1f}")
                     if self.p['evaluate_every_update']:
                         self.evaluate()
             self.publish_status()
-            time.sleep(backoff)  # a broken graph is not hammered with requests
+            if backoff:
+                with self.lock:
+                    self.run.flush()
+                time.sleep(backoff)  # a broken graph is not hammered with requests
         self.finish()
 
     def evaluate(self):
@@ -122,6 +128,7 @@ class LearnerNode(Node):
     def finish(self):
         """The last worker to stop ends the node (and so the training script)."""
         with self.lock:
+            self.run.flush()
             self.active -= 1
             if self.active > 0:
                 return
@@ -165,6 +172,10 @@ class LearnerNode(Node):
     # --- helpers -----------------------------------------------------------
     def call(self, client, context, times, positions, profile, skip_reset=False):
         """RunEpisode, or None when no reward node answers in time."""
+        return self.receive(client, self.send(client, context, times, positions, profile, skip_reset))
+
+    def send(self, client, context, times, positions, profile, skip_reset=False):
+        """Ask for an episode: (future, its done event), or None when no reward node is there."""
         try:
             ready = client.wait_for_service(timeout_sec=self.p['episode_timeout'])
         except RCLError:  # stopped while waiting (the context went away under the wait)
@@ -187,6 +198,13 @@ class LearnerNode(Node):
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
+        return future, done
+
+    def receive(self, client, sent):
+        """The reply to send(), or None when none comes in time."""
+        if sent is None:
+            return None
+        future, done = sent
         if not done.wait(self.p['episode_timeout']):
             client.remove_pending_request(future)
             self.answered.discard(client.srv_name)
@@ -197,7 +215,8 @@ class LearnerNode(Node):
     def shutdown(self):
         """On stop (node_main): an episode being recorded finishes its writes, no other starts."""
         if self.p['mode'] == 'train':
-            self.lock.acquire(timeout=10.0)   # held for good: the workers stop at the lock
+            if self.lock.acquire(timeout=10.0):   # held for good: the workers stop at the lock
+                self.run.flush()
 
     def publish_status(self):
         try:

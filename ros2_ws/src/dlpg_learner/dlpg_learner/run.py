@@ -238,6 +238,7 @@ class TrainingRun:
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
         self.timing: dict[str, float] = {}   # wall s of the last record(), by part
+        self._unsaved: dict | None = None    # a checkpoint record() left to flush()
         if read_only:
             self.trainer = load_policy(self.dir)
             self.resumed = True
@@ -283,15 +284,28 @@ class TrainingRun:
         self.resumed = True
 
     def close(self) -> None:
-        """Release the run directory (the process ending does the same)."""
+        """Write what is left to write and release the run directory (the process
+        ending releases it too)."""
         if self.lock is not None:
+            self.flush()
             self.lock.release()
             self.lock = None
 
-    def _save(self) -> None:
+    def _state(self) -> dict:
         """The checkpoint, with the stages and the log lines it covers."""
         meta = {'stages': [list(dataclasses.astuple(s)) for s in self.stages], **self.lines}
-        save_atomic({**self.trainer.state_dict(), 'run': meta}, self.checkpoint)
+        return {**self.trainer.state_dict(), 'run': meta}
+
+    def _save(self) -> None:
+        save_atomic(self._state(), self.checkpoint)
+
+    def flush(self) -> None:
+        """Write the checkpoint of a record(defer_checkpoint=True), if one is left."""
+        if self._unsaved is not None:
+            t0 = time.perf_counter()
+            state, self._unsaved = self._unsaved, None
+            save_atomic(state, self.checkpoint)
+            self.timing['checkpoint'] = time.perf_counter() - t0
 
     @property
     def episodes_done(self) -> int:
@@ -333,10 +347,20 @@ class TrainingRun:
             raise ValueError(f'unknown context {context!r}; expected one of {self.contexts}')
         return policy_cycle(self.trainer, self.contexts.index(context), self.table, self.rate)
 
-    def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None) -> dict | None:
-        """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran."""
+    def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None,
+               defer_checkpoint: bool = False) -> dict | None:
+        """Log the episode, learn from it if valid, checkpoint; the update's stats if one ran.
+
+        defer_checkpoint: the checkpoint is taken now and written by flush()
+        (the learner's, once the next episode is on its way: its 10 ms no
+        longer hold the robot up). Nothing else may change the trainer until
+        then; the next record() flushes first. Whatever happens in between,
+        the log has no line the checkpoint on disk does not cover but this
+        episode's, which a resume drops and runs again, as after a crash
+        during a checkpoint's write."""
         if self.read_only or self.lock is None:
             raise RuntimeError(f'{self.dir} is not open for training')
+        self.flush()
         self.in_flight = max(0, self.in_flight - 1)
         t0 = time.perf_counter()
         stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
@@ -351,9 +375,13 @@ class TrainingRun:
             self._append('updates.jsonl', json.dumps(
                 {k: v for k, v in stats.items() if isinstance(v, (int, float, str))}))
         t2 = time.perf_counter()
-        self._save()
+        if defer_checkpoint:
+            self._unsaved = self._state()
+        else:
+            self._save()
         # Wall s of this record (profiling only, scripts/bench_graph.py): the trainer
-        # (an update every rollouts_per_update episodes), the log lines, the checkpoint.
+        # (an update every rollouts_per_update episodes), the log lines, the checkpoint
+        # (deferred: taking it; flush() puts the writing's time here).
         self.timing = {'learn': t1 - t0, 'log': t2 - t1, 'checkpoint': time.perf_counter() - t2}
         return stats
 
