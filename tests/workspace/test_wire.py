@@ -80,3 +80,11 @@ def test_values_must_match_the_fields():
     joints = Wire(JointState(name=['a', 'b'], position=[0.0, 0.0]), 'position')
     with pytest.raises(Exception):
         joints.pack([1.0, 2.0, 3.0])   # a sequence longer than the template's
+
+
+def test_a_float32_field_reads_back():
+    """Its markers must be exact in float32, or the read-back check refuses the field."""
+    from std_msgs.msg import Float32
+    wire = Wire(Float32(), 'data')
+    v = float(np.float32(0.1))
+    assert same(wire.pack(v), Float32(data=v))

@@ -3,10 +3,11 @@
 train: propose episodes, send them to every worker's /dlpg/run_episode at
 once, record the rewards, update every N episodes, checkpoint after each
 episode (run.py; written while the next episode plays); a failed episode is
-logged, not learned from. deploy: for each std_msgs/String on /snapbot/command (turn_left | go_straight |
-turn_right), play the policy's trajectory for it from where the robot stands
-(no reset); a command that arrives during a gait waits in a queue of one
-(`on_busy`). Progress: /dlpg/status (JSON).
+logged, not learned from. deploy: for each std_msgs/String on
+/snapbot/command (turn_left | go_straight | turn_right), play the policy's
+trajectory for it from where the robot stands (no reset); a command that
+arrives during a gait waits in a queue of one (`on_busy`). Progress:
+/dlpg/status (JSON).
 Parameters: config/learner_node.yaml (settings.LearnerSettings); what shapes
 the run is read-only.
 """

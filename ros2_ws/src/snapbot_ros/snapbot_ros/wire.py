@@ -78,7 +78,8 @@ class Wire:
     @staticmethod
     def _markers(st: struct.Struct, count: int, shift: int = 0) -> list:
         integer = st.format[-1] in 'iIqQ'
-        return [(0x3C5A17 + 31 * shift + i) if integer else (1234.5678 + 31 * shift + i) for i in range(count)]
+        # Exact in float32 too, so that a float field reads back equal.
+        return [(0x3C5A17 + 31 * shift + i) if integer else (1234.5 + 31 * shift + i) for i in range(count)]
 
     @staticmethod
     def _set(msg, path: str, values: list) -> None:
