@@ -9,11 +9,10 @@ from geometry_msgs.msg import PoseStamped
 from snapbot_ros.wire import Wire
 
 
-def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None,
-                   into: PoseStamped | None = None) -> PoseStamped:
-    """``into``: a message made here before, written over (a fast publisher's
-    message costs as much to build as to publish)."""
-    msg = PoseStamped() if into is None else into
+def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None) -> PoseStamped:
+    """A fast publisher sends FloorPoseWire's bytes instead (building the
+    message costs as much as publishing it)."""
+    msg = PoseStamped()
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp

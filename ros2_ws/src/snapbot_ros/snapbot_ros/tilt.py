@@ -12,10 +12,10 @@ import math
 from sensor_msgs.msg import Imu
 
 
-def imu_msg(quaternion_wxyz, stamp, frame_id: str = 'torso', into: Imu | None = None) -> Imu:
+def imu_msg(quaternion_wxyz, stamp, frame_id: str = 'torso') -> Imu:
     """An orientation-only Imu of the torso in the world frame (w, x, y, z);
-    ``into``: one made here before, written over."""
-    msg = Imu() if into is None else into
+    a fast publisher sends ImuWire's bytes instead."""
+    msg = Imu()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     o = msg.orientation
     o.w, o.x, o.y, o.z = (float(v) for v in quaternion_wxyz)
