@@ -63,6 +63,9 @@ FINAL_FRACTION = 0.1  # final reward: mean over this last fraction of a run's ep
 RUN_RE = re.compile(r'^(?P<task>[a-z]+)_(?P<method>[a-z0-9_]+?(?:-[a-z0-9]+)?)_seed(?P<seed>\d+)_ep(?P<episodes>\d+)'
                     r'\.csv\.gz$')
 TAG_RE = re.compile(r'^[a-z0-9]+$')
+#: The most one episode can score under the paper's rewards (gym_tasks.PaperReward), 100 steps:
+#: the forward term is at most 1 a step, Ant's survival bonus 1, every other term at most 0.
+REWARD_CAP = {'halfcheetah': 100.0, 'ant': 200.0}
 VARIANT_COLORS = ('tab:pink', 'tab:olive', 'tab:gray', 'gold', 'black')
 
 
@@ -286,6 +289,27 @@ def level_metric(rewards: dict[str, list[np.ndarray]], reference: str = 'dlpg', 
             '_curves': {m: p['curves'] for m, p in per.items()}}
 
 
+def earliest_possible(first: np.ndarray, cap: float, level: float, window: int = WINDOW) -> int | None:
+    """The first episode at which a running mean could reach ``level`` if the episodes ``first``
+    (what a method played before its first update) stay as they were and every later one scored
+    ``cap``: no learner that starts so can get there sooner. None if even the cap is below the level."""
+    first = np.asarray(first, float)
+    for n in range(window, window + len(first) + 1):
+        x = np.concatenate([first, np.full(max(0, n - len(first)), cap)])[:n]
+        if x[-window:].mean() >= level:
+            return n
+    return None
+
+
+def _bound_text(ep: dict) -> str:
+    if ep['max_ratio'] is not None:
+        return f'so at most {ep["max_ratio"]}x the fastest baseline ({ep["fastest_baseline_episodes"]} episodes)'
+    if ep['episode'] is None:
+        return 'no episode can score enough'
+    return (f'no baseline reached the level within its budget: a ratio of R needs the fastest to take '
+            f'at least R x {ep["episode"]} episodes')
+
+
 def _ratio(e_m, b_m, e_ref, b_ref):
     """e_m / e_ref; a bound when one side never reached the level within its budget b; None if neither did."""
     if e_m is not None and e_ref is not None:
@@ -376,6 +400,18 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
             v['env_steps_per_episode'] = float(np.mean([r['steps'].mean() for r in rs]))
         summary[task] = met
         bb = met['best_baseline']
+        for m, v in met['methods'].items():
+            batch = by[m][0].get('config', {}).get('rollouts_per_update')
+            if base_method(m) != 'dlpg' or not batch:
+                continue
+            first = np.mean([r['rewards'][:batch] for r in by[m]], axis=0)   # the seed mean, as the curve
+            n = earliest_possible(first, REWARD_CAP[task], met['level'], window)
+            fastest = min((b['episodes_to_level'] for k, b in met['methods'].items()
+                           if base_method(k) != 'dlpg' and b['episodes_to_level']), default=None)
+            v['earliest_possible'] = {'first_batch': batch, 'first_batch_mean': float(first.mean()),
+                                      'cap': REWARD_CAP[task], 'episode': n,
+                                      'max_ratio': round(fastest / n, 2) if fastest and n else None,
+                                      'fastest_baseline_episodes': fastest}
         lines.append(f'{TASKS[task]}: best final reward {met["best_final"]:.1f}; level (95 %) {met["level"]:.1f}; '
                      f'running mean over {window} episodes')
         lines.append(f'  {"method":20s} {"seeds":>5s} {"budget":>6s} {"final":>15s} {"to level":>9s} '
@@ -397,6 +433,11 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
                          f'({b_["method"] or "no baseline reached it"}'
                          + (f'; not settled by {b_["unsettled_by"]}, whose budgets end before that' if b_['unsettled_by']
                             and b_['method'] else '') + ')')
+        for m, v in met['methods'].items():
+            if (ep := v.get('earliest_possible')) is not None:
+                lines.append(f'  {label(m)}: its first {ep["first_batch"]} episodes as played (mean '
+                             f'{ep["first_batch_mean"]:.1f}), every later one at the cap {ep["cap"]:.0f}: the level '
+                             f'at episode {ep["episode"] or "never"} at the earliest; {_bound_text(ep)}')
         if met['ref_level'] is not None:
             lines.append("  episodes to DLPG's own level: " + ', '.join(
                 f'{label(m)} {v["episodes_to_ref_level"] or "-"} (x {v["ratio_ref_level"] or "-"})'
@@ -436,7 +477,15 @@ def markdown_table(summary: dict) -> str:
                         f'| {e or "not reached"}; {per} | {v["ratio"] or "-"} | {v["best_running_mean"]:.1f} ({frac}) '
                         f'| {v["at_common_budget"]:.1f} at {met["common_budget"]} '
                         f'| {own or "-"} ({v.get("ratio_ref_level") or "-"}) |')
-    return '\n'.join(rows) + '\n'
+    notes = []
+    for task, met in summary.items():
+        for m, v in met['methods'].items():
+            if (ep := v.get('earliest_possible')) is not None:
+                notes.append(f'- {TASKS[task]}, {label(m)}: with its first {ep["first_batch"]} episodes as played '
+                             f'(mean {ep["first_batch_mean"]:.1f}) and every later one at the most an episode can '
+                             f'score ({ep["cap"]:.0f}), the running mean reaches the level at episode '
+                             f'{ep["episode"] or "never"} at the earliest; {_bound_text(ep)}.')
+    return '\n'.join(rows) + '\n' + ('\n' + '\n'.join(notes) + '\n' if notes else '')
 
 
 def _plot(task, curves: dict, met: dict, window: int, path: Path):

@@ -81,6 +81,10 @@ def test_bench_gym_quick_path_runs_and_reports(tmp_path):
             assert len(run['rewards']) == 20 and np.all(np.isfinite(run['rewards']))
             assert run['cpu_s'] > 0 and np.all((run['steps'] >= 1) & (run['steps'] <= 100))
         assert summary['halfcheetah']['methods']['dlpg']['env_steps_per_episode'] == 100
+        first = np.mean([bench.read_run(tmp_path / 'runs' / f'{task}_dlpg_seed0_ep20.csv.gz')['rewards'][:10]], 0)
+        ep = summary[task]['methods']['dlpg']['earliest_possible']
+        assert ep['first_batch'] == 10 and ep['first_batch_mean'] == pytest.approx(first.mean())
+        assert ep['episode'] == bench.earliest_possible(first, bench.REWARD_CAP[task], summary[task]['level'], 10)
     text = (tmp_path / 'summary.txt').read_text()
     assert 'level (95 %)' in text and 'running mean over 10 episodes' in text
     # the report alone, from the files, gives the same numbers
@@ -165,3 +169,13 @@ def test_a_rollout_reports_the_start_state_it_could_not_choose():
         np.testing.assert_array_equal(a, b)
         assert runs[0].reward == runs[1].reward
         assert not np.allclose(a, c)
+
+
+def test_earliest_possible_episode_to_the_level_counts_the_first_batch_as_played():
+    bench = load_script('bench_gym')
+    # window 100: at episode n the window holds 150 - n first-batch episodes at -50, the rest at 100
+    assert bench.earliest_possible(np.full(50, -50.0), 100.0, 85.9) == 141
+    assert bench.earliest_possible(np.full(50, 100.0), 100.0, 85.9) == 100   # a perfect first batch
+    assert bench.earliest_possible(np.full(50, -50.0), 80.0, 85.9) is None   # the cap is below the level
+    # a first batch longer than the window: the level only once it has left the window
+    assert bench.earliest_possible(np.full(120, 0.0), 100.0, 99.0, window=100) == 219
