@@ -131,9 +131,11 @@ class GymTask:
     def __call__(self, path: GRPath, context: int = 0) -> RolloutResult:
         return self.rollout(path)
 
-    def rollout(self, path: GRPath) -> RolloutResult:
+    def rollout(self, path: GRPath, reset_seed: int | None = None) -> RolloutResult:
+        """``reset_seed``: this start state instead of the next of the stream seeded once (paths
+        compared on common start states: scripts/ceiling_gym.py)."""
         m, d = self.model, self.data
-        self.env.reset()                 # gymnasium's start state and reset noise (seeded once)
+        self.env.reset(seed=reset_seed)  # gymnasium's start state and reset noise
         self.reward.begin(d)
         start = self.start_state()
         h = m.opt.timestep
