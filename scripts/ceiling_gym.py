@@ -169,7 +169,39 @@ def report(out: Path) -> str:
     text = '\n'.join(rows) + '\n'
     out.mkdir(parents=True, exist_ok=True)
     (out / 'summary.md').write_text(text)
+    for task in TASKS:
+        plot(out, task)
     return text
+
+
+def plot(out: Path, task: str) -> Path | None:
+    """The held-out score of each run's mean path against the sample episodes spent, beside the
+    benchmark's level (its summary.json beside OUT, if there)."""
+    runs = sorted(out.glob(f'{task}_cmaes*.json.gz'))
+    if not runs:
+        return None
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for path in runs:
+        r = json.loads(gzip.decompress(path.read_bytes()))
+        x = [c['episodes'] for c in r['curve']]
+        ax.plot(x, [c['mean'] for c in r['curve']], lw=1.2, label=path.name.removesuffix('.json.gz'))
+    bench = out.parent / 'full' / 'summary.json'
+    if bench.exists() and task in (summary := json.loads(bench.read_text())):
+        ax.axhline(summary[task]['level'], color='gray', ls='--', lw=0.8,
+                   label=f"the benchmark's level ({summary[task]['level']:.1f})")
+    ax.set_xlabel('sample episodes (DLPG\'s own included, for a run from DLPG)')
+    ax.set_ylabel("the mean path's reward, mean over held-out resets")
+    ax.set_title(f'{TASKS[task]}: how high one open-loop path gets (CMA-ES over DLPG\'s anchors)')
+    ax.legend(loc='lower right', fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    png = out / f'ceiling_{task}.png'
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
 
 
 def main(argv=None):

@@ -44,6 +44,7 @@ def test_search_spends_exactly_its_budget_and_its_report_reads_the_file(tmp_path
     assert ceiling.main(args)['samples'] == res['samples']    # seeded: the same search again
     text = ceiling.report(tmp_path)
     assert 'halfcheetah_cmaes_seed0_ep25' in text and (tmp_path / 'summary.md').read_text() == text
+    assert (tmp_path / 'ceiling_halfcheetah.png').stat().st_size > 1000 and not (tmp_path / 'ceiling_ant.png').exists()
 
 
 def test_common_resets_rank_a_generation_on_shared_start_states(tmp_path):
