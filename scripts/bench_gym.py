@@ -302,12 +302,16 @@ def earliest_possible(first: np.ndarray, cap: float, level: float, window: int =
 
 
 def _bound_text(ep: dict) -> str:
-    if ep['max_ratio'] is not None:
-        return f'so at most {ep["max_ratio"]}x the fastest baseline ({ep["fastest_baseline_episodes"]} episodes)'
+    """earliest_possible's reading, as the report and the docs' table print it."""
+    head = (f'with its first {ep["first_batch"]} episodes as played (mean {ep["first_batch_mean"]:.1f}) and '
+            f'every later one at the most an episode can score ({ep["cap"]:.0f}), ')
     if ep['episode'] is None:
-        return 'no episode can score enough'
-    return (f'no baseline reached the level within its budget: a ratio of R needs the fastest to take '
-            f'at least R x {ep["episode"]} episodes')
+        return head + 'the running mean never reaches the level'
+    head += f'the running mean reaches the level at episode {ep["episode"]} at the earliest; '
+    if ep['max_ratio'] is not None:
+        return head + f'so at most {ep["max_ratio"]}x the fastest baseline ({ep["fastest_baseline_episodes"]} episodes)'
+    return head + (f'no baseline reached the level within its budget: a ratio of R needs the fastest to take '
+                   f'at least R x {ep["episode"]} episodes')
 
 
 def _ratio(e_m, b_m, e_ref, b_ref):
@@ -435,9 +439,7 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
                             and b_['method'] else '') + ')')
         for m, v in met['methods'].items():
             if (ep := v.get('earliest_possible')) is not None:
-                lines.append(f'  {label(m)}: its first {ep["first_batch"]} episodes as played (mean '
-                             f'{ep["first_batch_mean"]:.1f}), every later one at the cap {ep["cap"]:.0f}: the level '
-                             f'at episode {ep["episode"] or "never"} at the earliest; {_bound_text(ep)}')
+                lines.append(f'  {label(m)}: {_bound_text(ep)}')
         if met['ref_level'] is not None:
             lines.append("  episodes to DLPG's own level: " + ', '.join(
                 f'{label(m)} {v["episodes_to_ref_level"] or "-"} (x {v["ratio_ref_level"] or "-"})'
@@ -481,10 +483,7 @@ def markdown_table(summary: dict) -> str:
     for task, met in summary.items():
         for m, v in met['methods'].items():
             if (ep := v.get('earliest_possible')) is not None:
-                notes.append(f'- {TASKS[task]}, {label(m)}: with its first {ep["first_batch"]} episodes as played '
-                             f'(mean {ep["first_batch_mean"]:.1f}) and every later one at the most an episode can '
-                             f'score ({ep["cap"]:.0f}), the running mean reaches the level at episode '
-                             f'{ep["episode"] or "never"} at the earliest; {_bound_text(ep)}.')
+                notes.append(f'- {TASKS[task]}, {label(m)}: {_bound_text(ep)}.')
     return '\n'.join(rows) + '\n' + ('\n' + '\n'.join(notes) + '\n' if notes else '')
 
 
