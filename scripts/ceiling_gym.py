@@ -153,7 +153,7 @@ def run_file(out: Path, task: str, seed: int, episodes: int, tag: str) -> Path:
 def report(out: Path) -> str:
     """One row a saved run: the held-out curve of CMA-ES's mean path, the best mean's score and terms."""
     rows = ['| task | run | sample episodes | held-out score of the mean path at 1000 / 3000 / 10000 / the end '
-            '| the best mean path over the final resets (mean reward terms) | CPU s |',
+            '| over the final resets: the best mean path (its mean reward terms); the last | CPU s |',
             '| --- | --- | --- | --- | --- | --- |']
     for path in sorted(out.glob('*_cmaes*.json.gz')):
         r = json.loads(gzip.decompress(path.read_bytes()))
@@ -161,11 +161,12 @@ def report(out: Path) -> str:
         for n in (1000, 3000, 10000):
             seen = [c['mean'] for c in r['curve'] if c['episodes'] <= n]
             at.append(f'{seen[-1]:.1f}' if seen and n <= r['episodes'] else '-')
-        b = r['final']['best']
+        b, last = r['final']['best'], r['final']['last']
         terms = ', '.join(f'{k} {v:.1f}' for k, v in b['terms'].items() if k not in ('steps', 'tracking_error'))
         rows.append(f"| {r['task']} | {path.name.removesuffix('.json.gz')} | {r['episodes']} | "
                     f"{' / '.join(at)} / {r['curve'][-1]['mean']:.1f} | **{b['mean']:.1f}** +- {b['std']:.1f} "
-                    f"over {r['final_resets']} ({terms}) | {r['cpu_s']:.0f} |")
+                    f"({terms}); {last['mean']:.1f} +- {last['std']:.1f}; over {r['final_resets']} | "
+                    f"{r['cpu_s']:.0f} |")
     text = '\n'.join(rows) + '\n'
     out.mkdir(parents=True, exist_ok=True)
     (out / 'summary.md').write_text(text)
@@ -190,11 +191,14 @@ def plot(out: Path, task: str) -> Path | None:
         ax.plot(x, [c['mean'] for c in r['curve']], lw=1.2, label=path.name.removesuffix('.json.gz'))
     bench = out.parent / 'full' / 'summary.json'
     if bench.exists() and task in (summary := json.loads(bench.read_text())):
+        ax.axhline(summary[task]['best_final'], color='black', ls=':', lw=0.8,
+                   label=f"the benchmark's best final ({summary[task]['best_final']:.1f}, closed loop)")
         ax.axhline(summary[task]['level'], color='gray', ls='--', lw=0.8,
                    label=f"the benchmark's level ({summary[task]['level']:.1f})")
+        ax.set_ylim(top=summary[task]['best_final'] + 5)
     ax.set_xlabel('sample episodes (DLPG\'s own included, for a run from DLPG)')
     ax.set_ylabel("the mean path's reward, mean over held-out resets")
-    ax.set_title(f'{TASKS[task]}: how high one open-loop path gets (CMA-ES over DLPG\'s anchors)')
+    ax.set_title(f'{TASKS[task]}: one open-loop path, CMA-ES over DLPG\'s anchors')
     ax.legend(loc='lower right', fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
