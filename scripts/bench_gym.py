@@ -100,6 +100,16 @@ def parse_sets(items: list[str] | None) -> dict:
 
 # --- running methods ---
 
+def task_configs(task: str, sets: dict, **over):
+    """(DLPGConfig, gym_tasks.TaskConfig) of a run on ``task``: its config file with ``sets``'s
+    DLPG fields and then ``over`` on top, and ``sets``'s task.FIELD settings."""
+    from dlpg_learner.gym_tasks import TaskConfig
+    from dlpg_learner.trainer import config_dir, load_config
+    dlpg = {k: v for k, v in sets.items() if not k.startswith('task.')}
+    cfg = load_config(config_dir() / f'gym_{task}.yaml', **{**dlpg, **over})
+    return cfg, TaskConfig(TASKS[task], **{k[5:]: v for k, v in sets.items() if k.startswith('task.')})
+
+
 def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
                           rollouts_per_update: int | None = None, sets: dict | None = None) -> dict:
     """DLPG or REINFORCE-GRP through the Trainer, with the gym rollout plugged in.
@@ -107,17 +117,15 @@ def run_trajectory_method(task: str, method: str, seed: int, episodes: int,
     ``sets``: settings over the task's config file (``parse_sets``)."""
     import torch
 
-    from dlpg_learner.gym_tasks import GymTask, TaskConfig
-    from dlpg_learner.trainer import Trainer, config_dir, load_config
+    from dlpg_learner.gym_tasks import GymTask
+    from dlpg_learner.trainer import Trainer
     torch.set_num_threads(1)
     sets = dict(sets or {})
-    over = {k: v for k, v in sets.items() if not k.startswith('task.')}
-    over.update(algorithm=method, seed=seed)
+    over = {'algorithm': method, 'seed': seed}
     if rollouts_per_update:
         over['rollouts_per_update'] = rollouts_per_update
-    cfg = load_config(config_dir() / f'gym_{task}.yaml', **over)
-    gym_task = GymTask(TaskConfig(TASKS[task], **{k[5:]: v for k, v in sets.items() if k.startswith('task.')}),
-                       seed=seed)
+    cfg, task_cfg = task_configs(task, sets, **over)
+    gym_task = GymTask(task_cfg, seed=seed)
     steps: list[int] = []
 
     def rollout(path, context):
@@ -404,14 +412,13 @@ def report(out: Path, docs: Path | None = None, window: int = WINDOW) -> dict:
             v['env_steps_per_episode'] = float(np.mean([r['steps'].mean() for r in rs]))
         summary[task] = met
         bb = met['best_baseline']
+        fastest = met['methods'][bb['method']]['episodes_to_level'] if bb and bb['method'] else None
         for m, v in met['methods'].items():
             batch = by[m][0].get('config', {}).get('rollouts_per_update')
             if base_method(m) != 'dlpg' or not batch:
                 continue
             first = np.mean([r['rewards'][:batch] for r in by[m]], axis=0)   # the seed mean, as the curve
             n = earliest_possible(first, REWARD_CAP[task], met['level'], window)
-            fastest = min((b['episodes_to_level'] for k, b in met['methods'].items()
-                           if base_method(k) != 'dlpg' and b['episodes_to_level']), default=None)
             v['earliest_possible'] = {'first_batch': batch, 'first_batch_mean': float(first.mean()),
                                       'cap': REWARD_CAP[task], 'episode': n,
                                       'max_ratio': round(fastest / n, 2) if fastest and n else None,

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_gym import TAG_RE, TASKS, parse_sets  # noqa: E402  (the benchmark's tasks and --set)
+from bench_gym import TAG_RE, TASKS, parse_sets, task_configs  # noqa: E402  (the benchmark's tasks and --set)
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / 'docs' / 'bench_gym' / 'ceiling'
@@ -55,11 +55,9 @@ class OpenLoop:
     """Paths through flat anchor vectors, as the Trainer maps and bounds them, on one task."""
 
     def __init__(self, task: str, seed: int, sets: dict):
-        from dlpg_learner.gym_tasks import GymTask, TaskConfig
-        from dlpg_learner.trainer import Trainer, config_dir, load_config
-        over = {k: v for k, v in sets.items() if not k.startswith('task.')}
-        self.cfg = load_config(config_dir() / f'gym_{task}.yaml', seed=seed, **over)
-        tcfg = TaskConfig(TASKS[task], **{k[5:]: v for k, v in sets.items() if k.startswith('task.')})
+        from dlpg_learner.gym_tasks import GymTask
+        from dlpg_learner.trainer import Trainer
+        self.cfg, tcfg = task_configs(task, sets, seed=seed)
         self.search, self.held_out = GymTask(tcfg, seed=seed), GymTask(tcfg, seed=seed + HELD_OUT)
         self.trainer = Trainer(self.cfg, None, lower=self.search.lower, upper=self.search.upper)
         self.shape = (self.cfg.n_joints, self.trainer.space.n_free)
