@@ -4,7 +4,9 @@
 # from its 10th episode to its 70th, with the CPU time each node spent an
 # episode, beside the sim alone playing a 6 s episode in the same run.
 #   scripts/bench_train_sim.sh [--camera] [train_sim.sh options...]
-# Prints x real time (6 s x episodes / wall s) and the ratio to the sim alone.
+# Prints x real time (6 s x episodes / wall s) and its ratio to the sim alone
+# (SnapbotSim.execute of a 6 s trot) and to that trot's physics alone
+# (MuJoCo's own mj_step timer inside it: what no graph can go below).
 # Uses ROS_DOMAIN_ID 94 unless ROS_DOMAIN_ID is set; the run goes to a temporary directory.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,29 +30,36 @@ cpu() {  # pid, CPU ticks, name: each node on this run's domain
 c0=$(cpu) n0=$(episodes) t0=$(date +%s.%N)
 until (($(episodes) >= last)); do kill -0 $train 2> /dev/null || break; sleep 0.2; done
 c1=$(cpu) n1=$(episodes) t1=$(date +%s.%N)
-baseline=$(python - <<'EOF'
+read -r baseline physics < <(python - <<'EOF'
 import time
+
+import mujoco
 from snapbot_description import load_joint_table, make_plan
 from snapbot_sim.gaits import trot
 from snapbot_sim.simulator import SnapbotSim
 sim, table = SnapbotSim(seed=0), load_joint_table()
 t, q = trot()
 plan = make_plan(table.names, t, q, 3, table)
-walls = []
+walls, physics = [], []
+step = sim.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
 for _ in range(5):
     sim.reset()
-    t0 = time.perf_counter()
+    step.duration, t0 = 0.0, time.perf_counter()
     sim.execute(plan)
     walls.append(time.perf_counter() - t0)
-print(float(plan.duration) / sorted(walls)[2])
+    physics.append(step.duration)
+# The median of each: execute() whole, and MuJoCo's own mj_step time within it.
+print(float(plan.duration) / sorted(walls)[2], float(plan.duration) / sorted(physics)[2])
 EOF
 )
-python - "$n0" "$n1" "$t0" "$t1" "$baseline" "$(nproc)" "$(cut -d' ' -f1 /proc/loadavg)" <<EOF
+python - "$n0" "$n1" "$t0" "$t1" "$baseline" "$physics" "$(nproc)" "$(cut -d' ' -f1 /proc/loadavg)" <<EOF
 import sys
-n0, n1, t0, t1, base = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+n0, n1, t0, t1 = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+base, physics = float(sys.argv[5]), float(sys.argv[6])
 x = 6.0 * (n1 - n0) / (t1 - t0)
 print(f'{n1 - n0} episodes in {t1 - t0:.1f} s: {x:.1f}x real time; the sim alone {base:.0f}x '
-      f'(graph / sim alone {x / base:.3f}); {sys.argv[6]} cores, load {sys.argv[7]}')
+      f'(graph / sim alone {x / base:.3f}), its mj_step alone {physics:.0f}x (graph / mj_step {x / physics:.3f}); '
+      f'{sys.argv[7]} cores, load {sys.argv[8]}')
 before = {l.split()[0]: (int(l.split()[1]), l.split()[2]) for l in """$c0""".splitlines() if l.strip()}
 for line in """$c1""".splitlines():
     if line.strip() and line.split()[0] in before:
