@@ -9,8 +9,14 @@ the ceiling camera (bird's eye).
     python scripts/render_gait.py --run runs/sim --context go_straight  # a trained policy (what deploy plays)
 
 Writes OUT/strip_chase.png, OUT/strip_ceiling.png, OUT/anim.gif and prints
-the pose change. The trajectory goes through the same Plan validation as
-the action, so a goal the robot would refuse is refused here too. In the
+the pose change. It plays what an episode plays: from the home pose the
+lead-in to the trajectory's first point and the hold there (the reward
+node's settings), then the trajectory; times and the pose change count from
+the trajectory's start. Without the lead-in a first point far from home
+was a jump at the servos' full speed, which can throw the robot on its
+back (what the evaluator, which leads in, never sees). The goal goes
+through the same Plan validation as the action, so a goal the robot would
+refuse is refused here too. In the
 ceiling view each foot is marked: filled green while it touches the floor,
 red ring while it is in the air (the paper's Fig. 8).
 """
@@ -25,7 +31,9 @@ import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
+from dlpg_learner.episode import lead_in, one_goal
 from dlpg_learner.rewards import load_contexts
+from dlpg_learner.settings import RewardSettings
 from snapbot_description import load_joint_table, make_plan
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
@@ -82,6 +90,10 @@ def main() -> None:
     table = load_joint_table()
     t, q = load_trajectory(args, table)
     plan = make_plan(table.names, t, q, args.repeats, table)
+    s = RewardSettings.from_values()
+    lead_t, lead_q = lead_in(table.home, plan.positions[0], table.velocity, s.lead_in_time)
+    goal_t, goal_q, begin = one_goal(lead_t, lead_q, s.lead_in_hold, plan)
+    goal = make_plan(table.names, goal_t, goal_q, 1, table)
     sim = SnapbotSim(image_width=480, image_height=360, camera_height=1.0)
     chase = mujoco.Renderer(sim.model, 360, 480)
     view = mujoco.MjvCamera()
@@ -92,25 +104,27 @@ def main() -> None:
     floor = sim.model.geom('floor').id
     tilts = []
 
-    snap_times = set(np.round(np.linspace(0, plan.duration, args.snapshots) * args.fps).astype(int))
+    snap_times = set(np.round(np.linspace(begin, goal.duration, args.snapshots) * args.fps).astype(int))
     frames, chase_strip, ceiling_strip = [], [], []
 
     def capture(s: SnapbotSim) -> None:
+        if s.time >= begin - 1e-9:
+            tilts.append(s.tilt())
         view.lookat[:] = s.data.xpos[torso]
         chase.update_scene(s.data, camera=view)
         a = chase.render()
         b = mark_feet(s.render_camera(), s, feet, floor)
-        tilts.append(s.tilt())
         frames.append(np.hstack([a, b]))
         k = len(frames) - 1
         if k in snap_times:
-            chase_strip.append(label(a, f't = {s.time:.1f} s'))
-            ceiling_strip.append(label(b, f't = {s.time:.1f} s'))
+            chase_strip.append(label(a, f't = {s.time - begin:.1f} s'))
+            ceiling_strip.append(label(b, f't = {s.time - begin:.1f} s'))
 
     sim.add_observer(1.0 / args.fps, capture)
-    start = np.array(sim.body_pose())
-    result = sim.execute(plan)
-    end = sim.last_run.pose[-1]
+    result = sim.execute(goal)
+    # Row i of the track is taken just before command i + 1: row len(lead_t) - 1
+    # at the trajectory's first command.
+    start, end = sim.last_run.pose[len(lead_t) - 1], sim.last_run.pose[-1]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     imageio.imwrite(out / 'strip_chase.png', np.hstack(chase_strip))
