@@ -2,7 +2,7 @@
 # The main job: train DLPG on the simulated Snapbot through the node graph
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
-#   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--resume] [--sim-param NAME:=VALUE]...
+#   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--fast] [--resume] [--sim-param NAME:=VALUE]...
 #                        [--workers N] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
@@ -12,6 +12,10 @@
 # The sim trains on a floor whose friction is drawn anew at every reset, from
 # the learner's seed, and on a 25 % heavier robot (snapbot_sim
 # config/training.yaml); --nominal trains on the nominal model alone.
+# --fast trains on a cheaper sim, about 1.4 times as fast through the graph:
+# a 4 ms physics step and the ground-truth pose at the camera's 10 Hz
+# (snapbot_sim config/fast.yaml; other results than the default's, the
+# evaluator still plays the gaits on the default physics; docs/speed.md).
 # Episodes are scored on the sim's ground-truth pose; --camera puts the
 # rendered camera and the localizer in the loop instead. The episode side
 # runs on the sim's clock (use_sim_time), the sim many times faster than real
@@ -29,12 +33,13 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
-sim_set=()
+sim_set=() fast=()
 workers=1
-while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|sim-param|workers)$ ]]; do
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
+  elif [[ $1 == --fast ]]; then fast=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/fast.yaml")
   elif [[ $1 == --sim-param ]]; then
     [[ ${2:-} == *:=* ]] || { echo "--sim-param needs NAME:=VALUE, got '${2:-}'" >&2; exit 2; }
     sim_set+=(--sim-param "$2"); shift
@@ -53,7 +58,7 @@ for a in "$@"; do
   [[ $a == seed:=* ]] && seed=${a#seed:=}
 done
 ((seed < 0)) || sim_params+=(--sim-param seed:="$seed")  # else the sim's own seed (sim.yaml)
-sim_params+=("${sim_set[@]}")
+sim_params+=("${fast[@]}" "${sim_set[@]}")
 if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
   run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
 from dlpg_learner.run import fresh_run_dir

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from snapbot_description import load_joint_table, make_plan
+from snapbot_ros.params import node_defaults
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 
@@ -133,3 +134,18 @@ def test_random_in_range_commands_raise_no_mujoco_warning(sim):
         assert np.all(np.abs(sim.data.actuator_force) <= TABLE.effort + 1e-9)
     assert sim.warnings() == {}
     assert np.all(np.isfinite(sim.data.qpos))
+
+
+@pytest.mark.parametrize('pattern', ['trot', 'left', 'right'])
+def test_the_fast_sim_walks_and_turns_as_the_default_one(sim, pattern):
+    """train_sim.sh --fast trains on config/fast.yaml (a 4 ms step): its
+    physics must still move the robot as the 2 ms sim does, or what it
+    trains would not transfer to the sim the evaluator plays."""
+    fast = SnapbotSim(**node_defaults('snapbot_sim', 'fast.yaml'))
+    assert fast.model.opt.timestep > sim.model.opt.timestep
+    trajectory = gaits.trot() if pattern == 'trot' else gaits.turn(pattern)
+    (x0, y0, yaw0, _), (x1, y1, yaw1, _) = run(sim, trajectory), run(fast, trajectory)
+    assert math.hypot(x1 - x0, y1 - y0) < 0.1 * max(0.05, math.hypot(x0, y0))
+    assert abs(yaw1 - yaw0) < 3
+    assert fast.warnings() == {}
+    assert abs(fast.last_run.tilt.max() - sim.last_run.tilt.max()) < math.radians(2)

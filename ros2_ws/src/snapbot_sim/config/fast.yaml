@@ -1,0 +1,18 @@
+# The sim made cheaper for training through the graph (scripts/train_sim.sh
+# --fast loads this over training.yaml): what bounds the graph's rate is the
+# sim's serial work an episode, its physics and the Python and publishing
+# around each message (docs/speed.md, session 12).
+# - timestep 4 ms instead of 2: half the physics steps. The servo model
+#   keeps its speeds (the rate limit is per second), the contacts stay
+#   within MuJoCo's default solref time constant (20 ms >= 2 steps).
+# - pose_rate 10 Hz instead of 30: the ground-truth pose and the IMU at the
+#   ceiling camera's rate (camera_rate), the rate the localizer gives the
+#   reward node on the robot. A third of the messages.
+# Every result differs from the default sim's (the same seed learns other
+# gaits), so runs trained with it are compared only with each other; the
+# evaluator (scripts/evaluate.py) still plays every policy on the default
+# 2 ms physics.
+/**:
+  ros__parameters:
+    timestep: 0.004
+    pose_rate: 10.0
