@@ -3,11 +3,11 @@
 # sim's serial work an episode, its physics and the Python and publishing
 # around each message (docs/speed.md, session 12).
 # - timestep 4 ms instead of 2: half the physics steps. The servo model
-#   keeps its speeds (the rate limit is per second), the contacts stay
-#   within MuJoCo's default solref time constant (20 ms >= 2 steps).
+#   keeps its speeds (the rate limit is per second), and MuJoCo's default
+#   contact time constant (solref, 20 ms) stays above twice the step.
 # - pose_rate 10 Hz instead of 30: the ground-truth pose and the IMU at the
-#   ceiling camera's rate (camera_rate), the rate the localizer gives the
-#   reward node on the robot. A third of the messages.
+#   sim camera's rate (camera_rate), at which the localizer gives the reward
+#   node its poses on the camera path. A third of those messages.
 # Every result differs from the default sim's (the same seed learns other
 # gaits), so runs trained with it are compared only with each other; the
 # evaluator (scripts/evaluate.py) still plays every policy on the default
