@@ -18,6 +18,8 @@ import json
 import math
 import time
 
+import torch
+
 from dlpg_learner.episode import EpisodeFailed, EpisodeRunner
 from dlpg_learner.evaluate import evaluate_run
 from dlpg_learner.rewards import load_contexts, load_reward_profiles
@@ -55,6 +57,7 @@ def main() -> None:
     args = ap.parse_args()
 
     learner = LearnerSettings.from_values().as_dict()
+    torch.set_num_threads(learner['torch_threads'])  # as the learner node does
     overrides = parse_overrides(args.set, '--set')
     config = load_config(None, seed=args.seed, **overrides)
     table = load_joint_table()

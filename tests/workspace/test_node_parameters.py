@@ -142,12 +142,14 @@ def test_localizer(ros, procs):
 
 
 def test_learner(ros, procs, tmp_path):
-    procs.launch('dlpg_learner', 'learner_node', params=deploy_run(tmp_path))
+    node = procs.launch('dlpg_learner', 'learner_node', params={**deploy_run(tmp_path), 'torch_threads': 2})
     p = Params(ros, 'learner')
     p.refused('on_busy', 'sometimes', "on_busy must be 'queue' or 'replace', got 'sometimes'")
     p.refused('episode_timeout', -1.0, 'episode_timeout must be positive')
     p.refused('seed', 3, 'read-only')
+    p.refused('torch_threads', 1, 'read-only')
     p.accepted('max_failures_in_a_row', 5)
+    assert '2 torch thread(s)' in node.output(None)   # set at start, whatever the machine's default
 
 
 def test_driver(ros, procs):
@@ -199,8 +201,9 @@ def test_params_file_of_the_node_s_own_config(ros, procs, tmp_path, package, exe
     ('dlpg_learner', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
     ('snapbot_localizer', 'localizer_node', {'open_kernel': 4}, 'open_kernel must be an odd number'),
     ('dlpg_learner', 'learner_node', {'mode': 'deploy'}, 'deploy: run_dir is required'),
+    ('dlpg_learner', 'learner_node', {'torch_threads': 0}, 'torch_threads must be at least 1'),
     ('snapbot_driver', 'driver_node', {'state_rate': 5.0}, 'state_rate must be at least 20 Hz'),
-], ids=['sim_node', 'reward_node', 'localizer_node', 'learner_node', 'driver_node'])
+], ids=['sim_node', 'reward_node', 'localizer_node', 'learner_node', 'learner_threads', 'driver_node'])
 def test_a_bad_value_at_start_up_stops_the_node_with_its_reason(procs, package, exe, params, reason):
     node = procs.launch(package, exe, params=params)
     node.expected_codes.add(2)

@@ -16,6 +16,7 @@ import threading
 import time
 
 import rclpy
+import torch
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -43,6 +44,7 @@ class LearnerNode(Node):
         # max_failures_in_a_row and evaluate_every_update apply at once.
         self.p = ParameterSettings(self, LearnerSettings)
         p = self.p.value.as_dict()
+        torch.set_num_threads(p['torch_threads'])
         self.profiles = load_reward_profiles()
         self.episode_settings = RewardSettings.from_values().episode_settings()
         stages = stages_from_params(p, self.profiles)
@@ -69,7 +71,7 @@ class LearnerNode(Node):
         # time of the sim's: its episode_timeout is a wait for a reply.
         self.create_timer(1.0, self.publish_status, callback_group=group,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f"{p['mode']} in {run_dir}"
+        self.get_logger().info(f"{p['mode']} in {run_dir}, {torch.get_num_threads()} torch thread(s)"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         if p['mode'] == 'deploy':
             self.commands = threading.Condition()

@@ -97,7 +97,7 @@ class LearnerSettings(NodeSettings):
     # The run (its directory, config, curriculum, workers) is fixed when the node starts.
     READ_ONLY = frozenset({'mode', 'run_dir', 'resume', 'dlpg_config', 'seed', 'stage_profiles',
                            'stage_episodes', 'stage_noise_std', 'stage_prior_prob', 'repeats', 'rate',
-                           'workers'})
+                           'workers', 'torch_threads'})
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -115,6 +115,7 @@ class LearnerSettings(NodeSettings):
     episode_timeout: float         # s for one episode, reset included
     max_failures_in_a_row: int     # then stop: something is broken
     evaluate_every_update: bool    # play the policy in perturbed in-process sims after each update
+    torch_threads: int             # torch's intra-op threads, set at start
 
     def check(self) -> None:
         _one_of('mode', self.mode, ('train', 'deploy'))
@@ -128,6 +129,7 @@ class LearnerSettings(NodeSettings):
         require(self.episode_timeout > 0, f'episode_timeout must be positive, got {self.episode_timeout}')
         require(self.max_failures_in_a_row >= 1,
                 f'max_failures_in_a_row must be at least 1, got {self.max_failures_in_a_row}')
+        require(self.torch_threads >= 1, f'torch_threads must be at least 1, got {self.torch_threads}')
         from dlpg_learner.run import stages_from_params  # torch: not for the reward node
         stages = stages_from_params(self.as_dict(), load_reward_profiles())
         require(all(s.episodes > 0 for s in stages), f'stage_episodes must be positive, got {list(self.stage_episodes)}')
