@@ -17,6 +17,13 @@ Measured in the same run, so the ratios carry over between machines:
 
   python scripts/bench_update.py                 # pinned to one CPU, torch threads = 1
   python scripts/bench_update.py --episodes 100 --repeats 7 --config gym_halfcheetah.yaml
+
+--threads 1,2 instead times the update's wall time at each torch thread count,
+unpinned, first on an idle machine, then beside a busy process on every CPU
+but one (as the sim and the reward node are beside the learner node), each as
+a ratio to one thread on the idle machine: why learner_node.yaml's
+torch_threads is 1.
+  python scripts/bench_update.py --threads 1,2 --episodes 50
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ import json
 import os
 import resource
 import statistics
+import subprocess
 import sys
 import time
 
@@ -72,6 +80,37 @@ def time_update(config: str, episodes: int, repeats: int, **over) -> dict:
             'peak_rss_mb': _peak_rss_mb()}
 
 
+def time_threads(config: str, episodes: int, repeats: int, counts: list[int], **over) -> list[dict]:
+    """Median wall time of the update at each torch thread count, idle and beside busy CPUs."""
+    import torch
+    rows = []
+    for busy in (False, True):
+        spinners = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                    for _ in range(len(os.sched_getaffinity(0)) - 1)] if busy else []
+        try:
+            for n in counts:
+                torch.set_num_threads(n)
+                r = time_update(config, episodes, repeats, **over)
+                rows.append({'threads': n, 'busy_cpus': len(spinners), 'wall_s': r['wall_s'], 'cpu_s': r['cpu_s']})
+        finally:
+            for p in spinners:
+                p.kill()
+                p.wait()
+    return rows
+
+
+def main_threads(a) -> list[dict]:
+    rows = time_threads(a.config, a.episodes, a.repeats, a.threads)
+    base = rows[0]['wall_s']
+    print(f'[bench_update] {a.config}, {a.episodes} episodes a step, unpinned, median of {a.repeats}')
+    for r in rows:
+        print(f"  {r['threads']} torch thread(s), {r['busy_cpus']} CPU(s) busy beside: {r['wall_s']:.3f} s wall "
+              f"({r['wall_s'] / base:.2f} x {rows[0]['threads']} thread(s) idle), {r['cpu_s']:.3f} s CPU")
+    if a.json:
+        print(json.dumps(rows))
+    return rows
+
+
 def time_minibatch_step(config: str, repeats: int) -> float:
     """Median CPU time of one forward/backward/Adam step on one minibatch of the config's size."""
     import torch
@@ -95,7 +134,7 @@ def time_minibatch_step(config: str, repeats: int) -> float:
     return statistics.median(times)
 
 
-def main(argv=None) -> dict:
+def main(argv=None) -> dict | list[dict]:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--config', default='gym_ant.yaml', help='a config in dlpg_learner/config (sizes of the update)')
     ap.add_argument('--episodes', type=int, default=100, help='episodes per step (D_train holds twice as many)')
@@ -103,9 +142,15 @@ def main(argv=None) -> dict:
     ap.add_argument('--repeats', type=int, default=5)
     ap.add_argument('--cpu', type=int, default=None, help='CPU to pin to (default: the first allowed)')
     ap.add_argument('--json', action='store_true', help='print the result as JSON too')
+    ap.add_argument('--threads', type=lambda v: [int(n) for n in v.split(',')], default=None,
+                    help='torch thread counts to compare, e.g. 1,2 (unpinned, idle and beside busy CPUs)')
     a = ap.parse_args(argv)
     if a.episodes < 1 or a.baseline_episodes < 1 or a.repeats < 1:
         ap.error('--episodes, --baseline-episodes and --repeats must be >= 1')
+    if a.threads is not None:
+        if not a.threads or min(a.threads) < 1:
+            ap.error('--threads must list thread counts >= 1')
+        return main_threads(a)
     cpu = a.cpu if a.cpu is not None else min(os.sched_getaffinity(0))
     os.sched_setaffinity(0, {cpu})
     os.environ['OMP_NUM_THREADS'] = os.environ['MKL_NUM_THREADS'] = '1'
