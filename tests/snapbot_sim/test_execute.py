@@ -160,6 +160,25 @@ def test_idle_pacing_changes_nothing_but_the_wall_clock():
     np.testing.assert_array_equal(states[0], states[1])
 
 
+@pytest.mark.parametrize('timestep', [0.002, 0.004])
+def test_how_long_the_robot_stood_before_a_goal_changes_nothing_in_it(timestep):
+    """With rest_hold the state a goal starts from does not depend on the idle
+    time before it, and neither may its commands' steps: at 4 ms a 20 Hz point
+    falls half way between steps, and counted from the sim's clock the float
+    error at each start time picked which step (the --fast runs differed)."""
+    plan = make_plan(TABLE.names, *gaits.trot(), 2, TABLE)
+    tracks = []
+    for idle in (0.0, 0.7, 3.3, 41.9):
+        s = SnapbotSim(timestep=timestep, real_time_factor=0.0, idle_time_factor=0.0, seed=0)
+        s.reset(rest=True)
+        if idle:
+            s.idle(idle)
+        s.execute(plan)
+        tracks.append(np.c_[s.last_run.measured, s.last_run.pose])
+    for track in tracks[1:]:
+        np.testing.assert_array_equal(track, tracks[0])
+
+
 def test_clock_never_goes_back_and_a_reset_takes_no_time(sim):
     sim.reset()
     c0 = sim.clock

@@ -803,6 +803,13 @@ class SnapbotSim:
         n = len(plan)
         hold = float(plan.times[-1] - plan.times[-2]) if n > 1 else 0.05
         sample_t = np.append(plan.times[1:], plan.times[-1] + hold)
+        # Each command's step, counted from the goal's start in whole steps: the
+        # nearest, a tie to the earlier. Counted on the sim's clock, a point
+        # half way between steps (20 Hz on a 4 ms step) went to one or the
+        # other by the float error of the start time, so the same goal played
+        # differently after a different idle time (--fast runs did not repeat).
+        due = np.ceil(sample_t / dt - 0.5 - 1e-9).astype(int)
+        stepped = 0
         measured = np.zeros((n, len(self.table)))
         pose = np.zeros((n, 3))
         tilt, visible = np.zeros(n), np.zeros(n, dtype=bool)
@@ -822,8 +829,9 @@ class SnapbotSim:
                 break
             with self.lock:
                 self.set_command(plan.positions[i])
-                steps = int(round((t0 + sample_t[i] - self.data.time) / dt))
-            self.step(max(steps, 0))  # paced, without holding the lock while it waits
+            steps = max(int(due[i]) - stepped, 0)
+            self.step(steps)  # paced, without holding the lock while it waits
+            stepped += steps
             with self.lock:
                 measured[i] = self.data.qpos[self._qadr]
                 pose[i] = self.body_pose()
