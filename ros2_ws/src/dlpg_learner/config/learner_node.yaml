@@ -35,7 +35,8 @@
     # RUN_DIR/evaluations.jsonl. Sim training only; about 2 s an update.
     evaluate_every_update: false
     # Threads of torch's update (set once at start). One: on 2 cores the
-    # update shares the machine with the sim and the reward node, and torch's
-    # two threads then took 2.1 s for what one does in 0.85 s (docs/speed.md,
-    # session 14); one thread also gives the same weights on any core count.
+    # update shares the machine with the sims, and two threads beside a busy
+    # CPU took 3.5-3.9 times as long as one (scripts/bench_update.py
+    # --threads 1,2; docs/speed.md, session 14). One also gives the same
+    # weights whatever the machine's core count.
     torch_threads: 1
