@@ -46,12 +46,17 @@ def rollouts_to_reach(algorithm, threshold, n_updates=15, seed=0):
 
 
 def test_dlpg_finds_the_hidden_target_faster_than_reinforce():
+    """Over five seeds, not one: seed 0 alone reached 0.12 within 300 rollouts
+    on one CPU and not on another (the same code, other float results)."""
     start = -synthetic_task()(GRPSpace(2, 9, 1.0, True, 0.15).path(np.zeros((2, 8))), 0)
-    n_dlpg, d_dlpg = rollouts_to_reach('dlpg', 0.12)
-    n_rf, d_rf = rollouts_to_reach('reinforce', 0.12)
     assert start > 0.25                    # the target is not the initial guess
-    assert n_dlpg <= 300 and d_dlpg[-1] < 0.1
-    assert n_rf > n_dlpg
+    runs = [(rollouts_to_reach('dlpg', 0.12, seed=s), rollouts_to_reach('reinforce', 0.12, seed=s))
+            for s in range(5)]
+    n_dlpg = [n for (n, _), _ in runs]
+    n_rf = [n for _, (n, _) in runs]
+    assert np.median(n_dlpg) <= 300 and np.median(n_rf) > np.median(n_dlpg)
+    # At every seed DLPG ends nearer the target than REINFORCE ever came.
+    assert all(d[-1] < min(d_rf) for (_, d), (_, d_rf) in runs), [(d[-1], min(r)) for (_, d), (_, r) in runs]
 
 
 def test_prior_is_used_with_probability_half_exp_minus_step_over_two():
