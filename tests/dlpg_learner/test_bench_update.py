@@ -1,4 +1,7 @@
 """scripts/bench_update.py measures the update the learner runs (structure only: no timing asserts)."""
+import os
+import subprocess
+
 import torch
 
 from harness.scripts import load_script
@@ -16,8 +19,6 @@ def test_bench_update_times_the_trainers_update_on_twice_the_step_data():
 
 
 def test_bench_update_compares_thread_counts_idle_and_beside_busy_cpus_and_stops_its_spinners():
-    import os
-    import subprocess
     bench = load_script('bench_update')
     before = subprocess.run(['pgrep', '-f', 'while True: pass'], capture_output=True, text=True).stdout.split()
     try:
