@@ -37,6 +37,9 @@ fi
 [[ -n "$_snapbot_u" ]] && set -u
 
 export SNAPBOT_ROOT="$_snapbot_root"
+# The benchmark package (bench/snapbot_bench) is plain Python outside ros2_ws.
+case ":${PYTHONPATH:-}:" in *":$_snapbot_root/bench:"*) ;; *)
+  export PYTHONPATH="$_snapbot_root/bench${PYTHONPATH:+:$PYTHONPATH}" ;; esac
 SNAPBOT_DOMAIN_ID=0   # the project's default domain (a ROS install's default too, so `ros2` tools find it)
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$SNAPBOT_DOMAIN_ID}"
 if [[ "${SNAPBOT_NETWORK:-0}" == 1 ]]; then

@@ -120,7 +120,7 @@ if [[ $target == sim ]]; then
       pose=()
       start localizer$w snapbot_localizer localizer_node --ros-args "${ns[@]}" "${clock[@]}"
     fi
-    start reward$w dlpg_learner reward_node --ros-args "${ns[@]}" -p reset:=sim "${clock[@]}" "${pose[@]}"
+    start reward$w snapbot_episode reward_node --ros-args "${ns[@]}" -p reset:=sim "${clock[@]}" "${pose[@]}"
   done
 elif [[ $target == robot-sim ]]; then
   ((ground_truth || wall_clock)) || [[ -n $factor ]] && {
@@ -142,7 +142,7 @@ if [[ $target == robot ]]; then
 elif [[ $target == robot-sim ]]; then
   start localizer snapbot_localizer localizer_node --ros-args
 fi
-[[ $target == sim ]] || start reward dlpg_learner reward_node "${reward_args[@]}"
+[[ $target == sim ]] || start reward snapbot_episode reward_node "${reward_args[@]}"
 ((workers == 1)) || echo "$workers workers: /w1 ... /w$workers (learner: -p \"workers:=[$(seq -s, -f 'w%g' 1 "$workers")]\")"
 echo "graph up ($target, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE); Ctrl-C stops it"
 wait -n "${pids[@]}" || true

@@ -1,5 +1,3 @@
 #!/usr/bin/env bash
 # `ros2 topic echo` without ros2cli: scripts/topic_echo.sh /dlpg/reward [--count N]
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$ROOT/scripts/env.sh"
-exec python "$ROOT/scripts/topic_echo.py" "$@"
+exec "$(dirname "${BASH_SOURCE[0]}")/run_node.sh" snapbot_ros topic_echo "$@"

@@ -62,7 +62,7 @@ sim_params+=("${fast[@]}" "${sim_set[@]}")
 if [[ -z $run_dir ]]; then  # named by time and the seed of the DLPG config the learner will read
   run_dir=$(source "$ROOT/scripts/env.sh" && python -c 'import sys
 from dlpg_learner.run import fresh_run_dir
-from dlpg_learner.trainer import load_config
+from dlpg.trainer import load_config
 seed = int(sys.argv[3])
 print(fresh_run_dir(seed if seed >= 0 else load_config(sys.argv[1] or None).seed, sys.argv[2]))' \
     "$dlpg_config" "$ROOT/runs" "$seed")

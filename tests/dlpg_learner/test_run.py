@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 import torch
 
+from dlpg.trainer import load_config
 from dlpg_learner import run as run_module
-from dlpg_learner.rewards import load_contexts
 from dlpg_learner.run import RunRefused, Stage, TrainingRun, fresh_run_dir, read_episodes, reconcile_log
-from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table, make_plan
+from snapbot_episode.rewards import load_contexts
 
 TABLE = load_joint_table()
 CONTEXTS = load_contexts()
@@ -218,9 +218,9 @@ CRASH_BETWEEN_WRITES = textwrap.dedent("""
     import os, sys
     import numpy as np
     from dlpg_learner import run as run_module
-    from dlpg_learner.rewards import load_contexts
+    from snapbot_episode.rewards import load_contexts
     from dlpg_learner.run import Stage, TrainingRun
-    from dlpg_learner.trainer import load_config
+    from dlpg.trainer import load_config
     from snapbot_description import load_joint_table
     cfg = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=4, n_iters=5, batch_size=8)
     run = TrainingRun(sys.argv[1], cfg, [Stage('curriculum_1', 12)], load_contexts(), load_joint_table())

@@ -9,7 +9,7 @@ from rclpy.node import Node
 from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 
-from dlpg_learner.rewards import load_contexts, load_reward_profiles
+from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_ros.node_main import run_node
 
 CONTEXTS = load_contexts()

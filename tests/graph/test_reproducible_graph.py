@@ -20,9 +20,9 @@ import pytest
 from graph.test_training_graph import GROUND_TRUTH, TABLE
 from snapbot_interfaces.srv import RunEpisode
 
-from dlpg_learner.rewards import load_contexts
+from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun
-from dlpg_learner.trainer import load_config
+from snapbot_episode.rewards import load_contexts
 from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
@@ -39,7 +39,7 @@ def train(ros, procs, run_dir, factor, episodes=8):
     (the log's FIELDS, context, source and trajectory of each episode)."""
     sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{run_dir.name}', params={
         **SIM_TIME, **TRAINING_SIM, 'real_time_factor': factor, 'camera_rate': 0.0})
-    reward = procs.launch('dlpg_learner', 'reward_node', name=f'reward_{run_dir.name}', params={
+    reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{run_dir.name}', params={
         **SIM_TIME, 'reset': 'sim', 'pose_topic': GROUND_TRUTH})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     config = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=3, n_iters=5, batch_size=8, seed=5)

@@ -26,7 +26,7 @@ def yaw(msg):
 
 def test_the_shipped_policy_turns_left_then_walks_forward_upright_on_command(ros, procs):
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
-    procs.launch('dlpg_learner', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    procs.launch('snapbot_episode', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
     procs.launch('dlpg_learner', 'learner_node', name='learner',
                  params={'mode': 'deploy', 'run_dir': str(POLICY)})
     truth = ros.collect(PoseStamped, GROUND_TRUTH, 20000, publishers=1)

@@ -5,7 +5,6 @@ reward node, resumes from disk after being killed, and plays the policy on
 import json
 import math
 import signal
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,10 +16,10 @@ from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64, String
 
-from dlpg_learner.rewards import load_contexts
+from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun, read_episodes
-from dlpg_learner.trainer import load_config
 from snapbot_description import load_joint_table
+from snapbot_episode.rewards import load_contexts
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot, turn
 
@@ -32,7 +31,7 @@ SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 
 
 def reward_node(procs, **kw):
-    return procs.launch('dlpg_learner', 'reward_node', **kw)
+    return procs.launch('snapbot_episode', 'reward_node', **kw)
 
 
 def start_episode_side(procs, camera=False):
@@ -227,7 +226,7 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     pub = ros.publisher(String, '/snapbot/command')
     ros.wait_for_subscribers(pub)
     pub.publish(String(data='moonwalk'))      # refused: nothing runs
-    send = procs.run([sys.executable, str(SCRIPTS / 'send_command.py'), 'turn_left'], 'send_command',
+    send = procs.run(['bash', str(SCRIPTS / 'send_command.sh'), 'turn_left'], 'send_command',
                      expect_exit=True)
     ros.spin_until(lambda: episodes, 120, 'an episode for the command')
     assert send.proc.wait(30) == 0

@@ -164,7 +164,7 @@ def test_reset_draws_friction_and_mass_from_their_ranges_and_never_compounds():
 
 
 def test_servo_load_is_the_share_of_the_effort_limit_and_grows_with_the_mass():
-    """What scripts/torque_margin.py reports: standing at home, every servo
+    """What scripts/bench.sh torque_margin reports: standing at home, every servo
     holds the robot below its limit, and a heavier robot takes more torque."""
     light, heavy = SnapbotSim(), SnapbotSim(mass_scale=(1.5, 1.5))
     for s in (light, heavy):

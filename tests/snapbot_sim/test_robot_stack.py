@@ -33,7 +33,7 @@ def robot_stack(procs, tmp_path, **sim):
     # generous SDK timeout (2 x 200 + 2 ms) so that only a silent servo fails.
     driver = procs.launch('snapbot_driver', 'driver_node', params={'port': port, 'latency_timer_ms': 200.0})
     procs.launch('snapbot_localizer', 'localizer_node')
-    procs.launch('dlpg_learner', 'reward_node', params={'reset': 'workspace', 'tilt_topic': "''"})
+    procs.launch('snapbot_episode', 'reward_node', params={'reset': 'workspace', 'tilt_topic': "''"})
     return sim_node, driver
 
 

@@ -1,4 +1,4 @@
-"""scripts/render_gait.py runs end to end, writes its strip and animation,
+"""scripts/run_node.sh snapbot_evaluation render_gait runs end to end, writes its strip and animation,
 and plays a trajectory as an episode does."""
 import re
 import subprocess
@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_render_gait_writes_strips_and_animation(tmp_path):
     out = subprocess.run(
-        [sys.executable, str(ROOT / 'scripts' / 'render_gait.py'), '--gait', 'turn_right',
+        [sys.executable, '-m', 'snapbot_evaluation.render_gait', '--gait', 'turn_right',
          '--repeats', '1', '--snapshots', '3', '--out', str(tmp_path)],
         capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -33,7 +33,7 @@ def test_render_gait_leads_in_to_a_first_point_far_from_home(tmp_path):
     q = np.tile(np.where(np.arange(8) % 2 == 1, 0.6, 0.0), (40, 1))  # joint-table order: hip, knee, ...
     np.savez(tmp_path / 'far.npz', t=t, q=q)
     out = subprocess.run(
-        [sys.executable, str(ROOT / 'scripts' / 'render_gait.py'), '--trajectory', str(tmp_path / 'far.npz'),
+        [sys.executable, '-m', 'snapbot_evaluation.render_gait', '--trajectory', str(tmp_path / 'far.npz'),
          '--repeats', '1', '--snapshots', '2', '--out', str(tmp_path / 'out')],
         capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

@@ -31,7 +31,7 @@ def floor(msg):
 def episode(ros, procs, factor):
     sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{factor:g}',
                        params={**SIM_TIME, 'real_time_factor': factor, 'camera_rate': 0.0})
-    reward = procs.launch('dlpg_learner', 'reward_node', name=f'reward_{factor:g}', params={
+    reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{factor:g}', params={
         **SIM_TIME, 'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     t, q = trot()

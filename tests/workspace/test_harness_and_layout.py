@@ -13,7 +13,7 @@ from harness.processes import ProcessGroup
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 # Modules of snapbot_ros that are the thin ROS layer by design.
-ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'parameters', 'intake', 'ready', 'wire'}
+ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'parameters', 'intake', 'ready', 'wire', 'topic_echo'}
 
 
 def pid_alive(pid: int) -> bool:
@@ -176,3 +176,57 @@ def test_the_description_holds_facts_only():
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
 
+
+
+def run_blocked(blocked: tuple[str, ...], code: str) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter where importing any of ``blocked`` fails."""
+    prelude = ('import importlib, sys\n'
+               f'for m in {blocked!r}: sys.modules[m] = None\n')
+    return subprocess.run([sys.executable, '-c', prelude + code], capture_output=True, text=True, timeout=180)
+
+
+SHIPPED = SRC / 'dlpg_learner' / 'policies' / 'snapbot_gaits'
+
+
+def test_the_robot_computers_nodes_run_without_the_sim_or_the_benchmarks():
+    """Driver, localizer, reward and learner (train and deploy) import and take
+    their default settings with mujoco, gymnasium and stable_baselines3 missing:
+    the robot computer installs none of them."""
+    code = f'''
+for m in ("snapbot_driver.driver_node", "snapbot_localizer.localizer_node",
+          "snapbot_episode.reward_node", "dlpg_learner.learner_node"):
+    importlib.import_module(m)
+from snapbot_driver.executor import ExecutorConfig
+from snapbot_localizer.localizer import LocalizerSettings
+from snapbot_episode.settings import RewardSettings
+from dlpg_learner.settings import LearnerSettings
+from dlpg_learner.run import load_policy
+ExecutorConfig.from_values(); LocalizerSettings.from_values()
+view = RewardSettings.from_values().view
+assert len(view) == 4 and view[0] < view[1], view
+LearnerSettings.from_values()
+LearnerSettings.from_values(mode="deploy", run_dir={str(SHIPPED)!r})
+load_policy({str(SHIPPED)!r}).propose()
+try:
+    LearnerSettings.from_values(evaluate_every_update=True)
+except ValueError as e:
+    assert "snapbot_evaluation" in str(e), e
+else:
+    raise AssertionError("evaluate_every_update was accepted without the sim")
+'''
+    r = run_blocked(('mujoco', 'gymnasium', 'stable_baselines3', 'snapbot_sim', 'snapbot_evaluation'), code)
+    assert r.returncode == 0, r.stderr[-3000:]
+
+
+def test_the_dlpg_algorithm_imports_nothing_of_snapbot_or_ros():
+    pkg = SRC / 'dlpg' / 'dlpg'
+    modules = ['dlpg'] + [f'dlpg.{f.stem}' for f in sorted(pkg.glob('*.py')) if f.stem != '__init__']
+    code = (f'for m in {modules!r}: importlib.import_module(m)\n'
+            'from dlpg.trainer import load_config; load_config()\n'
+            'left = sorted(m for m, v in sys.modules.items() if v is not None\n'
+            '              and m.startswith(("snapbot", "rclpy", "rcl_", "ament")))\n'
+            'assert not left, left\n')
+    r = run_blocked(('rclpy', 'ament_index_python', 'snapbot_description', 'snapbot_ros', 'snapbot_episode'), code)
+    assert r.returncode == 0, r.stderr[-3000:]
+    # and the block is real: a module that reaches for ROS fails under it
+    assert run_blocked(('rclpy',), 'import rclpy\n').returncode != 0

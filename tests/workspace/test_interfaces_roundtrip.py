@@ -116,8 +116,8 @@ def test_second_goal_is_refused_while_one_runs_and_cancel_stops_the_first(ros, t
 def test_topic_echo_prints_what_a_node_publishes(ros, procs):
     """scripts/topic_echo.sh stands in for `ros2 topic echo` on the wheels."""
     from std_msgs.msg import Float64
-    script = Path(__file__).resolve().parents[2] / 'scripts' / 'topic_echo.py'
-    echo = procs.run([sys.executable, str(script), '/dlpg/reward', '--count', '1'], 'topic_echo',
+    script = Path(__file__).resolve().parents[2] / 'scripts' / 'topic_echo.sh'
+    echo = procs.run(['bash', str(script), '/dlpg/reward', '--count', '1'], 'topic_echo',
                      expect_exit=True)
     pub = ros.publisher(Float64, '/dlpg/reward')
     ros.spin_until(lambda: pub.get_subscription_count() >= 1, 60, 'topic_echo to subscribe')

@@ -13,12 +13,12 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
 from snapbot_interfaces.srv import RunEpisode
 
-from dlpg_learner.rewards import load_contexts
+from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun
-from dlpg_learner.trainer import load_config
 from harness.driver_rig import IDS, START_TICKS, XL
 from snapbot_description import load_joint_table
 from snapbot_driver.emulator import BusEmulator
+from snapbot_episode.rewards import load_contexts
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot
 
@@ -112,7 +112,7 @@ def test_sim_with_the_training_yaml_draws_a_floor_and_a_robot_at_each_reset(ros,
 
 def test_reward_node(ros, procs):
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
-    procs.launch('dlpg_learner', 'reward_node', params={
+    procs.launch('snapbot_episode', 'reward_node', params={
         'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
     p = Params(ros, 'reward')
     p.refused('min_poses', -5, 'min_poses must be >= 2, got -5')
@@ -169,7 +169,7 @@ def test_driver(ros, procs):
 # (package, executable, node name, config file, what the node needs besides)
 NODES = [
     ('snapbot_sim', 'sim_node', 'sim', 'sim.yaml', {'camera_rate': 0.0}),
-    ('dlpg_learner', 'reward_node', 'reward', 'reward_node.yaml', {}),
+    ('snapbot_episode', 'reward_node', 'reward', 'reward_node.yaml', {}),
     ('snapbot_localizer', 'localizer_node', 'localizer', 'localizer.yaml', {}),
     ('dlpg_learner', 'learner_node', 'learner', 'learner_node.yaml', {}),
     ('snapbot_driver', 'driver_node', 'snapbot_driver', 'driver.yaml', {}),
@@ -198,7 +198,7 @@ def test_params_file_of_the_node_s_own_config(ros, procs, tmp_path, package, exe
 
 @pytest.mark.parametrize('package, exe, params, reason', [
     ('snapbot_sim', 'sim_node', {'pose_rate': -5.0}, 'pose_rate must be >= 0'),
-    ('dlpg_learner', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
+    ('snapbot_episode', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
     ('snapbot_localizer', 'localizer_node', {'open_kernel': 4}, 'open_kernel must be an odd number'),
     ('dlpg_learner', 'learner_node', {'mode': 'deploy'}, 'deploy: run_dir is required'),
     ('dlpg_learner', 'learner_node', {'torch_threads': 0}, 'torch_threads must be at least 1'),

@@ -29,12 +29,15 @@ ROSDEP_KEYS = {
     'gymnasium': 'python3-gymnasium-pip',
     'stable_baselines3': 'python3-stable-baselines3-pip',
     'imageio': 'python3-imageio',
+    'matplotlib': 'python3-matplotlib',
     'pytest': 'python3-pytest',
     'dynamixel_sdk': 'dynamixel_sdk',
 }
-# Test-side modules of this repository (tests/harness, tests/doubles).
+# Test-side modules of this repository (tests/harness, tests/doubles); a
+# folder named after a package holds that package's tests, not a module.
 TEST_LOCAL = {p.stem if p.is_file() else p.name for p in TESTS.iterdir()
-              if p.suffix == '.py' or (p.is_dir() and not p.name.startswith(('.', '_')))}
+              if (p.suffix == '.py' or (p.is_dir() and not p.name.startswith(('.', '_'))))
+              and not (SRC / p.name / 'package.xml').exists()}
 
 
 def imports(files) -> set[str]:
@@ -100,8 +103,9 @@ PYTHON_PACKAGES = sorted(p.parent.name for p in SRC.glob('*/setup.py'))
 
 
 def test_every_python_package_is_checked():
-    assert set(PYTHON_PACKAGES) == {'dlpg_learner', 'snapbot_description', 'snapbot_driver', 'snapbot_ros',
-                                    'snapbot_localizer', 'snapbot_sim'}
+    assert set(PYTHON_PACKAGES) == {'dlpg', 'dlpg_learner', 'snapbot_description', 'snapbot_driver',
+                                    'snapbot_episode', 'snapbot_evaluation', 'snapbot_localizer',
+                                    'snapbot_ros', 'snapbot_sim'}
 
 
 @pytest.mark.parametrize('package', PYTHON_PACKAGES)

@@ -18,12 +18,12 @@ setup(
     zip_safe=True,
     maintainer='Snapbot DLPG team',
     maintainer_email='snapbot-dlpg@example.com',
-    description='Deep latent policy gradient: Gaussian random paths, latent policy, reward profiles, the reward (episode) node and the learner node.',
+    description='The DLPG learner on Snapbot: the run directory (checkpoints, episode log, lock) and the learner node that trains and deploys.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'reward_node = dlpg_learner.reward_node:main',
             'learner_node = dlpg_learner.learner_node:main',
+            'send_command = dlpg_learner.command_node:main',
         ],
     },
 )

@@ -12,12 +12,12 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <test_depend>snapbot_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -18,6 +18,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'topic_echo = snapbot_ros.topic_echo:main',
         ],
     },
 )

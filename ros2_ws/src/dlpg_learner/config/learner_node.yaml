@@ -11,7 +11,7 @@
     # runs/sim-YYYYmmdd-HHMMSS-seedN (under the working directory).
     run_dir: ''
     resume: false              # true: continue the run in run_dir (same config and stages); never implied
-    dlpg_config: ''            # '' = dlpg_learner/config/dlpg.yaml (section 'dlpg')
+    dlpg_config: ''            # '' = dlpg/config/dlpg.yaml (section 'dlpg')
     seed: -1                   # of every random number of the run; -1 = the DLPG config's (dlpg.yaml: 0)
     # Curriculum (section IV-B-2): stage 1 rewards going forward, stage 2 the
     # context; the same policy carries over. One stage = learning from scratch.
@@ -36,7 +36,7 @@
     evaluate_every_update: false
     # Threads of torch's update (set once at start). One: on 2 cores the
     # update shares the machine with the sims, and two threads beside a busy
-    # CPU took 3.5-3.9 times as long as one (scripts/bench_update.py
+    # CPU took 3.5-3.9 times as long as one (scripts/bench.sh bench_update
     # --threads 1,2; docs/speed.md, session 14). One also gives the same
     # weights whatever the machine's core count.
     torch_threads: 1

@@ -11,6 +11,7 @@ arrives during a gait waits in a queue of one (`on_busy`). Progress:
 Parameters: config/learner_node.yaml (settings.LearnerSettings); what shapes
 the run is read-only.
 """
+import importlib
 import json
 import threading
 import time
@@ -25,12 +26,13 @@ from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
-from dlpg_learner.episode import LOG_FIELDS
-from dlpg_learner.rewards import load_contexts, load_reward_profiles
+from dlpg.trainer import load_config
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
-from dlpg_learner.settings import LearnerSettings, RewardSettings
-from dlpg_learner.trainer import load_config
+from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
+from snapbot_episode.episode import LOG_FIELDS
+from snapbot_episode.rewards import load_contexts, load_reward_profiles
+from snapbot_episode.settings import RewardSettings
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.ready import get_parameters_of, wait_answered
@@ -122,8 +124,10 @@ class LearnerNode(Node):
         self.finish()
 
     def evaluate(self):
-        """The evaluator on an in-process sim (sim training only): RUN_DIR/evaluations.jsonl."""
-        from dlpg_learner.evaluate import evaluate_run
+        """The evaluator on an in-process sim (sim training only): RUN_DIR/evaluations.jsonl.
+        snapbot_evaluation is the sim computer's package, not a dependency of the
+        learner's: LearnerSettings refuses evaluate_every_update without it."""
+        evaluate_run = importlib.import_module('snapbot_evaluation.evaluate').evaluate_run
         line = evaluate_run(self.run, self.profiles, self.episode_settings, int(self.p['repeats']))
         self.get_logger().info('evaluation: ' + ', '.join(
             f"{c} {v['passed']}/{v['trials']}" for c, v in line['summary'].items()))

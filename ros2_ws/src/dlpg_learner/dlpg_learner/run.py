@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from dlpg_learner.rewards import load_mirror_contexts
-from dlpg_learner.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
+from dlpg.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
+from snapbot_episode.rewards import load_mirror_contexts
 
 LOGS = ('episodes.jsonl', 'updates.jsonl')
 
@@ -379,7 +379,7 @@ class TrainingRun:
             self._unsaved = self._state()
         else:
             self._save()
-        # Wall s of this record (profiling only, scripts/bench_graph.py): the trainer
+        # Wall s of this record (profiling only, scripts/bench.sh bench_graph): the trainer
         # (an update every rollouts_per_update episodes), the log lines, the checkpoint
         # (deferred: taking it; flush() puts the writing's time here).
         self.timing = {'learn': t1 - t0, 'log': t2 - t1, 'checkpoint': time.perf_counter() - t2}

@@ -75,6 +75,17 @@ class Calibration:
         xy = np.asarray(xy, float).reshape(-1, 1, 2)
         return cv2.perspectiveTransform(xy, H).reshape(-1, 2)
 
+    def floor_view(self, height: float) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) m of the plane ``height`` m up that the image
+        covers: the box through the image's outer corners (exact for a camera
+        looking straight down, larger than the view for a tilted one)."""
+        if self.image_size is None:
+            raise ValueError('the calibration has no image_size: its floor view is unknown')
+        w, h = self.image_size
+        corners = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
+        xy = self.pixel_to_floor(corners, height)
+        return (float(xy[:, 0].min()), float(xy[:, 0].max()), float(xy[:, 1].min()), float(xy[:, 1].max()))
+
     def homography_at(self, height: float) -> np.ndarray:
         """Pixel -> plane homography for a plane ``height`` m above the floor."""
         if math.isclose(height, self.plane_height, abs_tol=1e-9):

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from snapbot_description.joints import share_dir
 from snapbot_description.markers import marker_geometry
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import DetectorConfig, HsvRange, Marker, MarkerDetector
@@ -97,6 +98,11 @@ class LocalizerSettings(NodeSettings):
         for name in ('jump_margin', 'yaw_margin'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
         require(self.reacquire_frames >= 1, f'reacquire_frames must be at least 1, got {self.reacquire_frames}')
+
+    def calibration(self) -> Calibration:
+        """The floor calibration of calibration_file ('' = the sim camera's)."""
+        return Calibration.load(self.calibration_file
+                                or share_dir('snapbot_localizer') / 'config' / 'calibration_sim.yaml')
 
     @property
     def marker_distance(self) -> float:

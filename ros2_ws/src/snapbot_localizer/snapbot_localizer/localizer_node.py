@@ -11,7 +11,6 @@ snapbot_localizer/frame (std_msgs/Header, the image's stamp).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -22,7 +21,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import MarkerDetector, draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
@@ -40,18 +38,12 @@ def image_to_array(msg: Image) -> tuple[np.ndarray, str]:
     return rows[:, :msg.width * ch].reshape(msg.height, msg.width, ch)[:, :, :3], order
 
 
-def default_calibration() -> str:
-    from ament_index_python.packages import get_package_share_directory
-    return str(Path(get_package_share_directory('snapbot_localizer')) / 'config' / 'calibration_sim.yaml')
-
-
 class LocalizerNode(Node):
     def __init__(self):
         super().__init__('localizer')
         self.p = ParameterSettings(self, LocalizerSettings, self.on_settings)
         p = self.p.value
-        cal_file = p.calibration_file or default_calibration()
-        self.localizer = Localizer(Calibration.load(cal_file), p)
+        self.localizer = Localizer(p.calibration(), p)
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot/pose', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Every frame processed, pose or not, by its image's stamp: the sim's camera
@@ -77,7 +69,8 @@ class LocalizerNode(Node):
         else:
             self.cap = None
             self.create_subscription(Image, 'camera/image_raw', self.on_image, self.image_qos())
-        self.get_logger().info(f'calibration {cal_file}; images from {device or "/camera/image_raw"}')
+        calibration = p.calibration_file or "the sim camera's (calibration_sim.yaml)"
+        self.get_logger().info(f'calibration {calibration}; images from {device or "/camera/image_raw"}')
 
     def on_settings(self, _old: LocalizerSettings, new: LocalizerSettings) -> None:
         """Detector thresholds and plausibility limits apply from the next frame

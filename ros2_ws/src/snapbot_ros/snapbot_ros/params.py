@@ -37,6 +37,43 @@ def node_defaults(package: str, filename: str) -> dict:
     return copy.deepcopy(_read(str(Path(share_dir(package)) / 'config' / filename)))
 
 
+@lru_cache(maxsize=None)
+def _descriptions(path: str) -> dict[str, str]:
+    """Each parameter's comments in a ros__parameters YAML: the comment lines
+    right above it, its own line's comment and the deeper-indented comment
+    lines under it, joined. The YAML's comments are the parameters' one
+    documentation; this hands them to ParameterDescriptor.description."""
+    out: dict[str, str] = {}
+    above: list[str] = []
+    key, key_indent = None, None
+    for raw in Path(path).read_text().splitlines():
+        stripped = raw.strip()
+        indent = len(raw) - len(raw.lstrip())
+        if not stripped:
+            above, key = [], None
+        elif stripped.startswith('#'):
+            text = stripped.lstrip('#').strip()
+            if key is not None and indent > key_indent:
+                out[key] = f'{out[key]} {text}'.strip()
+            else:
+                above.append(text)
+                key = None
+        elif ':' in stripped and not stripped.startswith('-') and indent >= 4:
+            name, _, rest = stripped.partition(':')
+            inline = rest.partition(' #')[2].strip() if ' #' in rest else ''
+            key, key_indent = name.strip(), indent
+            out[key] = ' '.join(above + ([inline] if inline else []))
+            above = []
+        else:
+            above, key = [], None
+    return out
+
+
+def node_descriptions(package: str, filename: str) -> dict[str, str]:
+    """{parameter: its YAML comments} of PACKAGE/config/FILENAME ('' where it has none)."""
+    return dict(_descriptions(str(Path(share_dir(package)) / 'config' / filename)))
+
+
 def parse_overrides(items, option: str = '--set') -> dict:
     """['name=value', ...] from a command line -> {name: value}, each value read as YAML."""
     out = {}
@@ -52,6 +89,12 @@ def require(ok: bool, reason: str) -> None:
     """The one way a check refuses: ValueError with the reason the user sees."""
     if not ok:
         raise ValueError(reason)
+
+
+def one_of(name: str, value: str, choices) -> None:
+    """Refuse a value that is none of ``choices``, naming them."""
+    names = [repr(c) for c in choices]
+    require(value in choices, f'{name} must be {", ".join(names[:-1])} or {names[-1]}, got {value!r}')
 
 
 def _number(name: str, v, kind: type):

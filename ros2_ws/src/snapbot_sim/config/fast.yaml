@@ -10,7 +10,7 @@
 #   node its poses on the camera path. A third of those messages.
 # Every result differs from the default sim's (the same seed learns other
 # gaits), so runs trained with it are compared only with each other; the
-# evaluator (scripts/evaluate.py) still plays every policy on the default
+# evaluator (scripts/run_node.sh snapbot_evaluation evaluate) still plays every policy on the default
 # 2 ms physics.
 /**:
   ros__parameters:

@@ -84,8 +84,8 @@
     servo_calibration_file: ''  # '' = snapbot_driver's config/calibration.yaml, what the driver reads
     operator: false         # carry a fallen robot, or one outside operator_area, back to the
                             # origin once it rests 1 s (the person at the robot)
-    # m, xmin xmax ymin ymax; also the reward node's workspace by default
-    # (dlpg_learner config/reward_node.yaml), so that the operator only picks up a
-    # robot the reward node will not start from
+    # m, xmin xmax ymin ymax: the reward node's workspace (snapbot_episode
+    # config/reward_node.yaml; a test holds them equal), so that the operator
+    # only picks up a robot the reward node will not start from
     operator_area: [-0.4, 0.4, -0.3, 0.3]
     operator_tilt: 1.0472   # rad (60 deg): tilted further, the robot has fallen

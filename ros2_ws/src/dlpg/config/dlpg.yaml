@@ -1,0 +1,62 @@
+# DLPG for Snapbot (paper section IV-B). Keys are the fields of
+# dlpg.trainer.DLPGConfig (each field's docstring says what it does);
+# load with dlpg.trainer.load_config(). Units: seconds; anchors are
+# normalised, joint = home + half_range * u, from the joint table's limits.
+dlpg:
+  # The trajectory: 8 joints, 2 s, 10 anchors a joint, first = last (paper),
+  # played 3 times (the repeat count is the rollout's business).
+  n_joints: 8
+  n_anchors: 10
+  period: 2.0
+  periodic: true
+  # SE length scale = 0.125 * 2 s = 0.25 s, about one anchor gap (2 s / 9).
+  # The paper's "1/(4T)" taken as seconds is longer than the period and
+  # flattens the mean; we use a fraction of the period instead.
+  length_ratio: 0.125
+  # Policy: 2 hidden layers of 256 tanh (paper), z of 32, one-hot of 3 contexts
+  # (turn_left, go_straight, turn_right), Laplace likelihood b = 1.
+  n_contexts: 3
+  latent_dim: 32
+  hidden: [256, 256]
+  activation: tanh
+  laplace_b: 1.0
+  # Algorithm 1: p0 with probability 0.5 exp(-step / 2), one update every 50 rollouts.
+  algorithm: dlpg
+  rollouts_per_update: 50
+  prior_prob: 0.5
+  prior_decay: 2.0
+  prior_std: 0.5
+  # Exploration: the leveraged-GRP band around the decoded anchors: smooth
+  # noise of std 0.2 (normalised) at the anchors, x0.9 per update, floor 0.05.
+  noise_std: 0.2
+  noise_decay: 0.9
+  noise_min: 0.05
+  # Update: Adam 1e-3, 200 minibatch steps of 128 on D_{step-1} U D_step.
+  lr: 0.001
+  n_iters: 200
+  batch_size: 128
+  # KL weight 0.3: 1 collapsed the posterior in an earlier HalfCheetah try;
+  # 0.05 kept the KL up but let z ~ p(z) decode between modes (tests/dlpg).
+  kl_weight: 0.3
+  # Weights: by rank within each context (and profile): the best third,
+  # falling linearly (weights.py; the paper's raw R cannot be used). Ranks
+  # keep one outlier (a fall's fixed penalty, a tracking penalty) from
+  # flattening everyone else's weights, as exp(z / 0.5) of the z-score did;
+  # measured on seed 0 (docs/gaits.md): at 1200 episodes rank averaged 1036,
+  # exp 708, and rank's go_straight walked 545 mm where exp's walked 343.
+  weight_transform: rank
+  weight_temperature: 0.5
+  top_fraction: 0.333
+  weights_per_context: true
+  # Learn from every episode's left-right mirror image too (the robot is
+  # symmetric; joints.yaml `mirror`, reward_profiles.yaml `mirror_contexts`):
+  # a turn left mirrored is a turn right with the same reward, and going
+  # straight, mirrored half a period later (a trot is its own mirror image
+  # then), teaches the straight part of the gait. Without it go_straight
+  # walked 343-545 mm but veered 40-50 degrees in every seed tried; with it,
+  # straight within 5 degrees (docs/gaits.md). An extension of the paper.
+  mirror: true
+  mirror_self_shift: 0.5
+  reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
+  reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
+  seed: 0

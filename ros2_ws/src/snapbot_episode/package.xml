@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>snapbot_episode</name>
+  <version>0.1.0</version>
+  <description>One Snapbot episode: the episode runner, the reward profiles of Table I, and the reward node that runs and scores an episode for the learner.</description>
+  <maintainer email="snapbot-dlpg@example.com">Snapbot DLPG team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>snapbot_description</exec_depend>
+  <exec_depend>snapbot_interfaces</exec_depend>
+  <exec_depend>snapbot_localizer</exec_depend>
+  <exec_depend>snapbot_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>snapbot_sim</test_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,321 @@
+"""reward_node: runs one episode per /dlpg/run_episode call and scores it.
+
+The episode itself (reset, lead-in, play, settle, score with its outcome:
+valid, invalid or fall) is episode.EpisodeRunner; this node gives it the
+graph: the node's clock (ROS time, so ``use_sim_time`` works), the pose and
+tilt topics, /joint_states, the ExecuteTrajectory action and the reset hook.
+It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml
+(settings.RewardSettings); the topics and the action are read-only.
+"""
+import json
+import math
+import threading
+import time
+from dataclasses import replace
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from snapbot_interfaces.action import ExecuteTrajectory
+from snapbot_interfaces.msg import EpisodeResult
+from snapbot_interfaces.srv import RunEpisode
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from snapbot_description import TrajectoryError, load_joint_table
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track
+from snapbot_episode.rewards import load_reward_profiles
+from snapbot_episode.settings import RewardSettings
+from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
+from snapbot_ros.intake import Intake
+from snapbot_ros.node_main import in_thread, run_node
+from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
+from snapbot_ros.stamps import reset_stamp, seconds
+from snapbot_ros.tilt import tilt
+from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
+
+#: s of wall time without the ROS clock moving before a wait gives up (a dead sim).
+CLOCK_STALL = 10.0
+#: s of wall time a wait for a condition lasts at least before it times out. In
+#: sim time far faster than real time a second of ROS time passes in a few
+#: milliseconds, less than a pose takes to arrive on a loaded machine; without
+#: this floor poses still on their way were taken as markers lost.
+MIN_WAIT_WALL = 0.5
+#: s of ROS time after a sim reset's reply that the lead-in's joint state is
+#: stamped at least, when the reply does not say when the reset was (GraphIO.joints).
+RESET_MARGIN = 0.5
+#: s of wall time a wait for another node's reply lasts at least: at factor 50
+#: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
+#: load 16 a goal accepted later than that was abandoned while the sim played it.
+MIN_REPLY_WALL = 5.0
+
+
+class GraphIO:
+    """EpisodeIO over the graph, on the reward node.
+
+    The episode runs in a worker thread of its own (RewardNode.run_episode)
+    that owns no executor: it polls the futures of the action and the reset,
+    which the node's one executor completes, so no callback blocks the
+    executor while an episode runs. The poses, tilts, joints and /clock it
+    takes itself each time it looks (snapbot_ros.intake): through the
+    executor they cost four times the CPU."""
+
+    def __init__(self, node: Node, p: dict, table):
+        self.p, self.table, self.node = p, table, node
+        self.clock = node.get_clock()
+        self.poses, self.tilts = Track(4), Track(2)
+        self.has_tilt = bool(p['tilt_topic'])
+        self._joints = None
+        self._reset_done = False   # a sim reset replied since the last joints()
+        self._reset_at = None      # when, in the stamps' clock, if its reply said (RESET_AT)
+        self.intake = Intake(node)
+        # Deep: the fast sim sends a whole episode's path in a burst.
+        self.intake.subscribe(PoseStamped, p['pose_topic'], self.on_pose, 1000)
+        if self.has_tilt:
+            self.intake.subscribe(Imu, p['tilt_topic'], self.on_tilt, 1000)
+        self.intake.subscribe(JointState, 'joint_states', self.on_joints, 10)
+        self.intake.take_clock()
+        self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
+        self.reset_client = node.create_client(Trigger, p['reset_service'])
+        self._answered: set[str] = set()   # servers that have answered us (snapbot_ros.ready)
+
+    def on_pose(self, msg: PoseStamped):
+        self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
+
+    def on_tilt(self, msg: Imu):
+        self.tilts.add(seconds(msg.header.stamp), tilt(msg))
+
+    def on_joints(self, msg: JointState):
+        if list(msg.name) == list(self.table.names):
+            self._joints = (seconds(msg.header.stamp), np.array(msg.position))
+
+    # --- EpisodeIO ---------------------------------------------------------
+    def now(self) -> float:
+        self.intake.take()  # under use_sim_time the clock, and whatever else came
+        return self.clock.now().nanoseconds * 1e-9
+
+    def ok(self) -> bool:
+        return self.node.context.ok()
+
+    def sleep(self, seconds: float) -> None:
+        self.until(lambda: False, seconds, None)
+
+    def until(self, condition, timeout: float, what: str | None, min_wall: float = MIN_WAIT_WALL):
+        """Poll `condition` until true or `timeout` s of ROS time, and at least
+        `min_wall` s of wall time; what=None: just wait the ROS time."""
+        last = self.now()
+        deadline, moved = last + timeout, time.monotonic()
+        wall_floor = moved + min_wall
+        while True:
+            if not self.ok():
+                raise EpisodeFailed(f'shutting down while waiting for {what or "the clock"}')
+            now = self.now()  # and what has arrived since the last look
+            if condition():
+                return
+            if now >= deadline and (what is None or time.monotonic() >= wall_floor):
+                if what is None:
+                    return
+                raise EpisodeFailed(f'timed out after {timeout:.1f} s waiting for {what}')
+            if now != last:
+                last, moved = now, time.monotonic()
+            elif time.monotonic() - moved > CLOCK_STALL:
+                raise EpisodeFailed(f'the ROS clock stood still for {CLOCK_STALL:.0f} s (is /clock published?)')
+            time.sleep(0.002 if now < deadline - 0.01 else 0.0005)
+
+    def wait(self, future, timeout: float, what: str, server: str):
+        """A reply (goal acceptance, result, reset): a node slow to answer on a
+        loaded host is not a dead one, so the wait lasts MIN_REPLY_WALL at least."""
+        try:
+            self.until(future.done, timeout, what, MIN_REPLY_WALL)
+        except EpisodeFailed:
+            self._answered.discard(server)
+            raise
+        return future.result()
+
+    def answered(self, server: str, probe, what: str) -> None:
+        """Once a server has answered a probe, its replies to us are not lost
+        to discovery (snapbot_ros.ready); asked again after a wait on it failed
+        (a restarted server is discovered anew)."""
+        if server not in self._answered:
+            self.until(Answered(probe), self.p['pose_timeout'], f'an answer from {what}', MIN_REPLY_WALL)
+            self._answered.add(server)
+
+    def joints(self, timeout: float) -> np.ndarray:
+        """The first joint state stamped after now: one from before a reset just
+        done would start the lead-in where the last episode ended. After the
+        sim's reset, stamped after the time its reply gives; from a reset that
+        gives none, RESET_MARGIN after now: this node's clock lags the sim's
+        (0.5 s of sim time is 5 ms at 100x, less than a message may take on a
+        loaded host), so a state from just before the reset could pass for
+        one after it. The reset leaves the robot held at rest, so how long
+        the wait lasts changes nothing."""
+        if self._reset_at is not None:
+            after = self._reset_at + 1e-6  # the stamps' float rounding; the sim's clock moves in 2 ms steps
+        else:
+            after = self.now() + (RESET_MARGIN if self._reset_done else 0.0)
+        self._reset_done, self._reset_at = False, None
+        self.until(lambda: self._joints is not None and self._joints[0] > after, timeout,
+                   'fresh /joint_states (is the driver or the sim running?)')
+        return self._joints[1]
+
+    def execute(self, times, positions, repeats: int, what: str) -> Executed:
+        if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
+            raise EpisodeFailed(f"action server {self.p['action']} is not available")
+        self.answered('action', cancel_unknown_goal(self.action), f"action server {self.p['action']}")
+        goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, times, positions),
+                                      repeats=int(repeats))
+        handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'the {what} goal', 'action')
+        if not handle.accepted:
+            raise EpisodeFailed(f'{what} goal not accepted')
+        duration = repeats * float(times[-1])
+        res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
+                        f'the {what} result', 'action').result
+        started = seconds(res.start) if res.start.sec or res.start.nanosec else math.nan
+        return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration),
+                        started, int(res.points_executed))
+
+    def reset(self) -> None:
+        mode = self.p['reset']
+        if mode == 'sim':
+            if not self.reset_client.wait_for_service(timeout_sec=self.p['pose_timeout']):
+                raise EpisodeFailed(f"reset service {self.p['reset_service']} is not available")
+            self.answered('reset', get_parameters_of(self.node, self.p['reset_service']),
+                          f"the node of reset service {self.p['reset_service']}")
+            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset',
+                            'reset')
+            if not res.success:
+                raise EpisodeFailed(f'reset refused: {res.message}')
+            self._reset_done, self._reset_at = True, reset_stamp(res.message)
+        elif mode == 'workspace':
+            self.wait_in_workspace()
+
+    def wait_in_workspace(self) -> None:
+        """The operator carries the robot back: wait until it is seen inside
+        the workspace and at rest (two poses 1 s apart within 5 mm)."""
+        x0, x1, y0, y1 = self.p['workspace']
+        deadline, last = self.now() + self.p['reset_timeout'], None
+        while self.now() < deadline:
+            self.until(lambda: (self.poses.latest() or (-math.inf,))[0] > self.now() - 0.5,
+                       max(0.1, deadline - self.now()), 'the robot in view')
+            _, x, y, _ = self.poses.latest()
+            inside = x0 <= x <= x1 and y0 <= y <= y1
+            if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
+                return
+            last = (x, y) if inside else None
+            self.sleep(1.0)
+        raise EpisodeFailed(f"the robot was not seen at rest inside the workspace "
+                            f"{self.p['workspace']} within {self.p['reset_timeout']} s")
+
+
+class RewardNode(Node):
+    def __init__(self):
+        super().__init__('reward')
+        # Read where used (self.p['name']); the episode's limits are rebuilt on a change.
+        self.p = ParameterSettings(self, RewardSettings, self.on_settings)
+        self.table = load_joint_table()
+        self.profiles = load_reward_profiles()
+        self.io = GraphIO(self, self.p, self.table)
+        # Under use_sim_time the sim says when each goal started in the poses'
+        # clock: the lead-in and the episode go as one goal (EpisodeRunner).
+        self.one_goal = bool(self.get_parameter('use_sim_time').value)
+        self.runner = EpisodeRunner(self.io, self.table, self.episode_settings(self.p.value))
+        self.episodes, self.busy = 0, threading.Lock()
+        self.last_timing: dict | None = None   # wall s by stage of the episode just run
+        self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
+        self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
+        # A group of its own: rclpy holds a callback's group until its coroutine
+        # returns, and what the episode waits on is served in the default group.
+        # Reentrant: a second request waits for the busy lock, as before.
+        self.create_service(RunEpisode, 'dlpg/run_episode', self.run_episode,
+                            callback_group=ReentrantCallbackGroup())
+
+    def episode_settings(self, p: RewardSettings):
+        return replace(p.episode_settings(), one_goal=self.one_goal)
+
+    def on_settings(self, _old: RewardSettings, new: RewardSettings) -> None:
+        self.runner.s = self.episode_settings(new)  # from the next episode on
+
+    async def run_episode(self, request, response):
+        """A coroutine: the episode runs in a worker thread and this callback
+        awaits its future, so the node's one executor goes on serving what the
+        episode waits on (poses, joints, /clock, the action, the reset)."""
+        return await in_thread(self, lambda: self.serve(request, response), 'episode')
+
+    def serve(self, request, response):
+        # Episodes queue up: one robot, one episode at a time (a restarted
+        # learner may ask while its predecessor's last episode still runs).
+        if not self.busy.acquire(timeout=self.p['reset_timeout']):
+            response.success, response.message = False, 'an episode is already running'
+            return response
+        start = time.perf_counter()
+        try:
+            response.result = self.episode(request)
+            response.success = response.result.valid
+            response.message = response.result.message
+        except EpisodeFailed as e:
+            response.success, response.message = False, str(e)
+            response.result = EpisodeResult(context=request.context, valid=False, outcome='invalid',
+                                            reward_profile=request.reward_profile, message=str(e))
+            # On /dlpg/episode too (not /dlpg/reward: nothing was scored), so that
+            # whoever watches the episodes, or waits for the one they asked for,
+            # sees why it failed instead of nothing.
+            self.episode_pub.publish(response.result)
+            self.get_logger().warning(f'episode failed: {e}')
+        finally:
+            self.busy.release()
+        if self.last_timing is not None:
+            # Where the wall time went (scripts/bench.sh bench_graph reads this line).
+            self.get_logger().debug('timing ' + json.dumps(
+                {**self.last_timing, 'service': time.perf_counter() - start}))
+            self.last_timing = None
+        return response
+
+    def episode(self, req) -> EpisodeResult:
+        """Checks everything before anything moves, then runs and publishes one episode."""
+        profile_name = req.reward_profile or self.p['default_profile']
+        if profile_name not in self.profiles:
+            raise EpisodeFailed(f'unknown reward profile {profile_name!r}; known: {sorted(self.profiles)}')
+        profile = self.profiles[profile_name]
+        if req.context not in profile.alpha:
+            raise EpisodeFailed(f'unknown context {req.context!r}; expected one of {sorted(profile.alpha)}')
+        try:
+            plan = plan_from_msg(req.trajectory, req.repeats, self.table)
+        except TrajectoryError as e:
+            raise EpisodeFailed(f'refused: {e}') from None
+        first = plan.repeat_index == 0  # one cycle, in joint-table order
+        run = self.runner.run(profile, req.context, plan.times[first], plan.positions[first],
+                              req.repeats, skip_reset=req.skip_reset)
+        self.episodes += 1
+        self.last_timing = run.timing
+        msg = self.result_msg(req.context, profile_name, run)
+        s = run.score
+        self.reward_pub.publish(Float64(data=float(s.reward.total)))
+        self.episode_pub.publish(msg)
+        self.get_logger().info(
+            f'episode {self.episodes} {req.context}: {s.outcome} reward {s.reward.total:.1f} '
+            f'(d_fwd {1000 * s.measurement.d_fwd:.0f} mm, turn {math.degrees(s.measurement.heading_change):.0f} deg)'
+            + (f': {s.message}' if s.message else ''))
+        return msg
+
+    def result_msg(self, context, profile, run) -> EpisodeResult:
+        s = run.score
+        r, m = s.reward, s.measurement
+        return EpisodeResult(
+            episode_id=self.episodes, context=context, reward_profile=profile,
+            reward=r.total, r_fwd=r.r_fwd, r_rot=r.r_rot, r_mov=r.r_mov, r_track=r.r_track,
+            d_fwd=m.d_fwd, d_total=m.d_total, heading_change=m.heading_change,
+            tracking_error=m.tracking_error, duration=run.executed.duration,
+            start_pose=floor_pose_msg(*s.start), end_pose=floor_pose_msg(*s.end),
+            outcome=s.outcome, max_tilt=s.max_tilt, truncated=s.truncated,
+            valid=s.valid, message=s.message)
+
+
+def main():
+    run_node(RewardNode)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,135 @@
+"""Play a policy's gait for each context in perturbed sims and check it, ROS-free.
+
+The trajectory is the one deploy plays (``run.policy_cycle``: z = 0, no
+exploration), run by the reward node's EpisodeRunner on the simulator
+in-process (``SimIO``), so a trial is scored, and a fall caught, exactly as
+in training. Criteria and perturbations: config/evaluation.yaml.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from dlpg_learner.run import policy_cycle
+from snapbot_description import share_dir
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, EpisodeSettings
+from snapbot_evaluation.sim_io import SimIO
+
+
+def load_evaluation(path: str | Path | None = None) -> dict:
+    path = Path(path) if path else share_dir('snapbot_evaluation') / 'config' / 'evaluation.yaml'
+    with open(path) as f:
+        return yaml.safe_load(f)
+
+
+def meets(context: str, criteria: dict, d_fwd: float, heading: float) -> bool:
+    """Whether one trial meets its context's criteria (the fall is checked apart)."""
+    c = criteria[context]
+    return (d_fwd >= c.get('min_d_fwd', -math.inf)
+            and abs(heading) <= c.get('max_abs_heading', math.inf)
+            and heading >= c.get('min_heading', -math.inf)
+            and heading <= c.get('max_heading', math.inf))
+
+
+@dataclass(frozen=True)
+class Trial:
+    context: str
+    trial: int
+    friction_scale: float
+    mass_scale: float
+    outcome: str
+    d_fwd: float         # m
+    heading_change: float  # rad
+    d_total: float       # m
+    max_tilt: float      # rad
+    reward: float
+    passed: bool
+    message: str
+
+
+def perturbed_sim(trial: int, cfg: dict, seed: int):
+    """A SnapbotSim for one trial: nominal for trial 0, else scaled friction and mass."""
+    from snapbot_sim.simulator import SnapbotSim
+    rng = np.random.default_rng([seed, trial])
+    f = 1.0 if trial == 0 else float(rng.uniform(*cfg['friction_scale']))
+    m = 1.0 if trial == 0 else float(rng.uniform(*cfg['mass_scale']))
+    sim = SnapbotSim(reset_noise=0.0 if trial == 0 else float(cfg['reset_noise']), seed=seed * 1000 + trial,
+                     friction_scale=(f, f), mass_scale=(m, m))
+    sim.reset()  # the trial's reset noise, drawn after the construction's, as it always was
+    return sim, f, m
+
+
+def play_trial(sim, context: str, t, q, table, profile, settings: EpisodeSettings, repeats: int,
+               criteria: dict):
+    """One trial: the trajectory (t, q) through the episode path on ``sim``;
+    returns (its Score, whether it meets the context's criteria without a fall).
+    Raises EpisodeFailed if it could not be run."""
+    s = EpisodeRunner(SimIO(sim), table, settings).run(profile, context, t, q, repeats).score
+    return s, s.outcome == 'valid' and meets(context, criteria, s.measurement.d_fwd, s.measurement.heading_change)
+
+
+def evaluate(trainer, contexts: list[str], table, profile, settings: EpisodeSettings,
+             repeats: int = 3, rate: float = 20.0, cfg: dict | None = None, trials: int | None = None,
+             seed: int = 0) -> list[Trial]:
+    """Every context's policy gait over ``trials`` perturbed sims."""
+    cfg = cfg or load_evaluation()
+    n = int(cfg['trials'] if trials is None else trials)
+    out = []
+    for ci, context in enumerate(contexts):
+        t, q = policy_cycle(trainer, ci, table, rate)
+        for k in range(n):
+            sim, f, m = perturbed_sim(k, cfg, seed)
+            try:
+                s, ok = play_trial(sim, context, t, q, table, profile, settings, repeats, cfg['criteria'])
+                out.append(Trial(context, k, f, m, s.outcome, s.measurement.d_fwd, s.measurement.heading_change,
+                                 s.measurement.d_total, s.max_tilt, s.reward.total, ok, s.message))
+            except EpisodeFailed as e:
+                out.append(Trial(context, k, f, m, 'invalid', math.nan, math.nan, math.nan, math.nan,
+                                 math.nan, False, str(e)))
+            finally:
+                sim.close()
+    return out
+
+
+def summary(trials: list[Trial]) -> dict:
+    """Per context: means over trials, falls, and whether every trial passed."""
+    out = {}
+    for c in dict.fromkeys(t.context for t in trials):
+        ts = [t for t in trials if t.context == c]
+        out[c] = {'trials': len(ts), 'passed': sum(t.passed for t in ts), 'pass': all(t.passed for t in ts),
+                  'falls': sum(t.outcome == 'fall' for t in ts),
+                  'd_fwd': float(np.nanmean([t.d_fwd for t in ts])),
+                  'heading_change_deg': float(np.degrees(np.nanmean([t.heading_change for t in ts]))),
+                  'd_total': float(np.nanmean([t.d_total for t in ts])),
+                  'max_tilt_deg': float(np.degrees(np.nanmax([t.max_tilt for t in ts])))}
+    return out
+
+
+def table_text(trials: list[Trial]) -> str:
+    rows = ['context      trial fric  mass  outcome  d_fwd mm  turn deg  path mm  tilt deg  pass']
+    for t in trials:
+        rows.append(f'{t.context:<12} {t.trial:>5} {t.friction_scale:4.2f}  {t.mass_scale:4.2f}  {t.outcome:<7} '
+                    f'{1000 * t.d_fwd:>9.0f} {math.degrees(t.heading_change):>9.1f} {1000 * t.d_total:>8.0f} '
+                    f'{math.degrees(t.max_tilt):>9.1f}  {"yes" if t.passed else "NO"}')
+    for c, s in summary(trials).items():
+        rows.append(f'{c}: {s["passed"]}/{s["trials"]} passed, {s["falls"]} falls, d_fwd {1000 * s["d_fwd"]:.0f} mm, '
+                    f'turn {s["heading_change_deg"]:.0f} deg' + ('  PASS' if s['pass'] else '  FAIL'))
+    return '\n'.join(rows)
+
+
+def evaluate_run(run, profiles: dict, settings: EpisodeSettings, repeats: int = 3,
+                 cfg: dict | None = None, trials: int | None = None) -> dict:
+    """Evaluate a TrainingRun's current policy (its last stage's profile) and append
+    the summary to RUN_DIR/evaluations.jsonl, so the episode at which each
+    criterion first held is on record."""
+    import json
+    profile = profiles[run.stages[-1].profile]
+    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, repeats, run.rate, cfg, trials)
+    line = {'episodes': run.episodes_done, 'updates': run.trainer.step, 'summary': summary(result)}
+    with open(run.dir / 'evaluations.jsonl', 'a') as f:
+        f.write(json.dumps(line) + '\n')
+    return line

@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""Play a run's policy for each context in perturbed sims and check the gaits.
+
+    source scripts/env.sh
+    scripts/run_node.sh snapbot_evaluation evaluate RUN_DIR [--trials 5] [--out RUN_DIR/evaluation.json]
+    scripts/run_node.sh snapbot_evaluation evaluate ros2_ws/src/dlpg_learner/policies/snapbot_gaits --out /tmp/e.json
+
+Prints a table (d_fwd, heading change, path length, tilt, outcome, pass) per
+trial and context and writes it as JSON. Criteria and perturbations are in
+snapbot_evaluation/config/evaluation.yaml; trials are scored like training episodes
+(reward_node.yaml's fall and view settings, the last stage's profile).
+Exit status 0 when every context passes, 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+from dlpg_learner.run import load_policy
+from dlpg_learner.settings import LearnerSettings
+from snapbot_description import load_joint_table
+from snapbot_episode.rewards import load_contexts, reward_profile
+from snapbot_episode.settings import RewardSettings
+from snapbot_evaluation.evaluate import evaluate, load_evaluation, summary, table_text
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('run_dir')
+    ap.add_argument('--trials', type=int, help='per context (default: evaluation.yaml)')
+    ap.add_argument('--seed', type=int, default=0, help='of the perturbations')
+    ap.add_argument('--out', help='JSON file (default RUN_DIR/evaluation.json)')
+    args = ap.parse_args()
+    run_dir = Path(args.run_dir)
+    trainer = load_policy(run_dir)
+    learner = LearnerSettings.from_values().as_dict()
+    settings = RewardSettings.from_values().episode_settings()
+    trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(learner['stage_profiles'][-1]),
+                      settings, learner['repeats'], learner['rate'], load_evaluation(), args.trials, args.seed)
+    print(f'{run_dir}: {trainer.n_episodes} episodes, {trainer.step} updates')
+    print(table_text(trials))
+    result = {'run_dir': str(run_dir), 'episodes': trainer.n_episodes, 'updates': trainer.step,
+              'summary': summary(trials), 'trials': [dataclasses.asdict(t) for t in trials]}
+    out = Path(args.out) if args.out else run_dir / 'evaluation.json'
+    out.write_text(json.dumps(result, indent=1))
+    return 0 if all(s['pass'] for s in result['summary'].values()) else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

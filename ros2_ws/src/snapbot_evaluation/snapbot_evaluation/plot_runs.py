@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Learning curves of one or more training runs, like the paper's Fig. 6.
+
+    source scripts/env.sh
+    scripts/run_node.sh snapbot_evaluation plot_runs runs/a runs/b runs/c --out docs/gaits/curves.png [--label curriculum]
+
+For every run directory: the running mean (window 50) of the total reward
+and of each term, per context, over the valid episodes (falls included,
+invalid ones not), plus the fraction of falls; several runs give the mean
+and the min-max band. A dashed line marks each curriculum stage change.
+Also prints, per run, the episode at which each evaluator criterion first
+held (RUN_DIR/evaluations.jsonl, written with --evaluate / evaluate_every_update).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+
+from dlpg_learner.run import read_episodes  # noqa: E402
+from snapbot_episode.rewards import load_contexts  # noqa: E402
+
+TERMS = ('reward', 'r_fwd', 'r_rot', 'r_mov', 'r_track')
+CONTEXTS = tuple(load_contexts())
+
+
+def running_mean(x: np.ndarray, w: int = 50) -> np.ndarray:
+    c = np.cumsum(np.insert(np.asarray(x, float), 0, 0.0))
+    n = np.minimum(np.arange(1, len(x) + 1), w)
+    return (c[1:] - c[np.arange(1, len(x) + 1) - n]) / n
+
+
+def curves(run_dir: Path, window: int) -> dict:
+    """Per (context, term): (episode numbers, running mean); 'fall': fall rate."""
+    eps = [e for e in read_episodes(run_dir) if e.get('valid')]
+    out = {'stage_changes': [e['episodes_done'] for a, e in zip(eps, eps[1:]) if a['profile'] != e['profile']]}
+    for c in CONTEXTS:
+        ce = [e for e in eps if e['context'] == c]
+        x = np.array([e['episodes_done'] for e in ce])
+        for term in TERMS:
+            out[c, term] = x, running_mean([e.get(term, np.nan) for e in ce], window)
+        out[c, 'fall'] = x, running_mean([e.get('outcome') == 'fall' for e in ce], window)
+    return out
+
+
+def first_pass(run_dir: Path) -> dict:
+    first = {}
+    for ev in read_episodes(run_dir, 'evaluations.jsonl'):
+        for c, s in ev['summary'].items():
+            if s['pass'] and c not in first:
+                first[c] = ev['episodes']
+        if len(first) == len(ev['summary']) and 'all' not in first:
+            first['all'] = ev['episodes']
+    return first
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('runs', nargs='+')
+    ap.add_argument('--out', default='runs/curves.png')
+    ap.add_argument('--label', default='')
+    ap.add_argument('--window', type=int, default=50)
+    args = ap.parse_args()
+    runs = [Path(r) for r in args.runs]
+    data = [curves(r, args.window) for r in runs]
+    rows = TERMS + ('fall',)
+    fig, axes = plt.subplots(len(rows), len(CONTEXTS), figsize=(13, 2.2 * len(rows)), sharex=True)
+    for j, c in enumerate(CONTEXTS):
+        for i, term in enumerate(rows):
+            ax = axes[i, j]
+            n = min(len(d[c, term][0]) for d in data)
+            if n == 0:
+                continue
+            x = np.mean([d[c, term][0][:n] for d in data], axis=0)
+            y = np.array([d[c, term][1][:n] for d in data])
+            ax.plot(x, y.mean(0), lw=1.2)
+            if len(data) > 1:
+                ax.fill_between(x, y.min(0), y.max(0), alpha=0.25)
+            for s in data[0]['stage_changes']:
+                ax.axvline(s, ls='--', c='k', lw=0.8)
+            if i == 0:
+                ax.set_title(c)
+            if j == 0:
+                ax.set_ylabel('fall rate' if term == 'fall' else term)
+            if i == len(rows) - 1:
+                ax.set_xlabel('valid episode')
+    fig.suptitle(f'{args.label} ({len(runs)} run{"s" if len(runs) > 1 else ""}, running mean of {args.window} '
+                 f'episodes of a context; band: min-max over runs)')
+    fig.tight_layout()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=80)
+    print(f'wrote {out}')
+    for r in runs:
+        print(f'{r}: criteria first held at episode {first_pass(r) or "never (or not evaluated)"}')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Train DLPG on the simulated Snapbot in one process, without ROS.
+
+The same run directory, trainer, curriculum and episode runner as the node
+graph (scripts/train_sim.sh), with the simulator called directly instead of
+through the reward and sim nodes: for sweeps of settings and seeds, several
+times faster than the graph. The graph stays the main job.
+
+    source scripts/env.sh
+    scripts/run_node.sh snapbot_evaluation train_inproc runs/fast-s0 --seed 0
+    scripts/run_node.sh snapbot_evaluation train_inproc runs/x --set noise_std=0.3 --stages curriculum_1:300,curriculum_2:300
+    scripts/run_node.sh snapbot_evaluation train_inproc runs/nominal --seed 0 --nominal
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import torch
+
+from dlpg.trainer import load_config
+from dlpg_learner.run import TrainingRun, stages_from_params
+from dlpg_learner.settings import LearnerSettings
+from snapbot_description import load_joint_table
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner
+from snapbot_episode.rewards import load_contexts, load_reward_profiles
+from snapbot_episode.settings import RewardSettings
+from snapbot_evaluation.evaluate import evaluate_run
+from snapbot_evaluation.sim_io import SimIO
+from snapbot_ros.params import node_defaults, parse_overrides
+from snapbot_sim.simulator import SnapbotSim
+
+
+def stage_overrides(spec: str | None) -> dict:
+    """profile:episodes,... -> learner_node parameters of those stages."""
+    if not spec:
+        return {}
+    pairs = [s.split(':') for s in spec.split(',')]
+    return {'stage_profiles': [p for p, _ in pairs], 'stage_episodes': [int(n) for _, n in pairs],
+            'stage_noise_std': [], 'stage_prior_prob': []}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('run_dir')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help='a DLPG setting (config/dlpg.yaml), YAML value')
+    ap.add_argument('--sim', action='append', default=[], metavar='KEY=VALUE',
+                    help='a sim setting (snapbot_sim config/sim.yaml), YAML value')
+    ap.add_argument('--nominal', action='store_true',
+                    help="train on the nominal sim, without snapbot_sim's config/training.yaml")
+    ap.add_argument('--stages', help='profile:episodes,... (default: learner_node.yaml)')
+    ap.add_argument('--evaluate', action='store_true',
+                    help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
+    args = ap.parse_args()
+
+    learner = LearnerSettings.from_values().as_dict()
+    torch.set_num_threads(learner['torch_threads'])  # as the learner node does
+    overrides = parse_overrides(args.set, '--set')
+    config = load_config(None, seed=args.seed, **overrides)
+    table = load_joint_table()
+    profiles = load_reward_profiles()
+    stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
+    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
+    settings = RewardSettings.from_values().episode_settings()
+    # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed.
+    sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
+    sim_overrides.update(parse_overrides(args.sim, '--sim'))
+    runner = EpisodeRunner(SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides})), table, settings)
+    t0, outcomes = time.time(), []
+    while not run.done():
+        ep = run.next_episode()
+        try:
+            r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'])
+            stats = run.record(ep, r.score.reward.total, r.score.valid, r.score.log())
+            outcomes.append(r.score.outcome)
+        except EpisodeFailed as e:
+            stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
+            outcomes.append('invalid')
+        if stats is not None and args.evaluate:
+            ev = evaluate_run(run, profiles, settings, learner['repeats'])
+            print(json.dumps({'evaluation': {c: f"{v['passed']}/{v['trials']}" for c, v in ev['summary'].items()}}))
+        if stats is not None:
+            falls = outcomes[-config.rollouts_per_update:].count('fall')
+            print(json.dumps({'step': stats['step'], 'episodes': stats['episodes'],
+                              'reward_mean': round(stats['reward_mean'], 1), 'falls': falls,
+                              'noise': round(stats['noise_std'], 3), 'kl': round(stats.get('kl', math.nan), 3),
+                              'wall_s': round(time.time() - t0, 1)}), flush=True)
+
+
+if __name__ == '__main__':
+    main()

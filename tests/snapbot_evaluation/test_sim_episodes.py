@@ -1,0 +1,99 @@
+"""The reward node's EpisodeRunner on the real simulator (in-process SimIO):
+a walk is valid, a robot on its back is a fall, a robot that walks out of
+the camera's view is truncated; and the evaluator checks a policy with it."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from dlpg.trainer import Trainer, load_config
+from snapbot_description import load_joint_table
+from snapbot_episode.episode import EpisodeLimits, EpisodeRunner, EpisodeSettings
+from snapbot_episode.rewards import load_mirror_contexts, reward_profile
+from snapbot_episode.settings import RewardSettings
+from snapbot_evaluation.evaluate import evaluate, load_evaluation, meets, summary
+from snapbot_evaluation.sim_io import SimIO
+from snapbot_sim import gaits
+from snapbot_sim.simulator import SnapbotSim
+
+TABLE = load_joint_table()
+PROFILE = reward_profile('curriculum_1')
+SETTINGS = RewardSettings.from_values().episode_settings()
+
+
+def run(sim, gait=gaits.trot, **io):
+    t, q = gait(table=TABLE)
+    try:
+        return EpisodeRunner(SimIO(sim, **io), TABLE, SETTINGS).run(PROFILE, 'go_straight', t, q, 3).score
+    finally:
+        sim.close()
+
+
+def test_the_hand_written_trot_is_a_valid_upright_walk():
+    s = run(SnapbotSim())
+    assert s.outcome == 'valid' and not s.truncated, s.message
+    assert s.measurement.d_fwd > 0.15 and s.max_tilt < math.radians(30)
+
+
+def test_a_robot_thrown_on_its_back_is_a_fall_and_the_camera_sees_nothing_after():
+    sim = SnapbotSim()
+    flipped = []
+
+    def throw(s):  # mid-episode, turn the torso over and let physics take it from there
+        if s.time > 2.5 and not flipped:
+            q = s._root_q
+            s.data.qpos[q + 2] += 0.15
+            s.data.qpos[q + 3:q + 7] = [0.0, 1.0, 0.0, 0.0]
+            mujoco.mj_forward(s.model, s.data)
+            flipped.append(s.time)
+    sim.add_observer(0.05, throw)
+    io = SimIO(sim)
+    t, q = gaits.trot(table=TABLE)
+    s = EpisodeRunner(io, TABLE, SETTINGS).run(PROFILE, 'go_straight', t, q, 3).score
+    assert flipped and s.outcome == 'fall' and s.valid
+    assert s.reward.total == PROFILE.fall_reward
+    assert 'tilted' in s.message and s.max_tilt > math.radians(150)
+    poses = io.poses.array()
+    assert poses[-1, 0] < io.now() - 2.0   # no pose once the discs face the floor
+
+
+def test_walking_out_of_the_view_is_truncated_not_lost():
+    s = run(SnapbotSim(), reset_pose=(0.55, 0.0, 0.0))
+    assert s.outcome == 'valid' and s.truncated, s.message
+    assert s.end[0] > SETTINGS.limits.view[1] - SETTINGS.limits.view_margin
+    assert s.measurement.d_fwd > 0.05
+
+
+def test_a_run_with_a_tight_fall_limit_calls_the_walk_a_fall():
+    tight = EpisodeSettings(limits=EpisodeLimits(fall_tilt=math.radians(1.0)))
+    t, q = gaits.trot(table=TABLE)
+    sim = SnapbotSim()
+    s = EpisodeRunner(SimIO(sim), TABLE, tight).run(PROFILE, 'go_straight', t, q, 3).score
+    sim.close()
+    assert s.outcome == 'fall'
+
+
+@pytest.mark.parametrize('context, d_fwd, heading, ok', [
+    ('go_straight', 0.31, math.radians(10), True), ('go_straight', 0.29, 0.0, False),
+    ('go_straight', 0.5, math.radians(-20), False), ('turn_left', 0.0, math.radians(95), True),
+    ('turn_left', 0.0, math.radians(-95), False), ('turn_right', 0.1, math.radians(-91), True),
+    ('turn_right', 0.1, math.radians(80), False)])
+def test_the_gait_criteria(context, d_fwd, heading, ok):
+    assert meets(context, load_evaluation()['criteria'], d_fwd, heading) is ok
+
+
+def test_the_evaluator_plays_each_context_in_perturbed_sims():
+    trainer = Trainer.from_joint_table(load_config(), TABLE, mirror_contexts=load_mirror_contexts())
+    cfg = load_evaluation()
+    trials = evaluate(trainer, ['turn_left', 'go_straight', 'turn_right'], TABLE, PROFILE, SETTINGS,
+                      cfg=cfg, trials=2)
+    assert [t.context for t in trials] == ['turn_left'] * 2 + ['go_straight'] * 2 + ['turn_right'] * 2
+    assert trials[0].friction_scale == 1.0 and trials[1].friction_scale != 1.0
+    lo, hi = cfg['friction_scale']
+    assert all(lo <= t.friction_scale <= hi for t in trials)
+    s = summary(trials)
+    assert set(s) == {'turn_left', 'go_straight', 'turn_right'}
+    # an untrained policy (the home pose, nearly) walks nowhere: no context passes
+    assert not any(v['pass'] for v in s.values())
+    assert all(np.isfinite(t.d_fwd) for t in trials)
