@@ -57,8 +57,8 @@ cpu() {  # pid, CPU ticks, name: each node on this run's domain
 c0=$(cpu) n0=$(episodes) t0=$(date +%s.%N)
 until (($(episodes) >= last)); do kill -0 $train 2> /dev/null || break; sleep 0.2; done
 c1=$(cpu) n1=$(episodes) t1=$(date +%s.%N)
-# The graph stopped first: before session 12 the baseline ran beside the
-# training's last episodes, which slowed it.
+# The graph stopped first: a baseline timed beside the training's last
+# episodes runs slower.
 kill -INT $(pgrep -P $train) $train 2> /dev/null || true
 wait $train 2> /dev/null || true
 for _ in $(seq 50); do [[ -z $(cpu) ]] && break; sleep 0.2; done

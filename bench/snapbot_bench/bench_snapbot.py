@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Robot time until the Snapbot goes straight: DLPG against SAC at 20 Hz (issue 10, item 6).
+"""Robot time until the Snapbot goes straight: DLPG against SAC at 20 Hz.
 
 SAC (stable-baselines3, the zoo's MuJoCo settings) learns go_straight on
 ``snapbot_bench.snapbot_env.SnapbotEnv``: 6 s episodes of 20 Hz joint goals,

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Time and peak memory of one DLPG update on one core (issue 10, item 7; target: <= 1 s for 100 episodes).
+"""Time and peak memory of one DLPG update on one core (target: <= 1 s for 100 episodes).
 
 One update is ``Trainer.update()`` as the learner runs it: reward weights, then
 ``n_iters`` minibatch steps of the weighted ELBO on D_train = D_{step-1} U

@@ -6,8 +6,7 @@ times, normalised as the Trainer does), a GRP mean through them, tracked by
 the PD of ``gym_tasks.GymTask``. PPO, SAC and TD3 act on the state at 20 Hz.
 If the best fixed path that an optimiser given many more episodes than DLPG
 finds scores below the comparison's level, no setting of DLPG's learner
-reaches the level: the gap is the policy class, not the learner (issue 10,
-item 5).
+reaches the level: the gap is the policy class, not the learner.
 
 The optimiser is pycma's CMA-ES, started at home (u = 0, where DLPG's prior
 p0 starts) with step ``--sigma``, inside the Trainer's anchor bounds; each

@@ -1,6 +1,6 @@
 """The simulated Snapbot as a gymnasium env for step-based learners (SAC), ROS-free.
 
-The question a robot owner asks (issue 10, item 6): how much robot time
+The question a robot owner asks: how much robot time
 until a gait is learned, DLPG against a step-based method that acts on what
 the real robot can measure. This env is that method's robot: the
 in-process ``SnapbotSim`` driven at 20 Hz, scored with the same reward

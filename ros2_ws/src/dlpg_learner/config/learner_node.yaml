@@ -37,6 +37,6 @@
     # Threads of torch's update (set once at start). One: on 2 cores the
     # update shares the machine with the sims, and two threads beside a busy
     # CPU took 3.5-3.9 times as long as one (scripts/bench.sh bench_update
-    # --threads 1,2; docs/speed.md, session 14). One also gives the same
+    # --threads 1,2; docs/speed.md, Table 3). One also gives the same
     # weights whatever the machine's core count.
     torch_threads: 1

@@ -1,4 +1,4 @@
-# What counts as a learned gait (issue 11, the paper's Fig. 7 skills), checked
+# What counts as a learned gait (the paper's Fig. 7 skills), checked
 # by snapbot_evaluation.evaluate over several trials of the policy's trajectory
 # (z = 0, no exploration), each in a perturbed sim. SI units: m, rad.
 criteria:

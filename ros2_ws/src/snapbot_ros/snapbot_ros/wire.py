@@ -2,8 +2,8 @@
 
 rclpy's publish() of a message object first converts it field by field from
 Python to C; for a PoseStamped or an Imu that costs twice what the
-publishing itself does (docs/speed.md, session 10). A message whose strings
-and sequence lengths never change (a pose in a fixed frame, the joint states
+publishing itself does (docs/speed.md, messages as bytes). A message whose
+strings and sequence lengths never change (a pose in a fixed frame, the joint states
 of a fixed robot) has its fields at fixed offsets of its serialized form, so
 it can be written there: rclpy's publish() of `bytes` sends them as they are.
 

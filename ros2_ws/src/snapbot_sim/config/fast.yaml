@@ -1,7 +1,7 @@
 # The sim made cheaper for training through the graph (scripts/train_sim.sh
 # --fast loads this over training.yaml): what bounds the graph's rate is the
 # sim's serial work an episode, its physics and the Python and publishing
-# around each message (docs/speed.md, session 12).
+# around each message (docs/speed.md, what bounds the rate).
 # - timestep 4 ms instead of 2: half the physics steps. The servo model
 #   keeps its speeds (the rate limit is per second), and MuJoCo's default
 #   contact time constant (solref, 20 ms) stays above twice the step.

@@ -73,7 +73,7 @@
     # rendering and localization allow and no frame is lost to a queue
     # (snapbot_sim.frame_gate). '' = frames never wait, as a real camera's.
     camera_ack_topic: ''
-    camera_ahead: 3         # 2 gave 3.9x real time against 4.5x, twice each (docs/speed.md); the
+    camera_ahead: 3         # 2 gave 3.9x real time against 4.5x, twice each (CHANGELOG.md); the
                             # localizer's image queue holds 5
 
     # The robot's stack against the sim (scripts/start_graph.sh robot-sim)
