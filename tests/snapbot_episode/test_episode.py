@@ -244,3 +244,15 @@ def test_a_robot_lying_fallen_ends_its_episode_without_waiting_out_the_pose_gap(
     run = runner.run(PROFILE, 'go_straight', t, q, 3)
     assert run.score.outcome == 'fall', run.score.message
     assert runner.io.now() >= end_time + limits.max_pose_gap - 0.02
+
+
+def test_the_reward_nodes_workspace_and_view_are_the_sims_operator_area_and_camera():
+    """Stated apart (the robot computer has no sim), so held equal here: the sim's
+    operator puts the robot where the reward node waits for it, and the view is
+    the sim camera's at marker height, to the last bit."""
+    from snapbot_episode.settings import RewardSettings
+    from snapbot_localizer.localizer import LocalizerSettings
+    from snapbot_sim.simulator import SimConfig
+    sim, reward = SimConfig.from_values(), RewardSettings.from_values()
+    assert sim.operator_area == reward.workspace
+    assert sim.floor_view(LocalizerSettings.from_values().marker_height) == reward.view

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.srv import GetParameters, SetParameters
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
 from snapbot_interfaces.srv import RunEpisode
 
@@ -45,6 +45,7 @@ class Params:
         self.ros = ros
         self.set_client = ros.wait_for_service(SetParameters, f'/{node}/set_parameters', timeout=60)
         self.get_client = ros.wait_for_service(GetParameters, f'/{node}/get_parameters', timeout=60)
+        self.describe_client = ros.wait_for_service(DescribeParameters, f'/{node}/describe_parameters', timeout=60)
 
     def set(self, name: str, value):
         req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
@@ -62,6 +63,11 @@ class Params:
         assert not res.successful, f'{name} := {value!r} was accepted'
         assert reason in res.reason, res.reason
         assert self.get(name) == before
+
+    def describe(self, name: str):
+        """Its ParameterDescriptor, as `ros2 param describe` shows it."""
+        res = self.ros.call(self.describe_client, DescribeParameters.Request(names=[name]), timeout=30)
+        return res.descriptors[0]
 
     def accepted(self, name: str, value) -> None:
         res = self.set(name, value)
@@ -115,7 +121,12 @@ def test_reward_node(ros, procs):
     procs.launch('snapbot_episode', 'reward_node', params={
         'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
     p = Params(ros, 'reward')
-    p.refused('min_poses', -5, 'min_poses must be >= 2, got -5')
+    p.refused('min_poses', -5, 'Parameter min_poses out of range. Min: 2, Max: 100000, value: -5')
+    p.refused('pose_timeout', 1e308, 'Parameter pose_timeout out of range')
+    p.refused('pose_timeout', float('nan'), 'Parameter pose_timeout out of range')
+    described = p.describe('min_poses')
+    assert 'fewer poses in an episode: invalid' in described.description
+    assert (described.integer_range[0].from_value, described.integer_range[0].to_value) == (2, 100_000)
     p.refused('default_profile', 'bogus',
               "default_profile must be 'curriculum_1', 'curriculum_2' or 'scratch', got 'bogus'")
     p.refused('reset', 'sometimes', "reset must be 'sim', 'workspace' or 'none', got 'sometimes'")
@@ -145,7 +156,7 @@ def test_learner(ros, procs, tmp_path):
     node = procs.launch('dlpg_learner', 'learner_node', params={**deploy_run(tmp_path), 'torch_threads': 2})
     p = Params(ros, 'learner')
     p.refused('on_busy', 'sometimes', "on_busy must be 'queue' or 'replace', got 'sometimes'")
-    p.refused('episode_timeout', -1.0, 'episode_timeout must be positive')
+    p.refused('episode_timeout', -1.0, 'Parameter episode_timeout out of range')
     p.refused('seed', 3, 'read-only')
     p.refused('torch_threads', 1, 'read-only')
     p.accepted('max_failures_in_a_row', 5)
@@ -201,7 +212,7 @@ def test_params_file_of_the_node_s_own_config(ros, procs, tmp_path, package, exe
     ('snapbot_episode', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
     ('snapbot_localizer', 'localizer_node', {'open_kernel': 4}, 'open_kernel must be an odd number'),
     ('dlpg_learner', 'learner_node', {'mode': 'deploy'}, 'deploy: run_dir is required'),
-    ('dlpg_learner', 'learner_node', {'torch_threads': 0}, 'torch_threads must be at least 1'),
+    ('dlpg_learner', 'learner_node', {'torch_threads': 0}, 'torch_threads must be in [1, 256], got 0'),
     ('snapbot_driver', 'driver_node', {'state_rate': 5.0}, 'state_rate must be at least 20 Hz'),
 ], ids=['sim_node', 'reward_node', 'localizer_node', 'learner_node', 'learner_threads', 'driver_node'])
 def test_a_bad_value_at_start_up_stops_the_node_with_its_reason(procs, package, exe, params, reason):

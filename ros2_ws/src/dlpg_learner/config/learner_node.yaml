@@ -22,7 +22,7 @@
     # Without the restart stage 2 starts at the floor (0.05) and cannot find turns.
     # One value a stage; a shorter list repeats its last value.
     stage_noise_std: [0.2]
-    stage_prior_prob: [0.5]
+    stage_prior_prob: [0.5]    # p0's probability at each stage's start (stage_noise_std: the band's)
     repeats: 3                 # cycles of the 2 s trajectory per episode (6 s)
     rate: 20.0                 # Hz of trajectory points (paper: 20 Hz)
     # Rollout workers: namespaces of reward nodes ('' = /dlpg/run_episode,

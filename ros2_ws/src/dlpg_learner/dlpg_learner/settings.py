@@ -22,6 +22,8 @@ class LearnerSettings(NodeSettings):
     READ_ONLY = frozenset({'mode', 'run_dir', 'resume', 'dlpg_config', 'seed', 'stage_profiles',
                            'stage_episodes', 'stage_noise_std', 'stage_prior_prob', 'repeats', 'rate',
                            'workers', 'torch_threads'})
+    RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
+              'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256)}
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -46,17 +48,10 @@ class LearnerSettings(NodeSettings):
         one_of('on_busy', self.on_busy, ('queue', 'replace'))
         require(self.mode != 'deploy' or bool(self.run_dir),
                 'deploy: run_dir is required (the run whose policy to play)')
-        require(self.seed >= -1, f"seed must be -1 (the DLPG config's) or a non-negative integer, got {self.seed}")
-        require(1 <= self.repeats <= MAX_REPEATS, f'repeats must be 1 to {MAX_REPEATS}, got {self.repeats}')
-        require(self.rate > 0, f'rate must be positive, got {self.rate}')
         require(len(self.workers) >= 1, "workers must name at least one worker ('' = dlpg/run_episode)")
-        require(self.episode_timeout > 0, f'episode_timeout must be positive, got {self.episode_timeout}')
-        require(self.max_failures_in_a_row >= 1,
-                f'max_failures_in_a_row must be at least 1, got {self.max_failures_in_a_row}')
         require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '
                 'which is not installed here')
-        require(self.torch_threads >= 1, f'torch_threads must be at least 1, got {self.torch_threads}')
         from dlpg_learner.run import stages_from_params  # torch: not for the reward node
         stages = stages_from_params(self.as_dict(), load_reward_profiles())
         require(all(s.episodes > 0 for s in stages), f'stage_episodes must be positive, got {list(self.stage_episodes)}')

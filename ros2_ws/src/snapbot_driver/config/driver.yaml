@@ -5,7 +5,7 @@
 snapbot_driver:
   ros__parameters:
     port: /dev/ttyUSB0           # U2D2 / USB2Dynamixel
-    baudrate: 1000000
+    baudrate: 1000000            # bit/s of the bus (the servos' own setting)
     servo_model: xl320           # a key of config/servo_models.yaml (xl320, xm430_w210)
     ids: []                      # []: the calibration file's; else 8 ids in joint-table order
     calibration_file: ''         # '': this package's config/calibration.yaml
@@ -15,8 +15,8 @@ snapbot_driver:
     latency_timer_ms: 16.0
     state_rate: 25.0             # Hz, idle bus reads and /joint_states
     torque_on_start: true        # after the first good read, with goals = present positions
-    torque_off_on_shutdown: true
-    torque_off_on_fault: true
+    torque_off_on_shutdown: true # else the servos hold their last goal
+    torque_off_on_fault: true    # a servo fault or lost bus turns every servo's torque off
     max_read_failures: 10        # consecutive failed reads before FAULT
     approach_speed: 0.5          # rad/s, move to a trajectory's first point
     home_speed: 0.3              # rad/s, ~/go_home

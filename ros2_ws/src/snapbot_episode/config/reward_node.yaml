@@ -12,12 +12,12 @@
     # the sim's physics, or an IMU on the robot. '' = none (the robot without
     # one): falls are then judged from the markers.
     tilt_topic: snapbot_sim/imu
-    action: snapbot/execute_trajectory
+    action: snapbot/execute_trajectory   # ExecuteTrajectory action of the driver or the sim
     # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
     # robot is seen at rest inside `workspace` (the operator carries it back);
     # 'none' starts where the last episode ended.
     reset: sim
-    reset_service: snapbot_sim/reset
+    reset_service: snapbot_sim/reset    # std_srvs/Trigger that 'sim' calls
     # xmin, xmax, ymin, ymax of the floor frame, m. The sim's operator
     # (snapbot_sim config/sim.yaml, operator_area) puts the robot back inside it.
     workspace: [-0.4, 0.4, -0.3, 0.3]

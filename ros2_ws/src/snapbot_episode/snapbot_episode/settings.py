@@ -29,6 +29,10 @@ class RewardSettings(NodeSettings):
     CONFIG = ('snapbot_episode', 'reward_node.yaml')
     # Subscriptions and clients are made at start-up.
     READ_ONLY = frozenset({'pose_topic', 'tilt_topic', 'action', 'reset_service'})
+    RANGES = {'reset_timeout': (0.1, 3600.0), 'pose_timeout': (0.1, 600.0),
+              'action_timeout_margin': (0.1, 600.0), 'lead_in_time': (0.0, 10.0),
+              'settle_time': (0.0, 10.0), 'lead_in_hold': (0.0, 10.0), 'view_margin': (0.0, 1.0),
+              'min_poses': (2, 100_000), 'max_pose_gap': (0.01, 60.0), 'fall_tilt': (0.01, math.pi)}
 
     pose_topic: str                # geometry_msgs/PoseStamped: the localizer's or the sim's ground truth
     tilt_topic: str                # sensor_msgs/Imu of the torso, its tilt from the vertical; '' = none (the robot)
@@ -65,14 +69,7 @@ class RewardSettings(NodeSettings):
         _box('workspace', self.workspace)
         profiles = load_reward_profiles()
         one_of('default_profile', self.default_profile, sorted(profiles))
-        for name in ('reset_timeout', 'pose_timeout', 'action_timeout_margin'):
-            require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
-        for name in ('lead_in_time', 'settle_time', 'lead_in_hold', 'view_margin'):
-            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
         _box('view', self.view)
-        require(self.min_poses >= 2, f'min_poses must be >= 2, got {self.min_poses}')
-        require(self.max_pose_gap > 0, f'max_pose_gap must be positive, got {self.max_pose_gap}')
-        require(0 < self.fall_tilt <= math.pi, f'fall_tilt must be in (0, pi] rad, got {self.fall_tilt}')
 
     def episode_settings(self) -> EpisodeSettings:
         """What an EpisodeRunner needs of these (the node's, the in-process trainer's)."""

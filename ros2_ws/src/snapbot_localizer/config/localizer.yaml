@@ -7,7 +7,7 @@
     calibration_file: ''      # '' = share/snapbot_localizer/config/calibration_sim.yaml
     camera_device: ''         # '' = subscribe /camera/image_raw; '0' = /dev/video0; or a path/URL
     camera_rate: 30.0         # Hz, polling a camera_device
-    frame_id: floor
+    frame_id: floor           # of the published pose
     publish_debug_image: false  # /snapbot_localizer/debug_image, circles and pose drawn
     image_reliability: reliable # or best_effort, for a camera driver that only offers that
 
@@ -16,11 +16,11 @@
     # dimmer room. Sim renders: yellow H 27, blue H 112, both S 255; the grey
     # floor and torso have S < 20.
     yellow_hsv_low: [18, 90, 50]
-    yellow_hsv_high: [38, 255, 255]
-    blue_hsv_low: [100, 90, 40]
-    blue_hsv_high: [130, 255, 255]
+    yellow_hsv_high: [38, 255, 255]   # H, S, V upper bounds of the yellow marker
+    blue_hsv_low: [100, 90, 40]       # H, S, V lower bounds of the blue marker
+    blue_hsv_high: [130, 255, 255]    # H, S, V upper bounds of the blue marker
     min_radius_px: 3.0        # sim default camera: markers are 11 px in radius
-    max_radius_px: 40.0
+    max_radius_px: 40.0       # px, larger circles are not markers
     hough_vote_share: 0.2     # Hough accumulator threshold / blob circumference
     min_fill: 0.6             # share of the found circle the colour must fill
     open_kernel: 3            # px, removes noise speckles from the masks

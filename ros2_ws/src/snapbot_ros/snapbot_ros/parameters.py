@@ -14,7 +14,8 @@ import threading
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
 from snapbot_ros.params import NodeSettings
@@ -38,10 +39,26 @@ class ParameterSettings(Generic[S]):
         self._lock = threading.Lock()
         defaults = cls.defaults()
         self._names = frozenset(defaults)
+        descriptions = cls.descriptions()
         for name, value in defaults.items():
             # dynamic_typing: 2 for a float (YAML, -p) is fine; the settings class checks types.
-            node.declare_parameter(name, value, ParameterDescriptor(
-                dynamic_typing=True, read_only=name in cls.READ_ONLY))
+            descriptor = ParameterDescriptor(description=descriptions.get(name, ''), dynamic_typing=True,
+                                             read_only=name in cls.READ_ONLY)
+            if name in cls.RANGES:
+                lo, hi = cls.RANGES[name]
+                if isinstance(value, float):
+                    descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+                else:
+                    descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+            try:
+                node.declare_parameter(name, value, descriptor)
+            except InvalidParameterValueException:
+                # An override outside the range: declared without it, so that the
+                # settings refuse it with their reason (and exit code 2).
+                descriptor.floating_point_range, descriptor.integer_range = [], []
+                node.declare_parameter(name, value, descriptor)
+                cls.check_range(name, node.get_parameter(name).value)
+                raise
         self.value: S = cls.from_values({n: node.get_parameter(n).value for n in defaults})
         self._accepted: S | None = None
         node.add_on_set_parameters_callback(self._check)

@@ -38,7 +38,7 @@ def node_defaults(package: str, filename: str) -> dict:
 
 
 @lru_cache(maxsize=None)
-def _descriptions(path: str) -> dict[str, str]:
+def yaml_descriptions(path: str) -> dict[str, str]:
     """Each parameter's comments in a ros__parameters YAML: the comment lines
     right above it, its own line's comment and the deeper-indented comment
     lines under it, joined. The YAML's comments are the parameters' one
@@ -52,7 +52,7 @@ def _descriptions(path: str) -> dict[str, str]:
         if not stripped:
             above, key = [], None
         elif stripped.startswith('#'):
-            text = stripped.lstrip('#').strip()
+            text = stripped.lstrip('#').strip().strip('-').strip()  # '# --- group ---' too
             if key is not None and indent > key_indent:
                 out[key] = f'{out[key]} {text}'.strip()
             else:
@@ -71,7 +71,7 @@ def _descriptions(path: str) -> dict[str, str]:
 
 def node_descriptions(package: str, filename: str) -> dict[str, str]:
     """{parameter: its YAML comments} of PACKAGE/config/FILENAME ('' where it has none)."""
-    return dict(_descriptions(str(Path(share_dir(package)) / 'config' / filename)))
+    return dict(yaml_descriptions(str(Path(share_dir(package)) / 'config' / filename)))
 
 
 def parse_overrides(items, option: str = '--set') -> dict:
@@ -138,9 +138,25 @@ class NodeSettings:
 
     CONFIG: ClassVar[tuple[str, str]]
     READ_ONLY: ClassVar[frozenset[str]] = frozenset()
+    #: Inclusive [low, high] of numeric fields, in the field's unit: checked
+    #: before check(), and the node declares them as the parameter's range,
+    #: so `ros2 param describe` shows them (and NaN or inf is refused).
+    RANGES: ClassVar[dict[str, tuple[float, float]]] = {}
 
     def check(self) -> None:
         """Raise ValueError(reason) for a combination of values the node must not run with."""
+
+    @classmethod
+    def check_range(cls, name: str, value) -> None:
+        """Refuse a value outside the field's RANGES entry, if it has one."""
+        if name in cls.RANGES:
+            lo, hi = cls.RANGES[name]
+            require(lo <= value <= hi, f'{name} must be in [{lo:g}, {hi:g}], got {value!r}')
+
+    @classmethod
+    def descriptions(cls) -> dict[str, str]:
+        """Each field's meaning: its comments in the YAML."""
+        return node_descriptions(*cls.CONFIG)
 
     @classmethod
     def types(cls) -> dict[str, type]:
@@ -165,6 +181,8 @@ class NodeSettings:
         unknown = sorted(set(values) - set(types))
         require(not unknown, f'unknown {cls.__name__} fields: {unknown}')
         settings = cls(**{k: _coerce(k, v, types[k]) for k, v in values.items()})
+        for name in cls.RANGES:
+            cls.check_range(name, getattr(settings, name))
         settings.check()
         return settings
 

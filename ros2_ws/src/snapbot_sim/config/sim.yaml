@@ -9,9 +9,9 @@
     camera_height: 1.2      # m
     camera_fovy: 55.0       # deg, vertical
     camera_x: 0.0           # m, world position above the floor
-    camera_y: 0.0
-    image_width: 640
-    image_height: 480
+    camera_y: 0.0           # m
+    image_width: 640        # px
+    image_height: 480       # px
     render_samples: 0       # MSAA samples; 4 smooths edges, ~2x render time on a CPU
 
     # Physics and servos
@@ -54,9 +54,9 @@
     # every body's mass and inertia are scaled by U(lo, hi) (from the seed);
     # [a, a] is a fixed scale. [1, 1] is the nominal robot on the nominal floor.
     friction_scale: [1.0, 1.0]
-    mass_scale: [1.0, 1.0]
+    mass_scale: [1.0, 1.0]  # [lo, hi] of every body's mass and inertia scale (friction_scale: the floor's)
     marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
-    seed: 0
+    seed: 0                 # of the reset noise and the randomised scales
 
     # sim_node only
     camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables
