@@ -51,7 +51,7 @@ def raw(episodes: int, camera_rate: float) -> float:
 def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
     from sensor_msgs.msg import Image
     from snapbot_interfaces.action import ExecuteTrajectory
-    from std_srvs.srv import Trigger
+    from snapbot_interfaces.srv import ResetSim
 
     from harness.ros_client import ros_session
     from snapbot_ros.trajectory_server import trajectory_msg
@@ -62,13 +62,13 @@ def through_action(episodes: int, camera_rate: float) -> tuple[float, int]:
     with ros_session(Path(tempfile.mkdtemp(prefix='bench_sim_'))) as (procs, ros):
         procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': camera_rate})
         client = ros.wait_for_action(ExecuteTrajectory, '/snapbot/execute_trajectory')
-        reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
+        reset = ros.wait_for_service(ResetSim, '/snapbot_sim/reset')
         frames = ros.collect(Image, '/camera/image_raw', 2)
         if camera_rate > 0:
             ros.spin_until(lambda: frames, 30.0, 'a camera frame')
         walls, counts = [], []
         for _ in range(episodes):
-            ros.call(reset, Trigger.Request())
+            ros.call(reset, ResetSim.Request())
             frames.clear()
             start = time.perf_counter()
             status, result = ros.execute(client, goal, timeout=120.0)

@@ -13,10 +13,9 @@ from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
-from std_srvs.srv import Trigger
+from snapbot_interfaces.srv import ResetSim
 
 from snapbot_description import load_joint_table
-from snapbot_ros.stamps import reset_stamp
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import trajectory_msg
@@ -117,8 +116,8 @@ def test_good_goal_walks_forward_and_reset_brings_it_home(ros, sim_node):
     # The path came in sim time: 6 s at pose_rate 30 Hz, not a few wall-clock samples.
     path = np.array([pose_of(m) for m in poses])
     assert np.sum((path[:, 0] > start[0] + 0.01) & (path[:, 0] < end[0] - 0.01)) > 60
-    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
-    response = ros.call(reset, Trigger.Request())
+    reset = ros.wait_for_service(ResetSim, '/snapbot_sim/reset')
+    response = ros.call(reset, ResetSim.Request())
     assert response.success, response.message
     home = latest_pose(ros)
     np.testing.assert_allclose(home, [0.0, 0.0, 0.0], atol=2e-3)
@@ -187,8 +186,8 @@ def test_fallen_robot_has_no_ground_truth_pose_but_its_tilt(ros, sim_node):
     ros.spin_for(1.0)
     assert len(tilts) > count + 5, 'tilt goes on at the pose rate'
     assert not poses, 'a ground-truth pose of a robot whose markers face the floor'
-    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
-    assert ros.call(reset, Trigger.Request()).success
+    reset = ros.wait_for_service(ResetSim, '/snapbot_sim/reset')
+    assert ros.call(reset, ResetSim.Request()).success
     np.testing.assert_allclose(latest_pose(ros), [0.0, 0.0, 0.0], atol=2e-3)
     ros.spin_until(lambda: tilt(tilts[-1]) < math.radians(5), 10.0, 'upright again after the reset')
 
@@ -246,8 +245,8 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     assert abs(joints[-1].position[0] - last[0]) < 0.02, 'the servo did not go on to its last goal'
     # A reset puts the robot home and the clock does not go back.
     before = stamp_s(clocks[-1].clock)
-    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset')
-    response = ros.call(reset, Trigger.Request())
+    reset = ros.wait_for_service(ResetSim, '/snapbot_sim/reset')
+    response = ros.call(reset, ResetSim.Request())
     assert response.success, response.message
     n = len(clocks)
     ros.spin_until(lambda: len(clocks) > n + 5, 30.0, '/clock after the reset')
@@ -255,8 +254,8 @@ def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(r
     assert c == sorted(c) and c[-1] > before
     # The reply says when the reset was: every joint state stamped later is the
     # robot at home, the last one stamped no later the robot where the goal left it.
-    at = reset_stamp(response.message)
-    assert at is not None and at >= before - 1e-9, response.message  # a reset takes no time
+    at = stamp_s(response.stamp)
+    assert at >= before - 1e-9, response.message  # a reset takes no time
     ros.spin_until(lambda: stamp_s(joints[-1].header.stamp) > at + 0.1, 30.0, 'joint states after the reset')
     later = [m.position[0] for m in joints if stamp_s(m.header.stamp) > at + 1e-6]
     earlier = [m.position[0] for m in joints if stamp_s(m.header.stamp) <= at + 1e-6]

@@ -93,20 +93,18 @@ def test_sim_with_the_training_yaml_draws_a_floor_and_a_robot_at_each_reset(ros,
     """train_sim.sh's sim: config/training.yaml over sim.yaml (a floor drawn at
     each reset, a heavier robot), the scales named by the reset service; a
     change of range applies from the next reset."""
-    import re
-
-    from std_srvs.srv import Trigger
+    from snapbot_interfaces.srv import ResetSim
     training = SRC / 'snapbot_sim' / 'config' / 'training.yaml'
     procs.launch('snapbot_sim', 'sim_node', args=['--ros-args', '--params-file', str(training)],
                  params={'camera_rate': 0.0, 'seed': 7})
     p = Params(ros, 'sim')
     assert p.get('friction_scale') == [0.8, 1.2] and p.get('mass_scale') == [1.25, 1.25]
-    reset = ros.wait_for_service(Trigger, '/snapbot_sim/reset', timeout=60)
+    reset = ros.wait_for_service(ResetSim, '/snapbot_sim/reset', timeout=60)
 
     def scales():
-        res = ros.call(reset, Trigger.Request(), timeout=30)
+        res = ros.call(reset, ResetSim.Request(), timeout=30)
         assert res.success, res.message
-        return tuple(float(v) for v in re.search(r'friction x([\d.]+), mass x([\d.]+)', res.message).groups())
+        return res.friction_scale, res.mass_scale
 
     drawn = [scales() for _ in range(3)]
     assert all(0.8 <= f <= 1.2 and m == 1.25 for f, m in drawn) and len({f for f, _ in drawn}) == 3

@@ -134,6 +134,7 @@ class Score:
     end: np.ndarray
     max_tilt: float = math.nan   # rad; nan without a tilt source
     truncated: bool = False
+    stamps: tuple[float, float] = (math.nan, math.nan)   # s, of start and end; nan without poses
 
     @property
     def valid(self) -> bool:
@@ -221,7 +222,8 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
         r = Reward(profile.fall_reward, r.r_fwd, r.r_rot, r.r_mov, r.r_track)
     notes = ([why] if why else []) + problems + (['walked out of view: scored on the poses seen']
                                                  if truncated else [])
-    return Score(r, m, outcome, '; '.join(notes), start, end, max_tilt, truncated)
+    stamps = (float(seen[0, 0]), float(seen[-1, 0])) if len(seen) else (math.nan, math.nan)
+    return Score(r, m, outcome, '; '.join(notes), start, end, max_tilt, truncated, stamps)
 
 
 # --- running an episode ------------------------------------------------------

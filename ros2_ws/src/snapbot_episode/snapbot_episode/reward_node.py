@@ -20,9 +20,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult
-from snapbot_interfaces.srv import RunEpisode
+from snapbot_interfaces.srv import ResetSim, RunEpisode
 from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
 
 from snapbot_description import TrajectoryError, load_joint_table
 from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track
@@ -33,7 +32,7 @@ from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
-from snapbot_ros.stamps import reset_stamp, seconds
+from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import SafeActionClient, plan_from_msg, trajectory_msg
 
@@ -44,13 +43,15 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
-#: s of ROS time after a sim reset's reply that the lead-in's joint state is
-#: stamped at least, when the reply does not say when the reset was (GraphIO.joints).
-RESET_MARGIN = 0.5
 #: s of wall time a wait for another node's reply lasts at least: at factor 50
 #: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
 #: load 16 a goal accepted later than that was abandoned while the sim played it.
 MIN_REPLY_WALL = 5.0
+
+
+def stamp_or_none(t: float):
+    """A pose's stamp, or None (a zero stamp) for an episode that saw no pose."""
+    return time_msg(t) if math.isfinite(t) else None
 
 
 class GraphIO:
@@ -69,8 +70,7 @@ class GraphIO:
         self.poses, self.tilts = Track(4), Track(2)
         self.has_tilt = bool(p['tilt_topic'])
         self._joints = None
-        self._reset_done = False   # a sim reset replied since the last joints()
-        self._reset_at = None      # when, in the stamps' clock, if its reply said (RESET_AT)
+        self._reset_at = None      # when the sim's reset was, in its stamps' clock, since the last joints()
         self.intake = Intake(node)
         # Deep: the fast sim sends a whole episode's path in a burst.
         self.intake.subscribe(PoseStamped, p['pose_topic'], self.on_pose, 1000)
@@ -79,7 +79,7 @@ class GraphIO:
         self.intake.subscribe(JointState, 'joint_states', self.on_joints, 10)
         self.intake.take_clock()
         self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
-        self.reset_client = node.create_client(Trigger, p['reset_service'])
+        self.reset_client = node.create_client(ResetSim, p['reset_service'])
         self._answered: set[str] = set()   # servers that have answered us (snapbot_ros.ready)
 
     def on_pose(self, msg: PoseStamped):
@@ -146,17 +146,14 @@ class GraphIO:
     def joints(self, timeout: float) -> np.ndarray:
         """The first joint state stamped after now: one from before a reset just
         done would start the lead-in where the last episode ended. After the
-        sim's reset, stamped after the time its reply gives; from a reset that
-        gives none, RESET_MARGIN after now: this node's clock lags the sim's
-        (0.5 s of sim time is 5 ms at 100x, less than a message may take on a
-        loaded host), so a state from just before the reset could pass for
-        one after it. The reset leaves the robot held at rest, so how long
-        the wait lasts changes nothing."""
+        sim's reset, stamped after the time its reply gives (this node's clock
+        lags the sim's, so "after now" could take a state from just before the
+        reset)."""
         if self._reset_at is not None:
             after = self._reset_at + 1e-6  # the stamps' float rounding; the sim's clock moves in 2 ms steps
         else:
-            after = self.now() + (RESET_MARGIN if self._reset_done else 0.0)
-        self._reset_done, self._reset_at = False, None
+            after = self.now()
+        self._reset_at = None
         self.until(lambda: self._joints is not None and self._joints[0] > after, timeout,
                    'fresh /joint_states (is the driver or the sim running?)')
         return self._joints[1]
@@ -184,11 +181,11 @@ class GraphIO:
                 raise EpisodeFailed(f"reset service {self.p['reset_service']} is not available")
             self.answered('reset', get_parameters_of(self.node, self.p['reset_service']),
                           f"the node of reset service {self.p['reset_service']}")
-            res = self.wait(self.reset_client.call_async(Trigger.Request()), self.p['pose_timeout'], 'the reset',
+            res = self.wait(self.reset_client.call_async(ResetSim.Request()), self.p['pose_timeout'], 'the reset',
                             'reset')
             if not res.success:
                 raise EpisodeFailed(f'reset refused: {res.message}')
-            self._reset_done, self._reset_at = True, reset_stamp(res.message)
+            self._reset_at = seconds(res.stamp)
         elif mode == 'workspace':
             self.wait_in_workspace()
 
@@ -308,7 +305,8 @@ class RewardNode(Node):
             reward=r.total, r_fwd=r.r_fwd, r_rot=r.r_rot, r_mov=r.r_mov, r_track=r.r_track,
             d_fwd=m.d_fwd, d_total=m.d_total, heading_change=m.heading_change,
             tracking_error=m.tracking_error, duration=run.executed.duration,
-            start_pose=floor_pose_msg(*s.start), end_pose=floor_pose_msg(*s.end),
+            start_pose=floor_pose_msg(*s.start, stamp=stamp_or_none(s.stamps[0])),
+            end_pose=floor_pose_msg(*s.end, stamp=stamp_or_none(s.stamps[1])),
             outcome=s.outcome, max_tilt=s.max_tilt, truncated=s.truncated,
             valid=s.valid, message=s.message)
 

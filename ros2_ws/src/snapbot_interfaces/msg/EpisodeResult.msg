@@ -22,9 +22,11 @@ float64 d_total
 float64 heading_change
 # Largest servo tracking error over the episode (rad).
 float64 tracking_error
-# Wall-clock length of the motion (s).
+# Length of the motion in ROS time (s): sim time under use_sim_time.
 float64 duration
 
+# The first and last poses seen in the episode, stamped with the time of the
+# image or sim step they describe.
 geometry_msgs/PoseStamped start_pose
 geometry_msgs/PoseStamped end_pose
 
@@ -34,7 +36,8 @@ geometry_msgs/PoseStamped end_pose
 # fall penalty so that the learner learns away from it).
 string outcome
 # Largest tilt of the torso's up axis from the vertical seen in the episode
-# (rad): from the sim's physics, or estimated from the markers' foreshortening.
+# (rad), from the tilt topic (the sim's IMU); NaN without one, where falls are
+# judged from the markers.
 float64 max_tilt
 # True when the robot walked out of the camera's view before the end: scored
 # on the poses seen until then.

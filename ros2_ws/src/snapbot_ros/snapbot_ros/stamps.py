@@ -2,14 +2,7 @@
 (integer nanoseconds on the way in, so no float rounding leaks into `sec`)."""
 from __future__ import annotations
 
-import re
-
 from builtin_interfaces.msg import Duration, Time
-
-#: How the sim's reset reply (std_srvs/Trigger) says when it was done, in the
-#: clock of its stamps: whatever it publishes after the reset is stamped later.
-RESET_AT = 'reset at {:.9f} s'
-_RESET_AT = re.compile(r'reset at (\d+\.\d{9}) s')
 
 
 def seconds(stamp: Time | Duration) -> float:
@@ -30,8 +23,3 @@ def duration_msg(t: float) -> Duration:
     sec, nanosec = _split(t)
     return Duration(sec=sec, nanosec=nanosec)
 
-
-def reset_stamp(message: str) -> float | None:
-    """The time a reset reply's message gives (RESET_AT), or None if it gives none."""
-    found = _RESET_AT.search(message)
-    return float(found.group(1)) if found else None

@@ -46,15 +46,15 @@ from rclpy.time import Time as RosTime
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
+from snapbot_interfaces.srv import ResetSim
 from std_msgs.msg import Header, String
-from std_srvs.srv import Trigger
 
 from snapbot_ros.floor_pose import FloorPoseWire
 from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.parameters import ParameterSettings
 from snapbot_ros.params import require
-from snapbot_ros.stamps import RESET_AT, seconds, time_msg
+from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import ImuWire
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_ros.wire import Wire
@@ -100,7 +100,7 @@ class SimNode(Node):
         self.pose_wire, self.imu_wire = FloorPoseWire(p.frame_id), ImuWire()
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
-        self.create_service(Trigger, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
+        self.create_service(ResetSim, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         # With a servo bus, driver_node offers the action and the joint states.
         # Its goals' start in sim time is the stamps' clock only under use_sim_time.
         self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, executor_clock=self.sim_time,
@@ -305,8 +305,8 @@ class SimNode(Node):
         response.success = True
         # The reset takes no sim time, so a joint state from just before it can
         # carry the same stamp as one after: the caller waits for a later one.
-        response.message = (f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}, '
-                            + RESET_AT.format(at))
+        response.stamp, response.friction_scale, response.mass_scale = time_msg(at), friction, mass
+        response.message = f'home pose at (0, 0, 0), friction x{friction:.3f}, mass x{mass:.3f}'
         self.publish_pose()
         return response
 
