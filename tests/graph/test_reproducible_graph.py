@@ -17,16 +17,16 @@ updates, which learn from them."""
 import math
 
 import pytest
-from graph.test_training_graph import GROUND_TRUTH, TABLE
+from graph.test_training_graph import TABLE
 from snapbot_interfaces.srv import RunEpisode
 
 from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun
+from harness.processes import graph_config
 from snapbot_episode.rewards import load_contexts
 from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
-SIM_TIME = {'use_sim_time': True}
 #: snapbot_sim config/training.yaml, what train_sim.sh trains on.
 TRAINING_SIM = {'friction_scale': [0.8, 1.2], 'mass_scale': [1.25, 1.25]}
 #: The episode log's fields that must be equal (EpisodeResult's names).
@@ -37,10 +37,10 @@ FIELDS = ('valid', 'outcome', 'reward', 'r_fwd', 'r_rot', 'r_mov', 'r_track', 'd
 def train(ros, procs, run_dir, factor, episodes=8):
     """Episodes as the learner node runs them, on a fresh sim and reward node:
     (the log's FIELDS, context, source and trajectory of each episode)."""
-    sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{run_dir.name}', params={
-        **SIM_TIME, **TRAINING_SIM, 'real_time_factor': factor, 'camera_rate': 0.0})
-    reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{run_dir.name}', params={
-        **SIM_TIME, 'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    config = graph_config('sim.yaml')   # the sim on ground truth in sim time, as train_sim.sh runs it
+    sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{run_dir.name}', args=config, params={
+        **TRAINING_SIM, 'real_time_factor': factor})
+    reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{run_dir.name}', args=config)
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     config = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=3, n_iters=5, batch_size=8, seed=5)
     run = TrainingRun(run_dir, config, [Stage('curriculum_1', 100)], load_contexts(), TABLE)

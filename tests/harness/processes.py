@@ -9,6 +9,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / 'ros2_ws' / 'install'
+#: The graph's configurations (snapbot_bringup config/), as start_graph.sh gives them.
+GRAPHS = ROOT / 'ros2_ws' / 'src' / 'snapbot_bringup' / 'config'
+
+
+def graph_config(*names: str) -> list[str]:
+    """`--ros-args --params-file` of these graph files: a test's node starts in
+    the configuration start_graph.sh gives it (a test's own -p come after)."""
+    return ['--ros-args', *(a for n in names for a in ('--params-file', str(GRAPHS / n)))]
 
 
 def ros_args(params: dict | None = None, remap: dict | None = None,

@@ -14,6 +14,7 @@ from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
+from harness.processes import graph_config
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
@@ -25,15 +26,17 @@ GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
 
 
 def robot_stack(procs, tmp_path, **sim):
-    port = str(tmp_path / 'snapbot_bus')
-    sim_node = procs.launch('snapbot_sim', 'sim_node', params={
-        'servo_bus': port, 'operator': True, 'real_time_factor': 1.0, 'camera_rate': 10.0, **sim})
+    """snapbot_bringup's robot_sim.yaml, the bus's link in this test's directory."""
+    port, config = str(tmp_path / 'snapbot_bus'), graph_config('robot_sim.yaml')
+    sim_node = procs.launch('snapbot_sim', 'sim_node', args=config, params={
+        'servo_bus': port, 'camera_rate': 10.0, **sim})
     # The emulated bus answers from a thread of the sim's process, which on a
     # loaded 2-core host (load 12 measured) can wait over 100 ms for a CPU: a
     # generous SDK timeout (2 x 200 + 2 ms) so that only a silent servo fails.
-    driver = procs.launch('snapbot_driver', 'driver_node', params={'port': port, 'latency_timer_ms': 200.0})
-    procs.launch('snapbot_localizer', 'localizer_node')
-    procs.launch('snapbot_episode', 'reward_node', params={'reset': 'workspace', 'tilt_topic': "''"})
+    driver = procs.launch('snapbot_driver', 'driver_node', args=config,
+                          params={'port': port, 'latency_timer_ms': 200.0})
+    procs.launch('snapbot_localizer', 'localizer_node', args=config)
+    procs.launch('snapbot_episode', 'reward_node', args=config)
     return sim_node, driver
 
 

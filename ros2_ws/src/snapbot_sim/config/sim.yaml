@@ -57,6 +57,8 @@
     mass_scale: [1.0, 1.0]  # [lo, hi] of every body's mass and inertia scale (friction_scale: the floor's)
     marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
     seed: 0                 # of the reset noise and the randomised scales
+    seed_offset: 0          # added to seed: rollout worker K draws from seed + K - 1
+                            # (snapbot_bringup config/workers.yaml)
 
     # sim_node only
     camera_rate: 10.0       # Hz of /camera/image_raw (sim time while a trajectory runs); 0 disables

@@ -70,10 +70,11 @@ class SimConfig(NodeSettings):
     holds them (SimConfig.from_values(), or SnapbotSim(**overrides))."""
 
     CONFIG = ('snapbot_sim', 'sim.yaml')
+    RANGES = {'seed_offset': (0, 1000)}
     # The compiled model, the pacing, the bus and the operator are made at start-up.
     READ_ONLY = frozenset({
         'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
-        'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed',
+        'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
         'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
         'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
 
@@ -102,6 +103,7 @@ class SimConfig(NodeSettings):
     mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
     marker_view_limit: float       # deg: a disc turned further from the camera is not seen
     seed: int
+    seed_offset: int               # added to seed: rollout worker K draws from seed + K - 1
     # sim_node: rates (Hz; 0 disables, except the clock's) and the pose frame.
     camera_rate: float             # /camera/image_raw
     joint_state_rate: float        # /joint_states
@@ -300,7 +302,7 @@ class SnapbotSim:
         self.data = mujoco.MjData(self.model)
         self.lock = threading.RLock()
         self.last_run: RunTrack | None = None
-        self._rng = np.random.default_rng(self.config.seed)
+        self._rng = np.random.default_rng(self.config.seed + self.config.seed_offset)
         self._check_joints()
         m = self.model
         self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.table.names])
