@@ -1,6 +1,6 @@
 """scripts/bench.sh bench_update measures the update the learner runs (structure only: no timing asserts)."""
 import os
-import subprocess
+from pathlib import Path
 
 import torch
 
@@ -18,9 +18,15 @@ def test_bench_update_times_the_trainers_update_on_twice_the_step_data():
     assert res['cpu_s'] > 0 and res['peak_rss_mb'] > 0 and res['rss_before_mb'] > 0
 
 
+def children() -> set[int]:
+    """PIDs of this process's children (every thread's)."""
+    tasks = Path(f'/proc/{os.getpid()}/task')
+    return {int(pid) for t in tasks.iterdir() for pid in (t / 'children').read_text().split()}
+
+
 def test_bench_update_compares_thread_counts_idle_and_beside_busy_cpus_and_stops_its_spinners():
     bench = bench_update
-    before = subprocess.run(['pgrep', '-f', 'while True: pass'], capture_output=True, text=True).stdout.split()
+    before = children()
     try:
         rows = bench.time_threads('gym_halfcheetah.yaml', 10, repeats=1, counts=[1, 2], n_iters=3)
     finally:
@@ -28,5 +34,4 @@ def test_bench_update_compares_thread_counts_idle_and_beside_busy_cpus_and_stops
     others = len(os.sched_getaffinity(0)) - 1
     assert [(r['threads'], r['busy_cpus']) for r in rows] == [(1, 0), (2, 0), (1, others), (2, others)]
     assert all(r['wall_s'] > 0 and r['cpu_s'] > 0 for r in rows)
-    after = subprocess.run(['pgrep', '-f', 'while True: pass'], capture_output=True, text=True).stdout.split()
-    assert after == before   # the busy processes are gone
+    assert children() == before   # the busy processes it started are gone

@@ -15,7 +15,15 @@ import torch
 
 from dlpg.trainer import load_config
 from dlpg_learner import run as run_module
-from dlpg_learner.run import RunRefused, Stage, TrainingRun, fresh_run_dir, read_episodes, reconcile_log
+from dlpg_learner.run import (
+    RunRefused,
+    Stage,
+    TrainingRun,
+    fresh_run_dir,
+    read_episodes,
+    reconcile_log,
+    recorded,
+)
 from snapbot_description import load_joint_table, make_plan
 from snapbot_episode.rewards import load_contexts
 
@@ -152,6 +160,10 @@ def test_a_new_run_never_resumes_an_old_one_by_accident(tmp_path):
     with pytest.raises(RunRefused, match=r"stages \[\('curriculum_1', 9, None, None\)\] "
                                          r"\(the run has \[\('curriculum_1', 8, None, None\)\]"):
         TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 9)], CONTEXTS, TABLE, resume=True)
+    with pytest.raises(RunRefused, match=r'repeats 2 \(the run has 3\)'):
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, repeats=2, resume=True)
+    with pytest.raises(RunRefused, match=r'rate 10.0 \(the run has 20.0\)'):
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, 10.0, resume=True)
     # Refusals change nothing, and leave the directory unlocked.
     assert ((tmp_path / 'checkpoint.pt').read_bytes(), (tmp_path / 'episodes.jsonl').read_bytes()) == before
     again = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
@@ -324,3 +336,14 @@ def test_the_checkpoint_is_fsynced_before_its_rename_and_the_directory_after(tmp
     assert calls == [('fsync', str(tmp_path / 'checkpoint.pt.tmp')), ('replace', str(tmp_path / 'checkpoint.pt')),
                      ('fsync', str(tmp_path))]
     assert torch.load(tmp_path / 'checkpoint.pt', weights_only=True)['x'].shape == (3,)
+
+
+def test_a_run_records_what_its_evaluation_plays(tmp_path):
+    """Rate, repeats and the last stage's profile are in the checkpoint, so the
+    evaluator plays a run as it was trained whatever today's YAML says."""
+    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 2), Stage('scratch', 2)], CONTEXTS,
+                      TABLE, 10.0, 2)
+    record_some(run, 1)
+    run.close()
+    assert recorded(tmp_path) == {'rate': 10.0, 'repeats': 2, 'profile': 'scratch'}
+    assert recorded(tmp_path / 'nothing') == {}

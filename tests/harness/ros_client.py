@@ -93,7 +93,7 @@ class RosClient:
         deadline = time.monotonic() + timeout
         client = ActionClient(self.node, action_type, name)
         self.spin_until(client.server_is_ready, timeout, f'action server {name}')
-        self.spin_until(Answered(cancel_unknown_goal(client)), max(0.0, deadline - time.monotonic()),
+        self.spin_until(Answered(cancel_unknown_goal(client, action_type)), max(0.0, deadline - time.monotonic()),
                         f'an answer from action server {name}')
         return client
 

@@ -13,7 +13,6 @@ from snapbot_episode.episode import (
     EpisodeRunner,
     EpisodeSettings,
     Executed,
-    PoseTrack,
     Track,
     lead_in,
     score_episode,
@@ -42,7 +41,7 @@ def test_lead_in_of_a_long_move_takes_longer():
 
 
 def walk(n=60, dx=0.002, dyaw=0.0, dt=0.1):
-    track = PoseTrack()
+    track = Track()
     for i in range(n):
         track.add(i * dt, i * dx, 0.0, i * dyaw)
     return track.array()

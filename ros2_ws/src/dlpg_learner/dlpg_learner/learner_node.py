@@ -18,10 +18,8 @@ import time
 
 import rclpy
 import torch
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
@@ -54,7 +52,7 @@ class LearnerNode(Node):
         config = load_config(p['dlpg_config'] or None, **({'seed': p['seed']} if p['seed'] >= 0 else {}))
         deploy = p['mode'] == 'deploy'
         run_dir = p['run_dir'] or str(fresh_run_dir(config.seed))
-        self.run = TrainingRun(run_dir, config, stages, load_contexts(), self.table, p['rate'],
+        self.run = TrainingRun(run_dir, config, stages, load_contexts(), self.table, p['rate'], p['repeats'],
                                resume=p['resume'], read_only=deploy)
         if self.run.lock is not None and self.run.lock.stale_pid:
             self.get_logger().info(f'took over the lock of pid {self.run.lock.stale_pid} (no longer running)')
@@ -128,7 +126,7 @@ class LearnerNode(Node):
         snapbot_evaluation is the sim computer's package, not a dependency of the
         learner's: LearnerSettings refuses evaluate_every_update without it."""
         evaluate_run = importlib.import_module('snapbot_evaluation.evaluate').evaluate_run
-        line = evaluate_run(self.run, self.profiles, self.episode_settings, int(self.p['repeats']))
+        line = evaluate_run(self.run, self.profiles, self.episode_settings)
         self.get_logger().info('evaluation: ' + ', '.join(
             f"{c} {v['passed']}/{v['trials']}" for c, v in line['summary'].items()))
 
@@ -185,7 +183,7 @@ class LearnerNode(Node):
         """Ask for an episode: (future, its done event), or None when no reward node is there."""
         try:
             ready = client.wait_for_service(timeout_sec=self.p['episode_timeout'])
-        except RCLError:  # stopped while waiting (the context went away under the wait)
+        except Exception:  # stopped while waiting: the context went away under the wait (rclpy's RCLError)
             if self.context.ok():
                 raise
             return None
@@ -228,7 +226,7 @@ class LearnerNode(Node):
     def publish_status(self):
         try:
             self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))
-        except (RCLError, InvalidHandle):  # a worker ending its episode after Ctrl-C's shutdown
+        except Exception:  # a worker ending its episode after Ctrl-C's shutdown (RCLError, InvalidHandle)
             if self.context.ok():
                 raise
 

@@ -73,6 +73,18 @@ def load_policy(run_dir: str | Path) -> Trainer:
     raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
 
 
+def recorded(run_dir: str | Path) -> dict:
+    """What a run's checkpoint says it played: {'rate', 'repeats', 'profile' (of
+    its last stage)}, each only where it is on record (an exported policy.pt,
+    or a run from before these were recorded, has none of them)."""
+    path = Path(run_dir) / 'checkpoint.pt'
+    meta = torch.load(path, weights_only=True).get('run', {}) if path.exists() else {}
+    out = {k: meta[k] for k in ('rate', 'repeats') if k in meta}
+    if meta.get('stages'):
+        out['profile'] = meta['stages'][-1][0]
+    return out
+
+
 def stages_from_params(p: dict, known_profiles=None) -> list[Stage]:
     """The curriculum from learner_node parameters: stage_profiles and stage_episodes
     have one entry a stage; stage_noise_std and stage_prior_prob one a stage, or
@@ -223,7 +235,7 @@ class TrainingRun:
     """
 
     def __init__(self, run_dir: str | Path, config: DLPGConfig, stages: list[Stage],
-                 contexts: list[str], table: JointTable, rate: float = 20.0,
+                 contexts: list[str], table: JointTable, rate: float = 20.0, repeats: int = 3,
                  resume: bool = False, read_only: bool = False):
         if config.n_joints != len(table) or config.n_contexts != len(contexts):
             raise ValueError(f'config has {config.n_joints} joints and {config.n_contexts} contexts; '
@@ -232,6 +244,7 @@ class TrainingRun:
             raise ValueError('a run needs at least one stage of at least one episode')
         self.dir = Path(run_dir)
         self.stages, self.contexts, self.table, self.rate = list(stages), list(contexts), table, rate
+        self.repeats = repeats
         self.checkpoint = self.dir / 'checkpoint.pt'
         self.read_only = read_only
         self.in_flight = 0   # proposed, not yet recorded
@@ -274,6 +287,9 @@ class TrainingRun:
         asked = [dataclasses.astuple(s) for s in self.stages]
         if 'stages' in meta and [tuple(s) for s in meta['stages']] != asked:
             diff.append(f'stages {asked} (the run has {[tuple(s) for s in meta["stages"]]})')
+        for name in ('rate', 'repeats'):
+            if name in meta and meta[name] != getattr(self, name):
+                diff.append(f'{name} {getattr(self, name)} (the run has {meta[name]})')
         if diff:
             raise RunRefused(f'resume {self.dir}: asked for ' + '; '.join(diff)
                              + '. Resume with the run\'s own settings, or start a new run')
@@ -293,7 +309,8 @@ class TrainingRun:
 
     def _state(self) -> dict:
         """The checkpoint, with the stages and the log lines it covers."""
-        meta = {'stages': [list(dataclasses.astuple(s)) for s in self.stages], **self.lines}
+        meta = {'stages': [list(dataclasses.astuple(s)) for s in self.stages], 'rate': self.rate,
+                'repeats': self.repeats, **self.lines}
         return {**self.trainer.state_dict(), 'run': meta}
 
     def _save(self) -> None:

@@ -35,8 +35,6 @@ from snapbot_description import make_plan
 from snapbot_description.motion import smooth_move
 from snapbot_episode.rewards import EpisodeMeasurement, Reward, RewardProfile, measure
 
-OUTCOMES = ('valid', 'invalid', 'fall')
-
 #: What the episode log keeps of every scored episode (EpisodeResult's field names).
 LOG_FIELDS = ('outcome', 'r_fwd', 'r_rot', 'r_mov', 'r_track', 'd_fwd', 'd_total', 'heading_change',
               'tracking_error', 'max_tilt', 'truncated', 'message')
@@ -105,8 +103,6 @@ class Track:
         return a[a[:, 0] >= since]
 
 
-PoseTrack = Track
-
 
 @dataclass(frozen=True)
 class EpisodeLimits:
@@ -128,7 +124,7 @@ class EpisodeLimits:
 class Score:
     reward: Reward
     measurement: EpisodeMeasurement
-    outcome: str          # one of OUTCOMES
+    outcome: str          # 'valid', 'invalid' or 'fall'
     message: str
     start: np.ndarray     # (x, y, yaw)
     end: np.ndarray

@@ -161,7 +161,8 @@ class GraphIO:
     def execute(self, times, positions, repeats: int, what: str) -> Executed:
         if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
             raise EpisodeFailed(f"action server {self.p['action']} is not available")
-        self.answered('action', cancel_unknown_goal(self.action), f"action server {self.p['action']}")
+        self.answered('action', cancel_unknown_goal(self.action, ExecuteTrajectory),
+                      f"action server {self.p['action']}")
         goal = ExecuteTrajectory.Goal(trajectory=trajectory_msg(self.table.names, times, positions),
                                       repeats=int(repeats))
         handle = self.wait(self.action.send_goal_async(goal), self.p['pose_timeout'], f'the {what} goal', 'action')

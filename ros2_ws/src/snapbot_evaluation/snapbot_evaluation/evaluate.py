@@ -121,14 +121,14 @@ def table_text(trials: list[Trial]) -> str:
     return '\n'.join(rows)
 
 
-def evaluate_run(run, profiles: dict, settings: EpisodeSettings, repeats: int = 3,
+def evaluate_run(run, profiles: dict, settings: EpisodeSettings,
                  cfg: dict | None = None, trials: int | None = None) -> dict:
-    """Evaluate a TrainingRun's current policy (its last stage's profile) and append
+    """Evaluate a TrainingRun's current policy (its rate, repeats and last stage's profile) and append
     the summary to RUN_DIR/evaluations.jsonl, so the episode at which each
     criterion first held is on record."""
     import json
     profile = profiles[run.stages[-1].profile]
-    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, repeats, run.rate, cfg, trials)
+    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, run.repeats, run.rate, cfg, trials)
     line = {'episodes': run.episodes_done, 'updates': run.trainer.step, 'summary': summary(result)}
     with open(run.dir / 'evaluations.jsonl', 'a') as f:
         f.write(json.dumps(line) + '\n')

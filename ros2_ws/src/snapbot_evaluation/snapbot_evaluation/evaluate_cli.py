@@ -18,7 +18,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from dlpg_learner.run import load_policy
+from dlpg_learner.run import load_policy, recorded
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts, reward_profile
@@ -35,11 +35,15 @@ def main() -> int:
     args = ap.parse_args()
     run_dir = Path(args.run_dir)
     trainer = load_policy(run_dir)
+    # What the run played, where it is on record; else the learner's defaults.
     learner = LearnerSettings.from_values().as_dict()
+    played = {'rate': learner['rate'], 'repeats': learner['repeats'], 'profile': learner['stage_profiles'][-1],
+              **recorded(run_dir)}
     settings = RewardSettings.from_values().episode_settings()
-    trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(learner['stage_profiles'][-1]),
-                      settings, learner['repeats'], learner['rate'], load_evaluation(), args.trials, args.seed)
-    print(f'{run_dir}: {trainer.n_episodes} episodes, {trainer.step} updates')
+    trials = evaluate(trainer, load_contexts(), load_joint_table(), reward_profile(played['profile']),
+                      settings, played['repeats'], played['rate'], load_evaluation(), args.trials, args.seed)
+    print(f'{run_dir}: {trainer.n_episodes} episodes, {trainer.step} updates; played at {played["rate"]:g} Hz, '
+          f'{played["repeats"]} repeats, scored with {played["profile"]}')
     print(table_text(trials))
     result = {'run_dir': str(run_dir), 'episodes': trainer.n_episodes, 'updates': trainer.step,
               'summary': summary(trials), 'trials': [dataclasses.asdict(t) for t in trials]}

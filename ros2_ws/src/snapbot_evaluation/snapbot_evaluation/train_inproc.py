@@ -64,7 +64,7 @@ def main() -> None:
     table = load_joint_table()
     profiles = load_reward_profiles()
     stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
-    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'])
+    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'], learner['repeats'])
     settings = RewardSettings.from_values().episode_settings()
     # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed.
     sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
@@ -81,7 +81,7 @@ def main() -> None:
             stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
             outcomes.append('invalid')
         if stats is not None and args.evaluate:
-            ev = evaluate_run(run, profiles, settings, learner['repeats'])
+            ev = evaluate_run(run, profiles, settings)
             print(json.dumps({'evaluation': {c: f"{v['passed']}/{v['trials']}" for c, v in ev['summary'].items()}}))
         if stats is not None:
             falls = outcomes[-config.rollouts_per_update:].count('fall')

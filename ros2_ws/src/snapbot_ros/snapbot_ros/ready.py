@@ -46,9 +46,10 @@ class Answered:
         return False
 
 
-def cancel_unknown_goal(client: ActionClient) -> Callable[[], Future]:
-    """Probes of an action server: cancel requests for goal IDs it never had."""
-    never_sent = client._action_type.Impl.SendGoalService.Response(accepted=False)
+def cancel_unknown_goal(client: ActionClient, action_type) -> Callable[[], Future]:
+    """Probes of an action server (of ``action_type``, the client's): cancel
+    requests for goal IDs it never had."""
+    never_sent = action_type.Impl.SendGoalService.Response(accepted=False)
 
     def send() -> Future:
         goal_id = UUID(uuid=list(uuid.uuid4().bytes))

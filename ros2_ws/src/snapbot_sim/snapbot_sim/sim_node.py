@@ -39,7 +39,6 @@ import time
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.time import Time as RosTime
@@ -184,7 +183,7 @@ class SimNode(Node):
             try:
                 if not self.sim.idle(IDLE_CHUNK):
                     time.sleep(0.002)  # a goal is executing
-            except RCLError:
+            except Exception:  # rclpy's RCLError once the context is shut down
                 if self.context.ok():
                     raise
                 return  # Ctrl-C shut the context down before shutdown() stopped this thread
@@ -288,7 +287,7 @@ class SimNode(Node):
                     header=header, height=h, width=w, distortion_model='plumb_bob', d=[0.0] * 5,
                     k=c.K.ravel().tolist(), r=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
                     p=[c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0]))
-            except RCLError:
+            except Exception:  # rclpy's RCLError once the context is shut down
                 if self.context.ok():
                     raise
                 break  # shut down while this frame was drawn
