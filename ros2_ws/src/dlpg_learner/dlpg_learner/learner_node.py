@@ -10,6 +10,12 @@ arrives during a gait waits in a queue of one (`on_busy`). Progress:
 /dlpg/status (JSON).
 Parameters: config/learner_node.yaml (settings.LearnerSettings); what shapes
 the run is read-only.
+
+| endpoint | type | role |
+| --- | --- | --- |
+| [workers] dlpg/run_episode | snapbot_interfaces/RunEpisode | clients: one a worker (W/dlpg/run_episode) |
+| dlpg/status | std_msgs/String | published: the run's progress (JSON), a wall second |
+| snapbot/command | std_msgs/String | subscribed in deploy: turn_left, go_straight, turn_right |
 """
 import importlib
 import json

@@ -1,8 +1,13 @@
 """driver_node: the servo executor behind /snapbot/execute_trajectory.
 
-Only wiring: parameters (config/driver.yaml, executor.ExecutorConfig), the shared action
-server, /joint_states, and two services, ~/set_torque (std_srvs/SetBool) and
-~/go_home (std_srvs/Trigger, slow move to the joint table's home pose).
+Only wiring: parameters (config/driver.yaml, executor.ExecutorConfig) and:
+
+| endpoint | type | role |
+| --- | --- | --- |
+| snapbot/execute_trajectory | snapbot_interfaces/ExecuteTrajectory | action server: a trajectory, open loop |
+| joint_states | sensor_msgs/JointState | published at state_rate |
+| ~/set_torque | std_srvs/SetBool | service: torque on or off |
+| ~/go_home | std_srvs/Trigger | service: slow move to the joint table's home pose |
 """
 
 import numpy as np

@@ -6,6 +6,25 @@ graph: the node's clock (ROS time, so ``use_sim_time`` works), the pose and
 tilt topics, /joint_states, the ExecuteTrajectory action and the reset hook.
 It publishes /dlpg/reward and /dlpg/episode. Parameters: config/reward_node.yaml
 (settings.RewardSettings); the topics and the action are read-only.
+
+ROS surface (names relative: a worker's namespace holds; the topic
+parameters in brackets):
+
+| endpoint | type | role |
+| --- | --- | --- |
+| dlpg/run_episode | snapbot_interfaces/RunEpisode | service: one episode, scored |
+| dlpg/reward | std_msgs/Float64 | published: each episode's reward |
+| dlpg/episode | snapbot_interfaces/EpisodeResult | published: each episode's breakdown |
+| [action] snapbot/execute_trajectory | snapbot_interfaces/ExecuteTrajectory | action client: the driver or the sim |
+| [reset_service] snapbot_sim/reset | snapbot_interfaces/ResetSim | client: the sim's reset (reset: sim) |
+| [pose_topic] snapbot/pose | geometry_msgs/PoseStamped | subscribed (*) |
+| [tilt_topic] snapbot_sim/imu | sensor_msgs/Imu | subscribed (*) ('' = none) |
+| joint_states | sensor_msgs/JointState | subscribed (*) |
+| /clock | rosgraph_msgs/Clock | subscribed (*) under use_sim_time |
+
+(*) On a second node of this process, /reward_intake (snapbot_ros.intake):
+the episode's thread takes these messages itself, without an executor, at a
+fifth of the CPU. `ros2 node info /reward_intake` lists them.
 """
 import json
 import math

@@ -6,6 +6,20 @@ Only wiring: parameters -> snapbot_localizer.localizer.Localizer, images from
 ``frame_id``; a frame without a trustworthy pose publishes nothing but a
 diagnostic on /diagnostics. Every frame processed is stamped on
 snapbot_localizer/frame (std_msgs/Header, the image's stamp).
+
+ROS surface (names relative but /diagnostics):
+
+| endpoint | type | role |
+| --- | --- | --- |
+| camera/image_raw | sensor_msgs/Image | subscribed (not with camera_device) |
+| snapbot/pose | geometry_msgs/PoseStamped | published: a trustworthy pose of a frame |
+| /diagnostics | diagnostic_msgs/DiagnosticArray | published: why a frame has none |
+| snapbot_localizer/frame | std_msgs/Header | published: each frame processed |
+| snapbot_localizer/debug_image | sensor_msgs/Image | published with publish_debug_image |
+| /clock | rosgraph_msgs/Clock | subscribed (*) under use_sim_time |
+
+(*) On /localizer_intake, a second node of this process (snapbot_ros.intake),
+taken as each image comes.
 """
 
 from __future__ import annotations

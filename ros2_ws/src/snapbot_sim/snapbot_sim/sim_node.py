@@ -31,6 +31,20 @@ runs in real time on the wall clock. ``operator`` puts a fallen or escaped
 robot back (carry_back.CarryBack), as the person at the robot would.
 Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
+
+ROS surface (names relative):
+
+| endpoint | type | when |
+| --- | --- | --- |
+| snapbot/execute_trajectory | snapbot_interfaces/ExecuteTrajectory | action server; not with servo_bus (driver_node's) |
+| joint_states | sensor_msgs/JointState | published; not with servo_bus |
+| snapbot_sim/ground_truth_pose | geometry_msgs/PoseStamped | published while the camera sees the markers |
+| snapbot_sim/imu | sensor_msgs/Imu | published: the torso's orientation |
+| camera/image_raw, camera/camera_info | sensor_msgs/Image, CameraInfo | published at camera_rate (0: none) |
+| snapbot_sim/reset | snapbot_interfaces/ResetSim | service |
+| clock | rosgraph_msgs/Clock | published under use_sim_time |
+| [camera_ack_topic] | std_msgs/Header | subscribed: the localizer's frames (frame gate) |
+| snapbot_sim/servo_fault | std_msgs/String | subscribed with servo_bus: a servo to silence (tests) |
 """
 import math
 import queue
