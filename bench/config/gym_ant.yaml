@@ -26,6 +26,16 @@ dlpg:
   weight_temperature: 0.5
   reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
   reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
+  # Stated, not inherited from DLPGConfig's code or from dlpg.yaml (the
+  # Snapbot's): the paper's comparison as the benchmark ran it.
+  algorithm: dlpg                  # or reinforce, the baseline (--methods)
+  top_fraction: 0.333              # rank weights only
+  weights_per_context: true
+  covariate_baseline: false
+  covariate_ridge: 0.1
+  mirror: false                    # no mirror map on the gym robots
+  mirror_self_shift: 0.5
+  seed: 0                          # the benchmark's --seeds set it per run
 task:
   env_id: Ant-v5
   episode_seconds: 5.0

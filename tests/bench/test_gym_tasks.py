@@ -186,3 +186,15 @@ def test_the_gym_configs_are_the_papers_mujoco_networks():
     for name in ('gym_halfcheetah.yaml', 'gym_ant.yaml'):
         g = load_config(CONFIG / name)
         assert g.hidden == (128, 128) and g.activation == 'softplus' and g.n_anchors == 20
+
+
+@pytest.mark.parametrize('name', ['gym_halfcheetah.yaml', 'gym_ant.yaml'])
+def test_the_gym_configs_state_every_setting(name):
+    """Nothing falls back on DLPGConfig's code defaults or dlpg.yaml silently."""
+    import dataclasses
+
+    import yaml
+
+    from dlpg.trainer import DLPGConfig
+    stated = yaml.safe_load((CONFIG / name).read_text())['dlpg']
+    assert set(stated) == {f.name for f in dataclasses.fields(DLPGConfig)}

@@ -8,6 +8,7 @@ from dlpg.trainer import (
     DLPGConfig,
     RolloutResult,
     Trainer,
+    config_dir,
     load_config,
 )
 
@@ -251,3 +252,12 @@ def test_covariate_baseline_needs_covariates_and_survives_a_checkpoint(tmp_path)
     resumed.run(13)
     for x, y in zip(straight.policy.state_dict().values(), resumed.policy.state_dict().values()):
         assert torch.equal(x, y)
+
+
+def test_the_shipped_config_states_every_setting():
+    """Nothing of dlpg.yaml falls back on DLPGConfig's code silently."""
+    import dataclasses
+
+    import yaml
+    stated = yaml.safe_load((config_dir() / 'dlpg.yaml').read_text())['dlpg']
+    assert set(stated) == {f.name for f in dataclasses.fields(DLPGConfig)}

@@ -48,6 +48,8 @@ dlpg:
   weight_temperature: 0.5
   top_fraction: 0.333
   weights_per_context: true
+  covariate_baseline: false       # weight by the reward less what the start state explains: off
+  covariate_ridge: 0.1
   # Learn from every episode's left-right mirror image too (the robot is
   # symmetric; joints.yaml `mirror`, reward_profiles.yaml `mirror_contexts`):
   # a turn left mirrored is a turn right with the same reward, and going

@@ -38,7 +38,10 @@ from dlpg.weights import TRANSFORMS, reward_weights
 
 @dataclass
 class DLPGConfig:
-    """Hyperparameters of DLPG and its REINFORCE baseline (defaults: Snapbot, section IV-B)."""
+    """Hyperparameters of DLPG and its REINFORCE baseline. The defaults below serve
+    configs built in code (tests); config/dlpg.yaml (Snapbot) and the benchmark's
+    files state every field, so none of them falls back on these (tests hold them
+    to it)."""
 
     # --- the trajectory: a GRP through anchors (section III-A) ---
     n_joints: int = 8
