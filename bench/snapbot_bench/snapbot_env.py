@@ -34,7 +34,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from snapbot_episode.episode import EpisodeLimits, EpisodeSettings, near_edge
+from snapbot_episode.episode import EpisodeSettings, near_edge
 from snapbot_episode.rewards import EpisodeMeasurement, RewardProfile, measure, reward_profile
 
 #: The reward node's pose rate in the sim (SimIO): the settle is sampled at it.
@@ -69,7 +69,7 @@ class SnapbotEnv(gym.Env):
             raise ValueError(f'unknown context {context!r}; expected one of {sorted(self.profile.alpha)}')
         if not (rate > 0 and episode_seconds > 0):
             raise ValueError(f'rate and episode_seconds must be positive, got {rate}, {episode_seconds}')
-        self.context, self.settings, self.limits = context, settings, settings.limits or EpisodeLimits()
+        self.context, self.settings, self.limits = context, settings, settings.limits
         self.dt = 1.0 / rate
         self.max_steps = int(round(episode_seconds * rate))
         self.n_sub = max(1, int(round(self.dt / self.sim.model.opt.timestep)))

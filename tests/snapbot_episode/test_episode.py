@@ -9,19 +9,22 @@ from snapbot_description import load_joint_table, make_plan
 from snapbot_episode.episode import (
     STAGES,
     EpisodeFailed,
-    EpisodeLimits,
     EpisodeRunner,
-    EpisodeSettings,
     Executed,
     Track,
     lead_in,
     score_episode,
 )
 from snapbot_episode.rewards import reward_profile
+from snapbot_episode.settings import RewardSettings
 from snapbot_sim.gaits import trot
 
 TABLE = load_joint_table()
 PROFILE = reward_profile('curriculum_1')
+#: reward_node.yaml's episode settings, with no camera view (the robot's view unknown).
+SETTINGS = RewardSettings.from_values().episode_settings()
+SETTINGS = replace(SETTINGS, limits=replace(SETTINGS.limits, view=None))
+LIMITS = SETTINGS.limits
 
 
 def test_lead_in_ends_at_the_target_within_half_the_speed_limit():
@@ -68,7 +71,7 @@ def test_a_track_whose_clock_starts_again_forgets_the_old_rows():
 
 
 def test_a_good_episode_is_valid_and_scored():
-    s = score_episode(PROFILE, 'go_straight', walk(), tracking_error=0.01, executed=True)
+    s = score_episode(PROFILE, 'go_straight', walk(), tracking_error=0.01, executed=True, limits=LIMITS)
     assert s.valid and s.message == ''
     assert s.measurement.d_fwd == pytest.approx(0.118)
     assert s.reward.r_fwd == pytest.approx(10 * 118.0)
@@ -76,7 +79,7 @@ def test_a_good_episode_is_valid_and_scored():
 
 
 def test_a_turn_left_is_scored_with_the_left_context():
-    s = score_episode(PROFILE, 'turn_left', walk(dx=0.0, dyaw=math.radians(1)), 0.0, True)
+    s = score_episode(PROFILE, 'turn_left', walk(dx=0.0, dyaw=math.radians(1)), 0.0, True, limits=LIMITS)
     assert s.measurement.heading_change == pytest.approx(math.radians(59))
     assert s.reward.r_rot == pytest.approx(2.0 * 59)
 
@@ -88,9 +91,10 @@ def upright(track, tilt=0.1):
 def test_lost_markers_while_upright_make_the_episode_invalid_but_still_reported():
     track = walk()
     gap = np.vstack([track[:10], track[40:]])   # 3 s without a pose
-    s = score_episode(PROFILE, 'go_straight', gap, 0.0, True, max_pose_gap=1.0, tilts=upright(track))
+    s = score_episode(PROFILE, 'go_straight', gap, 0.0, True, tilts=upright(track),
+                      limits=replace(LIMITS, max_pose_gap=1.0))
     assert s.outcome == 'invalid' and not s.valid and 'markers lost' in s.message
-    few = score_episode(PROFILE, 'go_straight', track[:2], 0.0, True, min_poses=5)
+    few = score_episode(PROFILE, 'go_straight', track[:2], 0.0, True, limits=replace(LIMITS, min_poses=5))
     assert not few.valid and 'fewer than 5' in few.message
 
 
@@ -98,25 +102,26 @@ def test_a_tilt_past_the_limit_is_a_fall_scored_with_the_fall_reward():
     track = walk()
     tilts = upright(track)
     tilts[30:, 1] = math.radians(170)           # on its back, markers still "seen"
-    s = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=tilts)
+    s = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=tilts, limits=LIMITS)
     assert s.outcome == 'fall' and s.valid      # learned from, not dropped
     assert s.reward.total == PROFILE.fall_reward < 0
     assert s.reward.r_fwd == pytest.approx(10 * 118.0)   # what it would have earned, for the record
     assert 'tilted 170 deg' in s.message
-    below = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=upright(track, math.radians(55)))
+    below = score_episode(PROFILE, 'go_straight', track, 0.0, True, tilts=upright(track, math.radians(55)),
+                          limits=LIMITS)
     assert below.outcome == 'valid'
 
 
 def test_markers_lost_mid_view_without_a_tilt_source_are_a_fall():
     track = walk()                               # ends at x = 0.118 m, mid-view
-    limits = EpisodeLimits(view=(-0.7, 0.7, -0.5, 0.5))
+    limits = replace(LIMITS, view=(-0.7, 0.7, -0.5, 0.5))
     s = score_episode(PROFILE, 'go_straight', track[:20], 0.0, True, end_time=track[-1, 0], limits=limits)
     assert s.outcome == 'fall' and 'mid-view' in s.message
 
 
 def test_walking_out_of_view_is_scored_on_the_poses_seen():
     track = walk(n=60, dx=0.015)                 # 0.89 m in 6 s
-    limits = EpisodeLimits(view=(-0.7, 0.7, -0.5, 0.5), view_margin=0.08)
+    limits = replace(LIMITS, view=(-0.7, 0.7, -0.5, 0.5), view_margin=0.08)
     seen = track[track[:, 1] <= 0.65]            # the camera lost it near the edge
     for tilts in (None, upright(track)):         # the camera path, and the sim's with its tilt
         s = score_episode(PROFILE, 'go_straight', seen, 0.0, True, tilts=tilts, end_time=track[-1, 0],
@@ -129,17 +134,17 @@ def test_walking_out_of_view_is_scored_on_the_poses_seen():
 def test_a_fault_during_a_fall_is_reported_as_the_fault():
     track = walk()
     s = score_episode(PROFILE, 'go_straight', track, 0.0, False, 'servo 3 silent',
-                      tilts=upright(track, math.radians(120)))
+                      tilts=upright(track, math.radians(120)), limits=LIMITS)
     assert s.outcome == 'invalid' and 'servo 3 silent' in s.message
 
 
 def test_a_failed_trajectory_is_invalid_with_the_executor_reason():
-    s = score_episode(PROFILE, 'go_straight', walk(), 0.0, False, 'servo 3 silent')
+    s = score_episode(PROFILE, 'go_straight', walk(), 0.0, False, 'servo 3 silent', limits=LIMITS)
     assert not s.valid and 'servo 3 silent' in s.message
 
 
 def test_no_pose_at_all_gives_an_invalid_zero_episode():
-    s = score_episode(PROFILE, 'turn_right', np.zeros((0, 4)), 0.0, True)
+    s = score_episode(PROFILE, 'turn_right', np.zeros((0, 4)), 0.0, True, limits=LIMITS)
     assert not s.valid
     assert s.reward.total == 0.0
 
@@ -197,7 +202,7 @@ class BacklogIO:
 
 def test_poses_queued_behind_the_clock_are_late_not_lost():
     t, q = trot()
-    run = EpisodeRunner(BacklogIO(), TABLE).run(PROFILE, 'go_straight', t, q, 3)
+    run = EpisodeRunner(BacklogIO(), TABLE, SETTINGS).run(PROFILE, 'go_straight', t, q, 3)
     assert run.score.outcome == 'valid', run.score.message
     assert run.score.measurement.d_fwd == pytest.approx(0.1, abs=1e-6)
     assert set(run.timing) == set(STAGES)
@@ -230,8 +235,8 @@ class FallIO(BacklogIO):
 
 def test_a_robot_lying_fallen_ends_its_episode_without_waiting_out_the_pose_gap():
     t, q = trot()
-    limits = EpisodeLimits(max_pose_gap=1.0)
-    settings = replace(EpisodeSettings(), limits=limits)
+    limits = replace(LIMITS, max_pose_gap=1.0)
+    settings = replace(SETTINGS, limits=limits)
     runner = EpisodeRunner(FallIO(has_tilt=True), TABLE, settings)
     run = runner.run(PROFILE, 'go_straight', t, q, 3)
     assert run.score.outcome == 'fall', run.score.message
@@ -249,7 +254,6 @@ def test_the_reward_nodes_workspace_and_view_are_the_sims_operator_area_and_came
     """Stated apart (the robot computer has no sim), so held equal here: the sim's
     operator puts the robot where the reward node waits for it, and the view is
     the sim camera's at marker height, to the last bit."""
-    from snapbot_episode.settings import RewardSettings
     from snapbot_localizer.localizer import LocalizerSettings
     from snapbot_sim.simulator import SimConfig
     sim, reward = SimConfig.from_values(), RewardSettings.from_values()

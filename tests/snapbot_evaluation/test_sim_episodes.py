@@ -2,6 +2,7 @@
 a walk is valid, a robot on its back is a fall, a robot that walks out of
 the camera's view is truncated; and the evaluator checks a policy with it."""
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 
 from dlpg.trainer import Trainer, load_config
 from snapbot_description import load_joint_table
-from snapbot_episode.episode import EpisodeLimits, EpisodeRunner, EpisodeSettings
+from snapbot_episode.episode import EpisodeRunner
 from snapbot_episode.rewards import load_mirror_contexts, reward_profile
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate, load_evaluation, meets, summary
@@ -66,7 +67,7 @@ def test_walking_out_of_the_view_is_truncated_not_lost():
 
 
 def test_a_run_with_a_tight_fall_limit_calls_the_walk_a_fall():
-    tight = EpisodeSettings(limits=EpisodeLimits(fall_tilt=math.radians(1.0)))
+    tight = replace(SETTINGS, limits=replace(SETTINGS.limits, fall_tilt=math.radians(1.0)))
     t, q = gaits.trot(table=TABLE)
     sim = SnapbotSim()
     s = EpisodeRunner(SimIO(sim), TABLE, tight).run(PROFILE, 'go_straight', t, q, 3).score

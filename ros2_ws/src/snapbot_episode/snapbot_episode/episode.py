@@ -106,17 +106,18 @@ class Track:
 
 @dataclass(frozen=True)
 class EpisodeLimits:
-    """What makes an episode valid, a fall, or truncated (reward_node.yaml)."""
+    """What makes an episode valid, a fall, or truncated: the reward node's
+    settings (reward_node.yaml holds the values; RewardSettings.episode_settings)."""
 
-    min_poses: int = 5
+    min_poses: int
     """Fewer poses in an episode (and not a fall): invalid."""
-    max_pose_gap: float = 1.0
+    max_pose_gap: float
     """s without a pose: the markers were lost."""
-    fall_tilt: float = math.radians(60.0)
+    fall_tilt: float
     """rad: the torso's up axis tipping further from the vertical is a fall."""
-    view: tuple[float, float, float, float] | None = None
+    view: tuple[float, float, float, float] | None
     """xmin, xmax, ymin, ymax (m) of the floor the camera sees; None: unknown."""
-    view_margin: float = 0.08
+    view_margin: float
     """m: markers lost within this of the view's edge mean the robot walked out."""
 
 
@@ -155,10 +156,9 @@ def near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:
 
 
 def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
-                  tracking_error: float, executed: bool, exec_message: str = '',
-                  min_poses: int = 5, max_pose_gap: float = 1.0, *,
-                  tilts: np.ndarray | None = None, end_time: float | None = None,
-                  limits: EpisodeLimits | None = None) -> Score:
+                  tracking_error: float, executed: bool, exec_message: str = '', *,
+                  limits: EpisodeLimits, tilts: np.ndarray | None = None,
+                  end_time: float | None = None) -> Score:
     """Score one episode from its pose track (N, 4: stamp, x, y, yaw).
 
     ``tilts`` (M, 2: stamp, rad) come from the sim's physics; None where there
@@ -166,7 +166,6 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
     (the settle after the motion), so that markers lost before the end count.
     Whatever goes wrong, a Score comes back with its outcome and reason.
     """
-    limits = limits or EpisodeLimits(min_poses, max_pose_gap)
     track = np.asarray(track, float).reshape(-1, 4)
     tilts = np.zeros((0, 2)) if tilts is None else np.asarray(tilts, float).reshape(-1, 2)
     max_tilt = float(tilts[:, 1].max()) if len(tilts) else math.nan
@@ -261,13 +260,14 @@ class EpisodeIO(Protocol):
 
 @dataclass(frozen=True)
 class EpisodeSettings:
-    """The reward node's timing (reward_node.yaml), s."""
+    """The reward node's timing, s (reward_node.yaml holds the values;
+    RewardSettings.episode_settings)."""
 
-    lead_in_time: float = 0.5
-    settle_time: float = 0.3
-    pose_timeout: float = 5.0
-    limits: EpisodeLimits = field(default_factory=EpisodeLimits)
-    lead_in_hold: float = 0.084
+    lead_in_time: float
+    settle_time: float
+    pose_timeout: float
+    limits: EpisodeLimits
+    lead_in_hold: float
     one_goal: bool = True
     """The lead-in, the hold and the episode as one goal, found in the poses by
     the goal's start (EpisodeRunner); False: two goals, the episode's ends
@@ -275,14 +275,10 @@ class EpisodeSettings:
 
 
 def episode_settings(p: dict) -> EpisodeSettings:
-    """EpisodeSettings from the reward node's parameters (config/reward_node.yaml)."""
+    """EpisodeSettings from the reward node's parameters (RewardSettings checked them)."""
     view = tuple(float(v) for v in p['view']) if p.get('view') else None
-    if view is not None and (len(view) != 4 or view[0] >= view[1] or view[2] >= view[3]):
-        raise ValueError(f'view must be [xmin, xmax, ymin, ymax] with min < max, got {p["view"]}')
     limits = EpisodeLimits(int(p['min_poses']), float(p['max_pose_gap']), float(p['fall_tilt']),
                            view, float(p['view_margin']))
-    if limits.min_poses < 2 or limits.max_pose_gap <= 0 or not 0 < limits.fall_tilt <= math.pi:
-        raise ValueError('min_poses must be >= 2, max_pose_gap > 0 and fall_tilt in (0, pi] rad')
     return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits,
                            float(p['lead_in_hold']))
 
@@ -349,9 +345,8 @@ class EpisodeRunner:
     speed limit) counts too.
     """
 
-    def __init__(self, io: EpisodeIO, table, settings: EpisodeSettings | None = None):
-        self.io, self.table = io, table
-        self.s = settings or EpisodeSettings()
+    def __init__(self, io: EpisodeIO, table, settings: EpisodeSettings):
+        self.io, self.table, self.s = io, table, settings
 
     def run(self, profile: RewardProfile, context: str, times: np.ndarray, positions: np.ndarray,
             repeats: int, skip_reset: bool = False) -> EpisodeRun:
