@@ -40,7 +40,7 @@ from snapbot_episode.episode import STAGES, EpisodeRunner  # noqa: E402
 from snapbot_episode.rewards import load_contexts, load_reward_profiles  # noqa: E402
 from snapbot_episode.settings import RewardSettings  # noqa: E402
 from snapbot_evaluation.sim_io import SimIO  # noqa: E402
-from snapbot_ros.params import parse_overrides  # noqa: E402
+from snapbot_ros.settings import parse_overrides  # noqa: E402
 from snapbot_sim.simulator import SimConfig, SnapbotSim  # noqa: E402
 
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'

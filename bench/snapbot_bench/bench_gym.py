@@ -88,7 +88,7 @@ def parse_sets(items: list[str] | None) -> dict:
 
     from dlpg.trainer import DLPGConfig
     from snapbot_bench.gym_tasks import TaskConfig
-    from snapbot_ros.params import parse_overrides
+    from snapbot_ros.settings import parse_overrides
     known = {f.name for f in dataclasses.fields(DLPGConfig)} - {'seed', 'algorithm'}
     task_known = {f.name for f in dataclasses.fields(TaskConfig)} - {'env_id'}
     out = parse_overrides(items, '--set')

@@ -388,7 +388,7 @@ def main(argv=None):
         print('imported', import_dlpg(Path(run_dir), name, args.out))
     for seed in args.seeds:
         settings = {} if args.learning_starts is None else {'learning_starts': args.learning_starts}
-        from snapbot_ros.params import parse_overrides
+        from snapbot_ros.settings import parse_overrides
         sim = parse_overrides(args.sim, '--sim')
         res = run_sac(seed, args.episodes, args.eval_every, args.profile, settings, sim=sim,
                       checkpoint=lambda r: write_run(args.out, r, partial=True), robot_minutes=args.robot_minutes)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from snapbot_description import load_joint_table, make_plan
-from snapbot_ros.params import node_defaults
+from snapbot_ros.settings import node_defaults
 from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 

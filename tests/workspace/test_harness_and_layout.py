@@ -13,7 +13,7 @@ from harness.processes import ProcessGroup
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 # Modules of snapbot_ros that are the thin ROS layer by design.
-ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'parameters', 'intake', 'ready', 'wire', 'topic_echo'}
+ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'node_parameters', 'intake', 'ready', 'wire', 'topic_echo'}
 
 
 def pid_alive(pid: int) -> bool:

@@ -38,7 +38,7 @@ from snapbot_episode.episode import LOG_FIELDS
 from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_ros.node_main import run_node
-from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.ready import get_parameters_of, wait_answered
 from snapbot_ros.trajectory_server import trajectory_msg
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from snapbot_description.trajectory import MAX_REPEATS
 from snapbot_episode.rewards import load_reward_profiles
-from snapbot_ros.params import NodeSettings, one_of, require
+from snapbot_ros.settings import NodeSettings, one_of, require
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from std_srvs.srv import SetBool, Trigger
 from snapbot_description import load_joint_table
 from snapbot_driver.executor import ExecutorConfig, executor_from_params
 from snapbot_ros.node_main import run_node
-from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 
 

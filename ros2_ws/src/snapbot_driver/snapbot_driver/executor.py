@@ -41,7 +41,7 @@ from snapbot_description.trajectory import (
 )
 from snapbot_driver.bus import BusError, ReadResult
 from snapbot_driver.servo_models import Calibration
-from snapbot_ros.params import NodeSettings, require
+from snapbot_ros.settings import NodeSettings, require
 
 log = logging.getLogger('snapbot_driver')
 

@@ -49,7 +49,7 @@ from snapbot_episode.settings import RewardSettings
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
-from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
 from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import tilt

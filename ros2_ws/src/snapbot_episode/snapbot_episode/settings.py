@@ -1,7 +1,7 @@
 """The reward node's settings (ROS-free): typed, checked, their defaults and
 meanings in config/reward_node.yaml.
 
-The node declares one parameter per field (snapbot_ros.parameters); a value
+The node declares one parameter per field (snapbot_ros.node_parameters); a value
 refused here stops the node at start-up and is refused when set at run time.
 Fields in READ_ONLY shape what the node built at start-up and cannot change
 while it runs.
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from snapbot_episode.episode import EpisodeSettings, episode_settings
 from snapbot_episode.rewards import load_reward_profiles
-from snapbot_ros.params import NodeSettings, one_of, require
+from snapbot_ros.settings import NodeSettings, one_of, require
 
 
 def _box(name: str, box: tuple) -> None:

@@ -29,7 +29,7 @@ from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate_run
 from snapbot_evaluation.sim_io import SimIO
-from snapbot_ros.params import node_defaults, parse_overrides
+from snapbot_ros.settings import node_defaults, parse_overrides
 from snapbot_sim.simulator import SnapbotSim
 
 

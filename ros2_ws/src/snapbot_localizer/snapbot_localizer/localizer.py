@@ -26,7 +26,7 @@ from snapbot_description.joints import share_dir
 from snapbot_description.markers import marker_geometry
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.detector import DetectorConfig, HsvRange, Marker, MarkerDetector
-from snapbot_ros.params import NodeSettings, require
+from snapbot_ros.settings import NodeSettings, require
 
 
 def _hsv(name: str, v: tuple) -> None:

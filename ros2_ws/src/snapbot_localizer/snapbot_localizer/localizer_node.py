@@ -40,7 +40,7 @@ from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
 from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import run_node
-from snapbot_ros.parameters import ParameterSettings
+from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
 
 _ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}

@@ -65,8 +65,8 @@ from std_msgs.msg import Header, String
 from snapbot_ros.floor_pose import FloorPoseWire
 from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
-from snapbot_ros.parameters import ParameterSettings
-from snapbot_ros.params import require
+from snapbot_ros.node_parameters import ParameterSettings
+from snapbot_ros.settings import require
 from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import ImuWire
 from snapbot_ros.trajectory_server import TrajectoryActionServer

@@ -50,7 +50,7 @@ from snapbot_description import (
     load_joint_table,
     share_dir,
 )
-from snapbot_ros.params import NodeSettings, require
+from snapbot_ros.settings import NodeSettings, require
 
 MARKERS = ('yellow', 'blue')
 

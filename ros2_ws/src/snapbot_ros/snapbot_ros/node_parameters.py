@@ -18,7 +18,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
-from snapbot_ros.params import NodeSettings
+from snapbot_ros.settings import NodeSettings
 
 S = TypeVar('S', bound=NodeSettings)
 

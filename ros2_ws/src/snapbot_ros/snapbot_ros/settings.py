@@ -4,7 +4,7 @@ config/<node>.yaml, checked the same way at start-up and at every change.
 The YAML files are in the ros__parameters form that `--ros-args --params-file`
 reads, so one file documents the defaults and overrides them on a robot. A
 settings class says each value's type and what makes it wrong; a node declares
-one parameter per field (snapbot_ros.parameters). ROS-free, so cores, scripts
+one parameter per field (snapbot_ros.node_parameters). ROS-free, so cores, scripts
 and tests read the same defaults without rclpy.
 """
 from __future__ import annotations

@@ -8,7 +8,7 @@ from dlpg_learner.settings import LearnerSettings
 from snapbot_driver.executor import ExecutorConfig
 from snapbot_episode.settings import RewardSettings
 from snapbot_localizer.localizer import LocalizerSettings
-from snapbot_ros.params import parse_overrides, yaml_descriptions
+from snapbot_ros.settings import parse_overrides, yaml_descriptions
 from snapbot_sim.simulator import SimConfig
 
 
