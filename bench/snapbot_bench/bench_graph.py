@@ -41,7 +41,8 @@ from snapbot_episode.rewards import load_contexts, load_reward_profiles  # noqa:
 from snapbot_episode.settings import RewardSettings  # noqa: E402
 from snapbot_evaluation.sim_io import SimIO  # noqa: E402
 from snapbot_ros.settings import parse_overrides  # noqa: E402
-from snapbot_sim.simulator import SimConfig, SnapbotSim  # noqa: E402
+from snapbot_sim.settings import SimConfig
+from snapbot_sim.simulator import SnapbotSim  # noqa: E402
 
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
 

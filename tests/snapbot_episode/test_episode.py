@@ -255,7 +255,7 @@ def test_the_reward_nodes_workspace_and_view_are_the_sims_operator_area_and_came
     operator puts the robot where the reward node waits for it, and the view is
     the sim camera's at marker height, to the last bit."""
     from snapbot_localizer.localizer import LocalizerSettings
-    from snapbot_sim.simulator import SimConfig
+    from snapbot_sim.settings import SimConfig
     sim, reward = SimConfig.from_values(), RewardSettings.from_values()
     assert sim.operator_area == reward.workspace
     assert sim.floor_view(LocalizerSettings.from_values().marker_height) == reward.view

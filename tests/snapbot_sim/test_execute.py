@@ -9,7 +9,8 @@ import pytest
 
 from snapbot_description import TrajectoryExecutor, load_joint_table, make_plan
 from snapbot_sim import gaits
-from snapbot_sim.simulator import SimConfig, SnapbotSim
+from snapbot_sim.settings import SimConfig
+from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()
 

@@ -120,7 +120,7 @@ def test_goals_are_quantised_to_servo_ticks(sim):
 
 
 def test_sim_yaml_holds_every_simconfig_field_and_bad_values_are_refused():
-    from snapbot_sim.simulator import SimConfig
+    from snapbot_sim.settings import SimConfig
     config = SimConfig.from_values()  # refuses a YAML that misses a field or has an unknown one
     assert config.camera_height == 1.2 and config.operator_area == (-0.4, 0.4, -0.3, 0.3)
     with pytest.raises(ValueError, match='pose_rate must be >= 0, got -5.0'):

@@ -9,7 +9,7 @@ from snapbot_driver.executor import ExecutorConfig
 from snapbot_episode.settings import RewardSettings
 from snapbot_localizer.localizer import LocalizerSettings
 from snapbot_ros.settings import parse_overrides, yaml_descriptions
-from snapbot_sim.simulator import SimConfig
+from snapbot_sim.settings import SimConfig
 
 
 def test_overrides_are_read_as_yaml_by_name():

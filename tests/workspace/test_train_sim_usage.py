@@ -13,7 +13,7 @@ from harness.processes import GRAPHS
 from snapbot_driver.executor import ExecutorConfig
 from snapbot_episode.settings import RewardSettings
 from snapbot_localizer.localizer import LocalizerSettings
-from snapbot_sim.simulator import SimConfig
+from snapbot_sim.settings import SimConfig
 
 SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 #: A graph file's sections by node name (each node's own name in its code).

@@ -1,4 +1,4 @@
-# Defaults of the Snapbot simulation: the fields of snapbot_sim.simulator.SimConfig,
+# Defaults of the Snapbot simulation: the fields of snapbot_sim.settings.SimConfig,
 # which are SnapbotSim's settings and sim_node's parameters (same names;
 # `--ros-args -p name:=value` or `--params-file` override them).
 # SI units, angles of the camera in degrees (MuJoCo's fovy).

@@ -14,7 +14,7 @@ import signal
 
 import numpy as np
 
-from snapbot_sim.simulator import SimConfig
+from snapbot_sim.settings import SimConfig
 
 
 def _serve(config: SimConfig, conn) -> None:

@@ -4,7 +4,7 @@ Offers what the driver offers (/snapbot/execute_trajectory, /joint_states)
 plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/imu (the torso's orientation, always), /camera/image_raw (+ camera_info)
 and /snapbot_sim/reset (and, with camera_ack_topic under use_sim_time,
-takes the localizer's per-frame stamps: frame_gate). Parameters: config/sim.yaml (simulator.SimConfig); a
+takes the localizer's per-frame stamps: frame_gate). Parameters: config/sim.yaml (settings.SimConfig); a
 rate, frame_id, settle_time, reset_noise, marker_view_limit and the
 friction and mass ranges (at the next reset) can change while it runs, the rest
 is read-only.
@@ -72,7 +72,8 @@ from snapbot_ros.tilt import ImuWire
 from snapbot_ros.trajectory_server import TrajectoryActionServer
 from snapbot_ros.wire import Wire
 from snapbot_sim.frame_gate import FrameGate
-from snapbot_sim.simulator import SimConfig, SnapbotSim
+from snapbot_sim.settings import SimConfig
+from snapbot_sim.simulator import SnapbotSim
 
 
 class SimNode(Node):
