@@ -141,6 +141,13 @@ def test_domain_ids_are_not_shared_between_claims():
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
 
 
+def run_blocked(blocked: tuple[str, ...], code: str) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter where importing any of ``blocked`` fails."""
+    prelude = ('import importlib, sys\n'
+               f'for m in {blocked!r}: sys.modules[m] = None\n')
+    return subprocess.run([sys.executable, '-c', prelude + code], capture_output=True, text=True, timeout=180)
+
+
 def core_modules_by_package():
     for pkg_dir in sorted(SRC.iterdir()):
         py_pkg = pkg_dir / pkg_dir.name
@@ -155,10 +162,7 @@ def core_modules_by_package():
 @pytest.mark.parametrize('modules', list(core_modules_by_package()))
 def test_core_modules_import_without_rclpy(modules):
     """Every module but *_node.py (and the shared action server) is ROS-free."""
-    code = ('import importlib, sys\n'
-            'for m in ("rclpy", "rclpy.node", "rclpy.action"): sys.modules[m] = None\n'
-            f'for m in {modules!r}: importlib.import_module(m)\n')
-    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    r = run_blocked(('rclpy', 'rclpy.node', 'rclpy.action'), f'for m in {modules!r}: importlib.import_module(m)\n')
     assert r.returncode == 0, r.stderr[-2000:]
 
 
@@ -170,19 +174,8 @@ def test_the_description_holds_facts_only():
     pkg = SRC / 'snapbot_description' / 'snapbot_description'
     modules = ['snapbot_description'] + [f'snapbot_description.{f.stem}' for f in sorted(pkg.glob('*.py'))
                                          if f.stem != '__init__']
-    code = ('import importlib, sys\n'
-            f'for m in {ros!r}: sys.modules[m] = None\n'
-            f'for m in {modules!r}: importlib.import_module(m)\n')
-    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    r = run_blocked(ros, f'for m in {modules!r}: importlib.import_module(m)\n')
     assert r.returncode == 0, r.stderr[-2000:]
-
-
-
-def run_blocked(blocked: tuple[str, ...], code: str) -> subprocess.CompletedProcess:
-    """``code`` in a fresh interpreter where importing any of ``blocked`` fails."""
-    prelude = ('import importlib, sys\n'
-               f'for m in {blocked!r}: sys.modules[m] = None\n')
-    return subprocess.run([sys.executable, '-c', prelude + code], capture_output=True, text=True, timeout=180)
 
 
 SHIPPED = SRC / 'dlpg_learner' / 'policies' / 'snapbot_gaits'
