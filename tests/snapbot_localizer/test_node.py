@@ -124,7 +124,7 @@ def test_camera_device_source(ros, procs, sim, tmp_path):
     out.release()
     # Parameters from a YAML file, as on the robot: the shipped one with the source changed.
     params = yaml.safe_load(CONFIG.read_text())
-    params['/**']['ros__parameters'].update(camera_device=path, camera_rate=10.0, frame_id='test_floor',
+    params['/**']['ros__parameters'].update(camera_device=path, camera_rate=10.0,
                                             publish_debug_image=True)
     (tmp_path / 'params.yaml').write_text(yaml.safe_dump(params))
     poses = ros.collect(PoseStamped, '/snapbot/pose')
@@ -132,7 +132,7 @@ def test_camera_device_source(ros, procs, sim, tmp_path):
     procs.launch('snapbot_localizer', 'localizer_node',
                  args=['--ros-args', '--params-file', str(tmp_path / 'params.yaml')])
     ros.spin_until(lambda: poses and debug, 30.0, 'a pose and a debug image from the camera device')
-    assert poses[0].header.frame_id == 'test_floor'
+    assert poses[0].header.frame_id == 'floor'
     x, y, yaw = sim.body_pose()
     # JPEG compression moves the marker edges a little; still well within the 5 mm budget.
     assert math.hypot(poses[0].pose.position.x - x, poses[0].pose.position.y - y) < 0.005

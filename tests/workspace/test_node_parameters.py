@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
@@ -15,16 +16,20 @@ from snapbot_interfaces.srv import RunEpisode
 
 from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun
+from dlpg_learner.settings import LearnerSettings
 from harness.driver_rig import IDS, START_TICKS, XL
 from snapbot_description import load_joint_table
 from snapbot_driver.emulator import BusEmulator
 from snapbot_episode.rewards import load_contexts
+from snapbot_ros.frames import FLOOR_FRAME
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_sim.gaits import trot
 
 pytestmark = pytest.mark.integration
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 TABLE = load_joint_table()
+#: What the learner plays by default (learner_node.yaml): rate Hz, repeats.
+PLAYED = (LearnerSettings.from_values().rate, LearnerSettings.from_values().repeats)
 
 
 def deploy_run(tmp_path) -> dict:
@@ -33,7 +38,7 @@ def deploy_run(tmp_path) -> dict:
     config = tmp_path / 'dlpg.yaml'
     config.write_text('dlpg:\n  hidden: [32, 32]\n  latent_dim: 4\n')
     run = tmp_path / 'run'
-    TrainingRun(run, load_config(str(config)), [Stage('curriculum_2', 10)], load_contexts(), TABLE).close()
+    TrainingRun(run, load_config(str(config)), [Stage('curriculum_2', 10)], load_contexts(), TABLE, *PLAYED).close()
     return {'mode': 'deploy', 'run_dir': str(run), 'dlpg_config': str(config),
             'stage_profiles': ['curriculum_2'], 'stage_episodes': [10]}
 
@@ -83,10 +88,12 @@ def test_sim(ros, procs):
     p.refused('camera_rate', 10.0, 'would start or stop its publisher')
     p.refused('timestep', 0.001, 'read-only')
     p.refused('marker_view_limit', 120.0, 'marker_view_limit must be in [0, 90] deg, got 120.0')
-    p.accepted('frame_id', 'arena')
     p.accepted('pose_rate', 10)  # an integer for a float: as `ros2 param set` sends "10"
-    ros.wait_for_message(PoseStamped, '/snapbot_sim/ground_truth_pose', timeout=30,
-                         predicate=lambda m: m.header.frame_id == 'arena')
+    poses = ros.collect(PoseStamped, '/snapbot_sim/ground_truth_pose', 100)
+    ros.spin_until(lambda: len(poses) > 6, 30, 'poses at the new rate')
+    gaps = np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in poses[1:]])
+    assert 0.08 < float(np.median(gaps)) < 0.2  # 10 Hz now, not the default 30
+    assert {m.header.frame_id for m in poses} == {FLOOR_FRAME}
 
 
 def test_sim_with_the_training_yaml_draws_a_floor_and_a_robot_at_each_reset(ros, procs):

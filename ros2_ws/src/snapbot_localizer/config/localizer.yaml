@@ -7,7 +7,6 @@
     calibration_file: ''      # '' = share/snapbot_localizer/config/calibration_sim.yaml
     camera_device: ''         # '' = subscribe /camera/image_raw; '0' = /dev/video0; or a path/URL
     camera_rate: 30.0         # Hz, polling a camera_device
-    frame_id: floor           # of the published pose
     publish_debug_image: false  # /snapbot_localizer/debug_image, circles and pose drawn
     image_reliability: reliable # or best_effort, for a camera driver that only offers that
 

@@ -49,7 +49,6 @@ class LocalizerSettings(NodeSettings):
     calibration_file: str          # '' = share/snapbot_localizer/config/calibration_sim.yaml
     camera_device: str             # '' = subscribe /camera/image_raw; '0' = /dev/video0; a path or URL
     camera_rate: float             # Hz, polling a camera_device
-    frame_id: str                  # of the published pose
     publish_debug_image: bool      # /snapbot_localizer/debug_image
     image_reliability: str         # 'reliable' or 'best_effort' (a camera driver that only offers that)
     # Detector: colour thresholds (OpenCV HSV), marker size in pixels (detector.DetectorConfig).
@@ -78,7 +77,6 @@ class LocalizerSettings(NodeSettings):
         require(self.image_reliability in ('reliable', 'best_effort'),
                 f"image_reliability must be 'reliable' or 'best_effort', got {self.image_reliability!r}")
         require(self.camera_rate > 0, f'camera_rate must be positive, got {self.camera_rate}')
-        require(bool(self.frame_id), 'frame_id must not be empty')
         for colour in ('yellow', 'blue'):
             low, high = getattr(self, f'{colour}_hsv_low'), getattr(self, f'{colour}_hsv_high')
             _hsv(f'{colour}_hsv_low', low)

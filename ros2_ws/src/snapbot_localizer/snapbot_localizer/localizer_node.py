@@ -3,7 +3,7 @@
 Only wiring: parameters -> snapbot_localizer.localizer.Localizer, images from
 /camera/image_raw (or a camera device the node opens itself when
 ``camera_device`` is set), the pose stamped with the image's time in frame
-``frame_id``; a frame without a trustworthy pose publishes nothing but a
+``floor``; a frame without a trustworthy pose publishes nothing but a
 diagnostic on /diagnostics. Every frame processed is stamped on
 snapbot_localizer/frame (std_msgs/Header, the image's stamp).
 
@@ -38,6 +38,7 @@ from std_msgs.msg import Header
 from snapbot_localizer.detector import MarkerDetector, draw_markers
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
 from snapbot_ros.floor_pose import floor_pose_msg
+from snapbot_ros.frames import CAMERA_FRAME
 from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
@@ -119,10 +120,10 @@ class LocalizerNode(Node):
     def process_frame(self, img, order, stamp, header) -> None:
         est = self.localizer.process(img, seconds(stamp), order)
         self.counts['frames'] += 1
-        self.frame_pub.publish(Header(stamp=stamp, frame_id=header.frame_id if header else 'camera'))
+        self.frame_pub.publish(Header(stamp=stamp, frame_id=header.frame_id if header else CAMERA_FRAME))
         if est.ok:
             self.counts['poses'] += 1
-            self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, self.p['frame_id'], stamp))
+            self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, stamp=stamp))
         if est.reason != self.last_reason:
             self.report(est.reason, ok=est.ok)
         if self.debug_pub is not None:
@@ -130,7 +131,7 @@ class LocalizerNode(Node):
             dbg = draw_markers(np.ascontiguousarray(img), est.markers, text)
             out = Image(height=dbg.shape[0], width=dbg.shape[1], encoding=f'{order}8',
                         step=dbg.shape[1] * 3, data=dbg.tobytes())
-            out.header.stamp, out.header.frame_id = stamp, header.frame_id if header else 'camera'
+            out.header.stamp, out.header.frame_id = stamp, header.frame_id if header else CAMERA_FRAME
             self.debug_pub.publish(out)
 
     def shutdown(self) -> None:

@@ -6,10 +6,11 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 
+from snapbot_ros.frames import FLOOR_FRAME
 from snapbot_ros.wire import Wire
 
 
-def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = 'floor', stamp=None) -> PoseStamped:
+def floor_pose_msg(x: float, y: float, yaw: float, frame_id: str = FLOOR_FRAME, stamp=None) -> PoseStamped:
     """A fast publisher sends FloorPoseWire's bytes instead (building the
     message costs as much as publishing it)."""
     msg = PoseStamped()
@@ -29,7 +30,7 @@ class FloorPoseWire:
     """floor_pose_msg as the bytes a publisher sends (snapbot_ros.wire): the
     sim's ground truth at its pose rate costs a third of a message object."""
 
-    def __init__(self, frame_id: str = 'floor'):
+    def __init__(self, frame_id: str = FLOOR_FRAME):
         self._wire = Wire(floor_pose_msg(0.0, 0.0, 0.0, frame_id), 'header.stamp.sec', 'header.stamp.nanosec',
                           'pose.position.x', 'pose.position.y', 'pose.orientation.z', 'pose.orientation.w')
 

@@ -11,8 +11,10 @@ import math
 
 from sensor_msgs.msg import Imu
 
+from snapbot_ros.frames import TORSO_FRAME
 
-def imu_msg(quaternion_wxyz, stamp, frame_id: str = 'torso') -> Imu:
+
+def imu_msg(quaternion_wxyz, stamp, frame_id: str = TORSO_FRAME) -> Imu:
     """An orientation-only Imu of the torso in the world frame (w, x, y, z);
     a fast publisher sends ImuWire's bytes instead."""
     msg = Imu()
@@ -29,7 +31,7 @@ class ImuWire:
     pose rate. The wire needs rclpy: imported here, so the rest of this
     module stays ROS-free."""
 
-    def __init__(self, frame_id: str = 'torso'):
+    def __init__(self, frame_id: str = TORSO_FRAME):
         from snapbot_ros.wire import Wire
         self._wire = Wire(imu_msg((1.0, 0.0, 0.0, 0.0), Imu().header.stamp, frame_id), 'header.stamp.sec', 'header.stamp.nanosec',
                           'orientation.w', 'orientation.x', 'orientation.y', 'orientation.z')

@@ -67,7 +67,6 @@
     pose_rate: 30.0         # Hz of /snapbot_sim/ground_truth_pose and /snapbot_sim/imu; 0 disables
     clock_rate: 100.0       # Hz of sim time at most: /clock under use_sim_time (and at most one each
                             # 2.5 ms of wall time), sent after a run of physics steps, not on a grid
-    frame_id: floor         # frame of the ground-truth pose
     # Under use_sim_time, with a topic here (the localizer's snapbot_localizer/frame,
     # std_msgs/Header stamped like each image it processed), a camera frame waits
     # until all but camera_ahead of those sent have been processed (at most 0.5 s

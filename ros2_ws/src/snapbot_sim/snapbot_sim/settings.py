@@ -1,6 +1,6 @@
-"""The simulation's settings (ROS-free, no MuJoCo): SnapbotSim's and
-sim_node's, one field a parameter, their defaults and meanings in
-config/sim.yaml. Apart from the simulator, so that what reads the sim's
+"""The simulation's settings (ROS-free, no MuJoCo): the plant's, the
+runtime's and sim_node's, one field a parameter, their defaults and meanings
+in config/sim.yaml. Apart from the simulator, so that what reads the sim's
 settings (its camera's view, its operator's area) needs no physics."""
 from __future__ import annotations
 
@@ -11,20 +11,9 @@ from snapbot_ros.settings import NodeSettings, require
 
 
 @dataclass(frozen=True)
-class SimConfig(NodeSettings):
-    """Every setting of the simulation, as config/sim.yaml (its comments say
-    what each means): SnapbotSim reads the physics, camera and servo ones,
-    sim_node the rates, the bus and the operator. No defaults here: the YAML
-    holds them (SimConfig.from_values(), or SnapbotSim(**overrides))."""
-
-    CONFIG = ('snapbot_sim', 'sim.yaml')
-    RANGES = {'seed_offset': (0, 1000)}
-    # The compiled model, the pacing, the bus and the operator are made at start-up.
-    READ_ONLY = frozenset({
-        'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
-        'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
-        'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
-        'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
+class PlantSettings:
+    """What the plant reads (SnapbotPlant): the camera, the physics, the servos
+    and the reset. No defaults here: config/sim.yaml holds them (SimConfig)."""
 
     # The ceiling camera (a straight-down pinhole) and its images.
     camera_height: float           # m above the floor
@@ -38,26 +27,75 @@ class SimConfig(NodeSettings):
     timestep: float                # s, physics step
     quantize: bool                 # goals in servo ticks (the joint table's servo_tick)
     rate_limit: bool               # goals move at most at the joint velocity limit
-    real_time_factor: float        # pace to the wall clock: 1 real time, r at most r times, 0 as fast as possible
-    idle_time_factor: float        # the same between goals, idle_fast_time after a goal or a reset
-    idle_fast_time: float          # s of sim time after a goal or a reset still paced at real_time_factor
     settle_time: float             # s of physics after reset() so the robot rests on its feet
-    rest_hold: bool                # between goals, hold a robot at rest exactly (no integration, clock on)
-    rest_time: float               # s of sim time every speed stays below its limit: at rest
-    rest_joint_speed: float        # rad/s: every joint and the torso's turn slower than this
-    rest_body_speed: float         # m/s: the torso slower than this
     reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
     friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
     mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
     marker_view_limit: float       # deg: a disc turned further from the camera is not seen
     seed: int
     seed_offset: int               # added to seed: rollout worker K draws from seed + K - 1
-    # sim_node: rates (Hz; 0 disables, except the clock's) and the pose frame.
+
+    def check(self) -> None:
+        for name in ('camera_height', 'timestep', 'image_width', 'image_height'):
+            require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
+        require(0 < self.camera_fovy < 180, f'camera_fovy must be in (0, 180) deg, got {self.camera_fovy}')
+        for name in ('render_samples', 'settle_time', 'reset_noise'):
+            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+        for name in ('friction_scale', 'mass_scale'):
+            r = getattr(self, name)
+            require(len(r) == 2 and 0 < r[0] <= r[1],
+                    f'{name} must be [lo, hi] with 0 < lo <= hi, got {list(r)}')
+        require(0 <= self.marker_view_limit <= 90,
+                f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
+
+    def floor_view(self, height: float) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) m of the plane at `height` that the ceiling
+        camera sees (straight down, vertical field of view camera_fovy)."""
+        half_y = (self.camera_height - height) * math.tan(math.radians(self.camera_fovy) / 2)
+        half_x = half_y * self.image_width / self.image_height
+        return (self.camera_x - half_x, self.camera_x + half_x, self.camera_y - half_y, self.camera_y + half_y)
+
+
+@dataclass(frozen=True)
+class PacingSettings:
+    """What the runtime reads (SnapbotSim, on top of the plant): the pacing to
+    the wall clock, the idle world and the rest hold."""
+
+    real_time_factor: float        # pace to the wall clock: 1 real time, r at most r times, 0 as fast as possible
+    idle_time_factor: float        # the same between goals, idle_fast_time after a goal or a reset
+    idle_fast_time: float          # s of sim time after a goal or a reset still paced at real_time_factor
+    rest_hold: bool                # between goals, hold a robot at rest exactly (no integration, clock on)
+    rest_time: float               # s of sim time every speed stays below its limit: at rest
+    rest_joint_speed: float        # rad/s: every joint and the torso's turn slower than this
+    rest_body_speed: float         # m/s: the torso slower than this
+
+    def check(self) -> None:
+        for name in ('real_time_factor', 'idle_time_factor', 'idle_fast_time',
+                     'rest_time', 'rest_joint_speed', 'rest_body_speed'):
+            require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
+
+
+@dataclass(frozen=True)
+class SimConfig(NodeSettings, PacingSettings, PlantSettings):
+    """Every setting of the simulation, as config/sim.yaml (its comments say
+    what each means): the plant's (PlantSettings), the runtime's
+    (PacingSettings) and sim_node's own below. No defaults here: the YAML
+    holds them (SimConfig.from_values(), or SnapbotSim(**overrides))."""
+
+    CONFIG = ('snapbot_sim', 'sim.yaml')
+    RANGES = {'seed_offset': (0, 1000)}
+    # The compiled model, the pacing, the bus and the operator are made at start-up.
+    READ_ONLY = frozenset({
+        'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
+        'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
+        'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
+        'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
+
+    # sim_node: rates (Hz; 0 disables, except the clock's).
     camera_rate: float             # /camera/image_raw
     joint_state_rate: float        # /joint_states
     pose_rate: float               # /snapbot_sim/ground_truth_pose and /snapbot_sim/imu
     clock_rate: float              # /clock of sim time, under use_sim_time
-    frame_id: str                  # of the ground-truth pose
     camera_ack_topic: str          # '' or where the localizer stamps each frame it processed (sim time: frames wait)
     camera_ahead: int              # frames sent but not yet processed, at most (with camera_ack_topic)
     # sim_node: the robot's stack against the sim.
@@ -69,20 +107,11 @@ class SimConfig(NodeSettings):
     operator_tilt: float           # rad: tilted further, the robot has fallen
 
     def check(self) -> None:
-        for name in ('camera_height', 'timestep', 'image_width', 'image_height', 'clock_rate'):
-            require(getattr(self, name) > 0, f'{name} must be positive, got {getattr(self, name)}')
-        require(0 < self.camera_fovy < 180, f'camera_fovy must be in (0, 180) deg, got {self.camera_fovy}')
-        for name in ('render_samples', 'settle_time', 'rest_time', 'rest_joint_speed', 'rest_body_speed',
-                     'reset_noise', 'real_time_factor', 'idle_time_factor',
-                     'idle_fast_time', 'camera_rate', 'joint_state_rate', 'pose_rate'):
+        PlantSettings.check(self)
+        PacingSettings.check(self)
+        require(self.clock_rate > 0, f'clock_rate must be positive, got {self.clock_rate}')
+        for name in ('camera_rate', 'joint_state_rate', 'pose_rate'):
             require(getattr(self, name) >= 0, f'{name} must be >= 0, got {getattr(self, name)}')
-        for name in ('friction_scale', 'mass_scale'):
-            r = getattr(self, name)
-            require(len(r) == 2 and 0 < r[0] <= r[1],
-                    f'{name} must be [lo, hi] with 0 < lo <= hi, got {list(r)}')
-        require(0 <= self.marker_view_limit <= 90,
-                f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
-        require(bool(self.frame_id), 'frame_id must not be empty')
         require(self.camera_ahead >= 1, f'camera_ahead must be >= 1, got {self.camera_ahead}')
         require(not self.servo_bus or self.real_time_factor == self.idle_time_factor == 1.0,
                 'servo_bus: driver_node plays trajectories on the wall clock; run the sim with '
@@ -91,10 +120,3 @@ class SimConfig(NodeSettings):
                 and self.operator_area[2] < self.operator_area[3],
                 f'operator_area must be [xmin, xmax, ymin, ymax] with min < max, got {list(self.operator_area)}')
         require(0 < self.operator_tilt <= math.pi, f'operator_tilt must be in (0, pi] rad, got {self.operator_tilt}')
-
-    def floor_view(self, height: float) -> tuple[float, float, float, float]:
-        """(xmin, xmax, ymin, ymax) m of the plane at `height` that the ceiling
-        camera sees (straight down, vertical field of view camera_fovy)."""
-        half_y = (self.camera_height - height) * math.tan(math.radians(self.camera_fovy) / 2)
-        half_x = half_y * self.image_width / self.image_height
-        return (self.camera_x - half_x, self.camera_x + half_x, self.camera_y - half_y, self.camera_y + half_y)

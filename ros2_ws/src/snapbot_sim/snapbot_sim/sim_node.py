@@ -5,7 +5,7 @@ plus /snapbot_sim/ground_truth_pose (only while the camera could see the
 markers), /snapbot_sim/imu (the torso's orientation, always), /camera/image_raw (+ camera_info)
 and /snapbot_sim/reset (and, with camera_ack_topic under use_sim_time,
 takes the localizer's per-frame stamps: frame_gate). Parameters: config/sim.yaml (settings.SimConfig); a
-rate, frame_id, settle_time, reset_noise, marker_view_limit and the
+rate, settle_time, reset_noise, marker_view_limit and the
 friction and mass ranges (at the next reset) can change while it runs, the rest
 is read-only.
 
@@ -63,6 +63,7 @@ from snapbot_interfaces.srv import ResetSim
 from std_msgs.msg import Header, String
 
 from snapbot_ros.floor_pose import FloorPoseWire
+from snapbot_ros.frames import CAMERA_FRAME
 from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
@@ -111,7 +112,7 @@ class SimNode(Node):
         # Deep: a fast run sends its whole path (6 s at pose_rate) in a burst.
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot_sim/ground_truth_pose', 1000)
         self.imu_pub = self.create_publisher(Imu, 'snapbot_sim/imu', 1000)
-        self.pose_wire, self.imu_wire = FloorPoseWire(p.frame_id), ImuWire()
+        self.pose_wire, self.imu_wire = FloorPoseWire(), ImuWire()
         self.image_pub = self.create_publisher(Image, 'camera/image_raw', 2)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', 2)
         self.create_service(ResetSim, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
@@ -172,8 +173,6 @@ class SimNode(Node):
     def on_settings(self, old: SimConfig, new: SimConfig) -> None:
         with self.sim.lock:
             self.sim.config = new  # settle_time, reset_noise, marker_view_limit: read where used
-            if new.frame_id != old.frame_id:
-                self.pose_wire = FloorPoseWire(new.frame_id)
             for rate in RATES:
                 if getattr(new, rate) != getattr(old, rate):
                     for paced in self.paced[rate]:
@@ -294,7 +293,7 @@ class SimNode(Node):
         while (item := self.frames.get()) is not None:
             stamp, qpos = item
             data = renderer.render(qpos)
-            header = Header(stamp=stamp, frame_id='ceiling_camera')
+            header = Header(stamp=stamp, frame_id=CAMERA_FRAME)
             try:
                 self.image_pub.publish(Image(header=header, height=h, width=w, encoding='rgb8',
                                              step=3 * w, data=data))
