@@ -4,6 +4,7 @@ it, cancel stops it, reset brings it home, and the camera image shows the
 discs where the ground truth says they are."""
 import math
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -23,6 +24,7 @@ from snapbot_sim import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 pytestmark = pytest.mark.integration
+ROOT = Path(__file__).resolve().parents[2]
 TABLE = load_joint_table()
 ACTION = '/snapbot/execute_trajectory'
 POSE = '/snapbot_sim/ground_truth_pose'
@@ -211,6 +213,23 @@ def test_robot_out_of_the_camera_view_has_no_pose_until_it_walks_in(ros, procs):
     # The back disc enters the view with the torso about 8.6 cm right of the origin.
     assert path[0, 0] > 0.07 and path[-1, 0] > path[0, 0] + 0.02
 
+
+
+def test_run_node_graph_starts_a_sim_as_a_piece_of_that_graph(ros, procs):
+    """`run_node.sh --graph sim` gives the sim train_sim.sh's settings: it is
+    the clock. The same node on its own defaults is a wall-clock piece, no /clock."""
+    clocks = ros.collect(Clock, '/clock', 100)
+    alone = procs.run(['bash', str(ROOT / 'scripts' / 'run_node.sh'), 'snapbot_sim', 'sim_node'], 'alone')
+    ros.wait_for_action(ExecuteTrajectory, ACTION)
+    until = time.monotonic() + 1.5
+    ros.spin_until(lambda: time.monotonic() > until, 5.0, 'a second and a half of the sim publishing')
+    assert not clocks
+    alone.stop()
+    procs.run(['bash', str(ROOT / 'scripts' / 'run_node.sh'), '--graph', 'sim', 'snapbot_sim', 'sim_node',
+               '--ros-args', '-p', 'real_time_factor:=5.0'], 'sim')
+    ros.spin_until(lambda: len(clocks) > 5, 30.0, '/clock from the sim started with --graph sim')
+    c = [stamp_s(m.clock) for m in clocks]
+    assert c == sorted(c) and abs(time.time() - c[-1]) > 1e6  # sim time, not the wall clock
 
 
 def test_use_sim_time_the_sim_is_the_clock_and_the_world_goes_on_between_goals(ros, procs):
