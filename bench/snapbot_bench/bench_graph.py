@@ -106,7 +106,7 @@ def main() -> None:
     table, profiles = load_joint_table(), load_reward_profiles()
     tmp = Path(tempfile.mkdtemp(prefix='bench_graph_'))
     run = TrainingRun(tmp / 'run', load_config(None, seed=0), stages_from_params(learner, profiles),
-                      load_contexts(), table, learner['rate'])
+                      load_contexts(), table, learner['rate'], learner['repeats'])
     repeats = int(learner['repeats'])
 
     propose, eps = [], []

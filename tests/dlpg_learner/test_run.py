@@ -15,6 +15,7 @@ import torch
 
 from dlpg.trainer import load_config
 from dlpg_learner import run as run_module
+from dlpg_learner.settings import LearnerSettings
 from dlpg_learner.run import (
     RunRefused,
     Stage,
@@ -29,6 +30,8 @@ from snapbot_episode.rewards import load_contexts
 
 TABLE = load_joint_table()
 CONTEXTS = load_contexts()
+#: What the learner plays by default (learner_node.yaml): rate Hz, repeats.
+PLAYED = (LearnerSettings.from_values().rate, LearnerSettings.from_values().repeats)
 
 
 def small_config(**kw):
@@ -46,7 +49,7 @@ def test_contexts_in_one_hot_order_of_the_paper():
 
 
 def test_episodes_are_trajectories_the_executors_accept(tmp_path):
-    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 10)], CONTEXTS, TABLE)
+    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 10)], CONTEXTS, TABLE, *PLAYED)
     for _ in range(10):
         ep = run.next_episode()
         assert ep.context in CONTEXTS and ep.profile == 'curriculum_1'
@@ -58,7 +61,7 @@ def test_episodes_are_trajectories_the_executors_accept(tmp_path):
 
 def test_stages_advance_on_valid_episodes_only_and_failures_are_logged(tmp_path):
     run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 3), Stage('curriculum_2', 2)],
-                      CONTEXTS, TABLE)
+                      CONTEXTS, TABLE, *PLAYED)
     profiles = []
     for i in range(6):
         ep = run.next_episode()
@@ -77,17 +80,17 @@ def test_stages_advance_on_valid_episodes_only_and_failures_are_logged(tmp_path)
 
 def test_a_run_resumes_from_disk_where_it_stopped(tmp_path):
     stages = [Stage('curriculum_1', 12)]
-    straight = TrainingRun(tmp_path / 'a', small_config(), stages, CONTEXTS, TABLE)
+    straight = TrainingRun(tmp_path / 'a', small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     for _ in range(6):
         ep = straight.next_episode()
         straight.record(ep, fake_reward(ep), True)
 
-    first = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE)
+    first = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     for _ in range(3):
         ep = first.next_episode()
         first.record(ep, fake_reward(ep), True)
     first.close()   # the learner was stopped here
-    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert resumed.resumed and resumed.episodes_done == 3
     for _ in range(3):
         ep = resumed.next_episode()
@@ -103,7 +106,7 @@ def test_a_run_resumes_from_disk_where_it_stopped(tmp_path):
 
 
 def test_deploy_trajectory_refuses_an_unknown_context(tmp_path):
-    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 1)], CONTEXTS, TABLE)
+    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 1)], CONTEXTS, TABLE, *PLAYED)
     t, q = run.deploy_trajectory('turn_left')
     make_plan(TABLE.names, t, q, 3, TABLE)
     with pytest.raises(ValueError, match='moonwalk'):
@@ -112,11 +115,11 @@ def test_deploy_trajectory_refuses_an_unknown_context(tmp_path):
 
 def test_a_config_that_does_not_fit_the_robot_is_refused(tmp_path):
     with pytest.raises(ValueError, match='joints'):
-        TrainingRun(tmp_path, small_config(n_joints=6), [Stage('scratch', 1)], CONTEXTS, TABLE)
+        TrainingRun(tmp_path, small_config(n_joints=6), [Stage('scratch', 1)], CONTEXTS, TABLE, *PLAYED)
 
 
 def test_episodes_in_flight_count_towards_the_budget(tmp_path):
-    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 2)], CONTEXTS, TABLE)
+    run = TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 2)], CONTEXTS, TABLE, *PLAYED)
     a, b = run.next_episode(), run.next_episode()     # two workers busy
     assert not run.can_propose() and not run.done()
     run.record(a, fake_reward(a), valid=False)          # one fails: room for a retry
@@ -149,34 +152,34 @@ def record_some(run, n):
 
 def test_a_new_run_never_resumes_an_old_one_by_accident(tmp_path):
     stages = [Stage('curriculum_1', 8)]
-    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     record_some(first, 2)
     first.close()
     before = (tmp_path / 'checkpoint.pt').read_bytes(), (tmp_path / 'episodes.jsonl').read_bytes()
     with pytest.raises(RunRefused, match=r'already holds a run \(2 valid episodes\).*resume:=true'):
-        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     with pytest.raises(RunRefused, match=r'seed 1 \(the run has 0\)'):
-        TrainingRun(tmp_path, small_config(seed=1), stages, CONTEXTS, TABLE, resume=True)
+        TrainingRun(tmp_path, small_config(seed=1), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     with pytest.raises(RunRefused, match=r"stages \[\('curriculum_1', 9, None, None\)\] "
                                          r"\(the run has \[\('curriculum_1', 8, None, None\)\]"):
-        TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 9)], CONTEXTS, TABLE, resume=True)
+        TrainingRun(tmp_path, small_config(), [Stage('curriculum_1', 9)], CONTEXTS, TABLE, *PLAYED, resume=True)
     with pytest.raises(RunRefused, match=r'repeats 2 \(the run has 3\)'):
-        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, repeats=2, resume=True)
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, PLAYED[0], 2, resume=True)
     with pytest.raises(RunRefused, match=r'rate 10.0 \(the run has 20.0\)'):
-        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, 10.0, resume=True)
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, 10.0, PLAYED[1], resume=True)
     # Refusals change nothing, and leave the directory unlocked.
     assert ((tmp_path / 'checkpoint.pt').read_bytes(), (tmp_path / 'episodes.jsonl').read_bytes()) == before
-    again = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    again = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert again.resumed and again.episodes_done == 2
 
 
 def test_resume_needs_a_checkpoint_and_a_foreign_directory_is_refused(tmp_path):
     with pytest.raises(RunRefused, match='nothing to resume'):
-        TrainingRun(tmp_path / 'typo', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, resume=True)
+        TrainingRun(tmp_path / 'typo', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, *PLAYED, resume=True)
     (tmp_path / 'other').mkdir()
     (tmp_path / 'other' / 'episodes.jsonl').write_text('{}\n')
     with pytest.raises(RunRefused, match='no checkpoint'):
-        TrainingRun(tmp_path / 'other', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE)
+        TrainingRun(tmp_path / 'other', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, *PLAYED)
     assert (tmp_path / 'other' / 'episodes.jsonl').read_text() == '{}\n'
 
 
@@ -186,14 +189,14 @@ def test_fresh_run_dirs_are_named_by_time_and_seed():
 
 
 def test_deploy_opens_a_run_read_only_and_unlocked(tmp_path):
-    train = TrainingRun(tmp_path, small_config(), [Stage('scratch', 4)], CONTEXTS, TABLE)
+    train = TrainingRun(tmp_path, small_config(), [Stage('scratch', 4)], CONTEXTS, TABLE, *PLAYED)
     record_some(train, 1)
-    deploy = TrainingRun(tmp_path, small_config(seed=5), [Stage('scratch', 1)], CONTEXTS, TABLE, read_only=True)
+    deploy = TrainingRun(tmp_path, small_config(seed=5), [Stage('scratch', 1)], CONTEXTS, TABLE, *PLAYED, read_only=True)
     assert deploy.episodes_done == 1
     with pytest.raises(RuntimeError, match='not open for training'):
         deploy.record(train.next_episode(), 1.0, True)
     with pytest.raises(RunRefused, match='no checkpoint'):
-        TrainingRun(tmp_path / 'none', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, read_only=True)
+        TrainingRun(tmp_path / 'none', small_config(), [Stage('scratch', 1)], CONTEXTS, TABLE, *PLAYED, read_only=True)
 
 
 HOLD_LOCK = textwrap.dedent("""
@@ -208,20 +211,20 @@ HOLD_LOCK = textwrap.dedent("""
 
 def test_a_run_directory_is_locked_by_a_live_learner_and_taken_over_from_a_dead_one(tmp_path):
     stages = [Stage('scratch', 4)]
-    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE)
+    first = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     with pytest.raises(RunRefused, match=f'in use by another learner \\(pid {os.getpid()}\\)'):
-        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+        TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     first.close()
 
     holder = subprocess.Popen([sys.executable, '-c', HOLD_LOCK, str(tmp_path)], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == 'locked'
         with pytest.raises(RunRefused, match=f'pid {holder.pid}\\)'):
-            TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+            TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     finally:
         holder.send_signal(signal.SIGKILL)
         holder.wait(10)
-    taken = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, resume=True)
+    taken = TrainingRun(tmp_path, small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert taken.lock.stale_pid == str(holder.pid)
     assert (tmp_path / 'lock').read_text().strip() == str(os.getpid())
 
@@ -235,7 +238,7 @@ CRASH_BETWEEN_WRITES = textwrap.dedent("""
     from dlpg.trainer import load_config
     from snapbot_description import load_joint_table
     cfg = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=4, n_iters=5, batch_size=8)
-    run = TrainingRun(sys.argv[1], cfg, [Stage('curriculum_1', 12)], load_contexts(), load_joint_table())
+    run = TrainingRun(sys.argv[1], cfg, [Stage('curriculum_1', 12)], load_contexts(), load_joint_table(), 20.0, 3)
     saves, crash_at = [0], int(sys.argv[2])   # checkpoints after the run's creation
     real = run_module.save_atomic
     def save(state, path):
@@ -252,7 +255,7 @@ CRASH_BETWEEN_WRITES = textwrap.dedent("""
 
 def test_log_and_checkpoint_agree_after_a_crash_between_the_two_writes(tmp_path):
     stages = [Stage('curriculum_1', 12)]
-    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE)
+    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     record_some(straight, 8)
 
     # Three episodes checkpointed; the fourth (which also ran the first update) is killed
@@ -262,7 +265,7 @@ def test_log_and_checkpoint_agree_after_a_crash_between_the_two_writes(tmp_path)
     assert crashed.returncode == 9, crashed.stderr
     assert len(read_episodes(tmp_path / 'b')) == 4       # one line more than the checkpoint covers
     assert len((tmp_path / 'b' / 'updates.jsonl').read_text().splitlines()) == 1
-    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert resumed.dropped_lines == 2 and resumed.episodes_done == 3 and resumed.trainer.step == 0
     assert len(read_episodes(tmp_path / 'b')) == 3
     assert (tmp_path / 'b' / 'updates.jsonl').read_text() == ''
@@ -280,7 +283,7 @@ def test_a_checkpoint_written_while_the_next_episode_plays_is_the_one_recorded(t
     a learner killed before the write loses that episode's line only, and the
     resumed run is the run never stopped."""
     stages = [Stage('curriculum_1', 10)]
-    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE)
+    straight = TrainingRun(tmp_path / 'straight', small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     record_some(straight, 10)
 
     def learner_order(run, n, ep=None):
@@ -291,7 +294,7 @@ def test_a_checkpoint_written_while_the_next_episode_plays_is_the_one_recorded(t
             ep = run.next_episode() if not run.done() else None
         return ep
 
-    deferred = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE)
+    deferred = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED)
     ep = learner_order(deferred, 5)   # 5 recorded (one update), the 6th proposed, the 5th's checkpoint not written
     on_disk = torch.load(tmp_path / 'b' / 'checkpoint.pt', weights_only=True)
     assert on_disk['n_episodes'] == 4 and on_disk['run']['episodes.jsonl'] == 4
@@ -305,7 +308,7 @@ def test_a_checkpoint_written_while_the_next_episode_plays_is_the_one_recorded(t
 
     learner_order(deferred, 2, ep)   # 7 recorded; the 7th's checkpoint is never written:
     deferred.lock.release()      # the learner dies here
-    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, resume=True)
+    resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert resumed.dropped_lines == 1 and resumed.episodes_done == 6
     assert learner_order(resumed, 4) is None
     resumed.close()

@@ -17,7 +17,7 @@ updates, which learn from them."""
 import math
 
 import pytest
-from graph.test_training_graph import TABLE
+from graph.test_training_graph import PLAYED, TABLE
 from snapbot_interfaces.srv import RunEpisode
 
 from dlpg.trainer import load_config
@@ -43,7 +43,7 @@ def train(ros, procs, run_dir, factor, episodes=8):
     reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{run_dir.name}', args=config)
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     config = load_config(hidden=(32, 32), latent_dim=4, rollouts_per_update=3, n_iters=5, batch_size=8, seed=5)
-    run = TrainingRun(run_dir, config, [Stage('curriculum_1', 100)], load_contexts(), TABLE)
+    run = TrainingRun(run_dir, config, [Stage('curriculum_1', 100)], load_contexts(), TABLE, *PLAYED)
     log = []
     for _ in range(episodes):
         ep = run.next_episode()

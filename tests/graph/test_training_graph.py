@@ -18,6 +18,7 @@ from std_msgs.msg import Float64, String
 
 from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun, read_episodes
+from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts
 from snapbot_ros.trajectory_server import trajectory_msg
@@ -25,6 +26,8 @@ from snapbot_sim.gaits import trot, turn
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
+#: What the learner plays by default (learner_node.yaml): rate Hz, repeats.
+PLAYED = (LearnerSettings.from_values().rate, LearnerSettings.from_values().repeats)
 GROUND_TRUTH = '/snapbot_sim/ground_truth_pose'
 SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 
@@ -203,7 +206,7 @@ def test_a_second_learner_on_a_run_in_use_is_refused_and_the_first_run_loses_not
     # Every episode of the first run is in the log once, and log and checkpoint agree.
     stages = [Stage(*st) for st in torch.load(run / 'checkpoint.pt', weights_only=True)['run']['stages']]
     assert [(st.profile, st.episodes) for st in stages] == [('curriculum_1', 500)]
-    reopened = TrainingRun(run, load_config(config), stages, load_contexts(), TABLE, resume=True)
+    reopened = TrainingRun(run, load_config(config), stages, load_contexts(), TABLE, *PLAYED, resume=True)
     assert reopened.dropped_lines == 0
     log = read_episodes(run)
     assert [e['episodes_done'] for e in log if e['valid']] == list(range(1, reopened.episodes_done + 1))
@@ -218,7 +221,7 @@ def test_deploy_mode_plays_the_policy_for_a_command(ros, procs, tmp_path):
     assert 'no checkpoint' in untrained.output()
     procs.procs.remove(untrained)
     TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
-                TABLE).close()   # an untrained run: its creation checkpoint
+                TABLE, *PLAYED).close()   # an untrained run: its creation checkpoint
     start_episode_side(procs)
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     deploy = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy')
@@ -244,7 +247,7 @@ def test_deploy_plays_where_the_robot_stands_and_queues_or_replaces_a_command_mi
         ros, procs, tmp_path, on_busy, played, note):
     run = tmp_path / 'run'
     TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
-                TABLE).close()
+                TABLE, *PLAYED).close()
     start_episode_side(procs)
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     # Walk the robot off the origin first: a reset before a gait would put it back.
@@ -283,7 +286,7 @@ def test_deploy_plays_where_the_robot_stands_and_queues_or_replaces_a_command_mi
 def test_deploy_refuses_an_unknown_on_busy(procs, tmp_path):
     run = tmp_path / 'run'
     TrainingRun(run, load_config(small_dlpg(tmp_path)), [Stage('curriculum_2', 10)], load_contexts(),
-                TABLE).close()
+                TABLE, *PLAYED).close()
     node = learner(procs, run, small_dlpg(tmp_path), ['curriculum_2'], [10], mode='deploy', on_busy='stack')
     assert node.proc.wait(60) == 2
     node.expected_codes.add(2)

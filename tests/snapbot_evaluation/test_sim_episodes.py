@@ -88,7 +88,7 @@ def test_the_evaluator_plays_each_context_in_perturbed_sims():
     trainer = Trainer.from_joint_table(load_config(), TABLE, mirror_contexts=load_mirror_contexts())
     cfg = load_evaluation()
     trials = evaluate(trainer, ['turn_left', 'go_straight', 'turn_right'], TABLE, PROFILE, SETTINGS,
-                      cfg=cfg, trials=2)
+                      repeats=3, rate=20.0, cfg=cfg, trials=2)
     assert [t.context for t in trials] == ['turn_left'] * 2 + ['go_straight'] * 2 + ['turn_right'] * 2
     assert trials[0].friction_scale == 1.0 and trials[1].friction_scale != 1.0
     lo, hi = cfg['friction_scale']

@@ -235,7 +235,7 @@ class TrainingRun:
     """
 
     def __init__(self, run_dir: str | Path, config: DLPGConfig, stages: list[Stage],
-                 contexts: list[str], table: JointTable, rate: float = 20.0, repeats: int = 3,
+                 contexts: list[str], table: JointTable, rate: float, repeats: int,
                  resume: bool = False, read_only: bool = False):
         if config.n_joints != len(table) or config.n_contexts != len(contexts):
             raise ValueError(f'config has {config.n_joints} joints and {config.n_contexts} contexts; '

@@ -73,7 +73,7 @@ def play_trial(sim, context: str, t, q, table, profile, settings: EpisodeSetting
 
 
 def evaluate(trainer, contexts: list[str], table, profile, settings: EpisodeSettings,
-             repeats: int = 3, rate: float = 20.0, cfg: dict | None = None, trials: int | None = None,
+             repeats: int, rate: float, cfg: dict | None = None, trials: int | None = None,
              seed: int = 0) -> list[Trial]:
     """Every context's policy gait over ``trials`` perturbed sims."""
     cfg = cfg or load_evaluation()
