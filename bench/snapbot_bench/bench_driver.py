@@ -5,13 +5,13 @@
   scripts/bench.sh bench_driver [--seconds 10] [--json out.json]
 
 The emulator runs in its own process (its CPU is reported apart); the driver
-core (ServoExecutor + ServoBus on the unmodified dynamixel_sdk, exactly what
+core (ServoPlayer + ServoBus on the unmodified dynamixel_sdk, exactly what
 driver_node runs) runs here. Scenarios:
 
   baseline   a bare loop that sleeps to absolute 20 Hz deadlines, no I/O
-  driver     the executor playing a 20 Hz trajectory (repeated), sync write
+  driver     the player playing a 20 Hz trajectory (repeated), sync write
              of 8 goals + sync read of 8 positions each command
-  idle       the executor between goals (25 Hz state reads)
+  idle       the player between goals (25 Hz state reads)
   busy-wait  the same bus I/O with a spin-until-deadline loop: what the
              driver would cost if it waited like the SDK polls
 
@@ -82,7 +82,7 @@ def main():
     args = ap.parse_args()
 
     from snapbot_description import load_joint_table, make_plan
-    from snapbot_driver.executor import State, executor_from_params
+    from snapbot_driver.player import State, player_from_params
 
     # The baseline first, with nothing else of ours running in this process.
     stamps, cpu, wall = measure(lambda: baseline(args.seconds))
@@ -93,7 +93,7 @@ def main():
                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     port = emu.stdout.readline().strip()
     table = load_joint_table()
-    ex = executor_from_params({'port': port, 'servo_model': args.model,
+    ex = player_from_params({'port': port, 'servo_model': args.model,
                                'latency_timer_ms': args.latency_timer_ms}, table)
     writes = timed_writes(ex.bus)
     ex.start()

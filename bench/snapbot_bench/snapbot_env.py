@@ -143,7 +143,7 @@ class SnapbotEnv(gym.Env):
         self.steps += 1
         self.sim_seconds += self.n_sub * self.sim.model.opt.timestep
         measured = self.sim.joint_state()[0]
-        # The executor's tracking error: the goal asked for against the joints just before the next one.
+        # The player's tracking error: the goal asked for against the joints just before the next one.
         self.max_tracking_error = max(self.max_tracking_error, float(np.max(np.abs(q - measured))))
         self._prev_action = a
         end = self._sample()

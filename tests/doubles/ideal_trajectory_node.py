@@ -1,4 +1,4 @@
-"""Test double: the ExecuteTrajectory action over an ideal, kinematic executor.
+"""Test double: the ExecuteTrajectory action over an ideal, kinematic trajectory player.
 
 It runs the real shared action server and goal validation; only the robot is
 replaced, by joints that are exactly where they were commanded. Used to test

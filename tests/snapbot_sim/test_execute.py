@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from snapbot_description import TrajectoryExecutor, load_joint_table, make_plan
+from snapbot_description import TrajectoryPlayer, load_joint_table, make_plan
 from snapbot_sim import gaits
 from snapbot_sim.settings import SimConfig
 from snapbot_sim.simulator import SnapbotSim
@@ -27,7 +27,7 @@ def plan_of(trajectory, repeats=1):
 
 def test_simulator_offers_the_trajectory_executor_protocol(sim):
     for name in ('execute', 'joint_state'):
-        want = inspect.signature(getattr(TrajectoryExecutor, name)).parameters
+        want = inspect.signature(getattr(TrajectoryPlayer, name)).parameters
         have = inspect.signature(getattr(sim, name)).parameters
         assert list(have) == [p for p in want if p != 'self']
     q, dq = sim.joint_state()

@@ -189,12 +189,12 @@ def test_the_robot_computers_nodes_run_without_the_sim_or_the_benchmarks():
 for m in ("snapbot_driver.driver_node", "snapbot_localizer.localizer_node",
           "snapbot_episode.reward_node", "dlpg_learner.learner_node"):
     importlib.import_module(m)
-from snapbot_driver.executor import ExecutorConfig
+from snapbot_driver.player import DriverSettings
 from snapbot_localizer.localizer import LocalizerSettings
 from snapbot_episode.settings import RewardSettings
 from dlpg_learner.settings import LearnerSettings
 from dlpg_learner.run import load_policy
-ExecutorConfig.from_values(); LocalizerSettings.from_values()
+DriverSettings.from_values(); LocalizerSettings.from_values()
 view = RewardSettings.from_values().view
 assert len(view) == 4 and view[0] < view[1], view
 LearnerSettings.from_values()

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from dlpg_learner.settings import LearnerSettings
-from snapbot_driver.executor import ExecutorConfig
+from snapbot_driver.player import DriverSettings
 from snapbot_episode.settings import RewardSettings
 from snapbot_localizer.localizer import LocalizerSettings
 from snapbot_ros.settings import parse_overrides, yaml_descriptions
@@ -36,7 +36,7 @@ def test_a_parameters_description_is_its_comments_above_beside_and_under_it(tmp_
         'fourth': 'above the fourth'}
 
 
-SETTINGS = [RewardSettings, LearnerSettings, SimConfig, LocalizerSettings, ExecutorConfig]
+SETTINGS = [RewardSettings, LearnerSettings, SimConfig, LocalizerSettings, DriverSettings]
 
 
 @pytest.mark.parametrize('cls', SETTINGS, ids=lambda c: c.__name__)

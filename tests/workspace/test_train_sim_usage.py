@@ -10,7 +10,7 @@ import yaml
 
 from dlpg_learner.settings import LearnerSettings
 from harness.processes import GRAPHS
-from snapbot_driver.executor import ExecutorConfig
+from snapbot_driver.player import DriverSettings
 from snapbot_episode.settings import RewardSettings
 from snapbot_localizer.localizer import LocalizerSettings
 from snapbot_sim.settings import SimConfig
@@ -18,7 +18,7 @@ from snapbot_sim.settings import SimConfig
 SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 #: A graph file's sections by node name (each node's own name in its code).
 NODES = {'sim': SimConfig, 'reward': RewardSettings, 'localizer': LocalizerSettings,
-         'snapbot_driver': ExecutorConfig, 'learner': LearnerSettings}
+         'snapbot_driver': DriverSettings, 'learner': LearnerSettings}
 
 
 @pytest.mark.parametrize('script, args, message', [

@@ -3,7 +3,7 @@
 <package format="3">
   <name>snapbot_driver</name>
   <version>0.1.0</version>
-  <description>Open-loop joint trajectory executor over a Dynamixel servo bus.</description>
+  <description>Open-loop joint trajectory player over a Dynamixel servo bus.</description>
   <maintainer email="snapbot-dlpg@example.com">Snapbot DLPG team</maintainer>
   <license>Apache-2.0</license>
 

@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer='Snapbot DLPG team',
     maintainer_email='snapbot-dlpg@example.com',
-    description='Open-loop joint trajectory executor over a Dynamixel servo bus.',
+    description='Open-loop joint trajectory player over a Dynamixel servo bus.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -11,11 +11,11 @@ from snapbot_description.trajectory import (
     Plan,
     Progress,
     TrajectoryError,
-    TrajectoryExecutor,
+    TrajectoryPlayer,
     make_plan,
 )
 
 __all__ = [
     'JointTable', 'load_joint_table', 'share_dir',
-    'MAX_REPEATS', 'ExecutionResult', 'Plan', 'Progress', 'TrajectoryError', 'TrajectoryExecutor', 'make_plan',
+    'MAX_REPEATS', 'ExecutionResult', 'Plan', 'Progress', 'TrajectoryError', 'TrajectoryPlayer', 'make_plan',
 ]

@@ -109,7 +109,7 @@ def make_plan(joint_names: Sequence[str], times: Sequence[float],
     all_t = np.concatenate(cycle_times)
     all_q = np.concatenate(cycle_pos)
     # Speed between consecutive commands; the move to the first point is the
-    # executor's business (it starts from wherever the joints are).
+    # player's business (it starts from wherever the joints are).
     if len(all_t) > 1:
         speed = np.abs(np.diff(all_q, axis=0)) / np.diff(all_t)[:, None]
         fast = speed > table.velocity * (1 + 1e-6)
@@ -135,7 +135,7 @@ class Progress:
 
 @dataclass(frozen=True)
 class ExecutionResult:
-    """What an executor (driver or sim) reports after a run."""
+    """What a player (driver or sim) reports after a run."""
 
     success: bool
     message: str                        # why it failed; '' on success
@@ -144,11 +144,11 @@ class ExecutionResult:
     duration: float                     # s
     points_executed: int
     canceled: bool = False
-    started: float = math.nan           # s, when the first command went out, in the executor's
+    started: float = math.nan           # s, when the first command went out, in the player's
                                         # clock (the one its poses are stamped in); nan: not known
 
 
-class TrajectoryExecutor(Protocol):
+class TrajectoryPlayer(Protocol):
     """What the shared action server needs from the driver or the sim.
 
     execute() blocks until the plan is done, failed or canceled; it calls

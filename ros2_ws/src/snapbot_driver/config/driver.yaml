@@ -1,4 +1,4 @@
-# driver_node parameters (snapbot_driver.executor.ExecutorConfig): the node
+# driver_node parameters (snapbot_driver.player.DriverSettings): the node
 # declares these with these defaults; pass another file with --params-file or
 # override with -p. The bus, the calibration, state_rate and torque_on_start
 # are read-only while it runs; the rest can change.

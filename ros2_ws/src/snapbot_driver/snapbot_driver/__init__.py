@@ -1,1 +1,1 @@
-"""Open-loop joint trajectory executor over a Dynamixel servo bus."""
+"""Open-loop joint trajectory player over a Dynamixel servo bus."""

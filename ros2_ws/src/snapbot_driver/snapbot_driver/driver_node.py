@@ -1,6 +1,6 @@
-"""driver_node: the servo executor behind /snapbot/execute_trajectory.
+"""driver_node: the servo player behind /snapbot/execute_trajectory.
 
-Only wiring: parameters (config/driver.yaml, executor.ExecutorConfig) and:
+Only wiring: parameters (config/driver.yaml, player.DriverSettings) and:
 
 | endpoint | type | role |
 | --- | --- | --- |
@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from snapbot_description import load_joint_table
-from snapbot_driver.executor import ExecutorConfig, executor_from_params
+from snapbot_driver.player import DriverSettings, player_from_params
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.trajectory_server import TrajectoryActionServer
@@ -26,10 +26,10 @@ from snapbot_ros.trajectory_server import TrajectoryActionServer
 class DriverNode(Node):
     def __init__(self):
         super().__init__('snapbot_driver')
-        self.p = ParameterSettings(self, ExecutorConfig, self.on_settings)
+        self.p = ParameterSettings(self, DriverSettings, self.on_settings)
         params = self.p.value
         self.table = load_joint_table()
-        self.servos = executor_from_params(params, self.table).start()
+        self.servos = player_from_params(params, self.table).start()
         group = ReentrantCallbackGroup()
         self.server = TrajectoryActionServer(self, self.servos, self.table, callback_group=group)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10)
@@ -40,7 +40,7 @@ class DriverNode(Node):
         self.get_logger().info(f"servo bus {params['port']} ({params['servo_model']}, "
                                f"ids {list(self.servos.cal.ids)})")
 
-    def on_settings(self, _old: ExecutorConfig, new: ExecutorConfig) -> None:
+    def on_settings(self, _old: DriverSettings, new: DriverSettings) -> None:
         self.servos.cfg = new  # speeds, fault handling: from the next use on
 
     def publish_joint_state(self):

@@ -2,7 +2,7 @@
 
 ``EpisodeRunner`` runs an episode against anything that offers the few
 things an episode needs (``EpisodeIO``): a clock, a reset hook, the joints,
-an executor, and pose and tilt tracks fed as measurements arrive. The reward
+a trajectory player, and pose and tilt tracks fed as measurements arrive. The reward
 node gives it ROS (the node's clock, so ``use_sim_time`` works); the
 evaluator gives it the simulator in-process. Both score the same way.
 
@@ -225,7 +225,7 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
 
 @dataclass(frozen=True)
 class Executed:
-    """What an executor reports for one goal."""
+    """What a trajectory player reports for one goal."""
 
     ok: bool
     message: str = ''
@@ -271,7 +271,7 @@ class EpisodeSettings:
     one_goal: bool = True
     """The lead-in, the hold and the episode as one goal, found in the poses by
     the goal's start (EpisodeRunner); False: two goals, the episode's ends
-    found by when replies came (an executor whose start is not in the poses' clock)."""
+    found by when replies came (a player whose start is not in the poses' clock)."""
 
 
 def episode_settings(p: dict) -> EpisodeSettings:
@@ -334,14 +334,14 @@ class EpisodeRunner:
 
     With ``one_goal`` (the default; the reward node under use_sim_time) the
     lead-in, a hold of ``lead_in_hold`` at the first point and the
-    episode go to the executor as one goal, and the start pose, the end pose
+    episode go to the trajectory player as one goal, and the start pose, the end pose
     (``settle_time`` after the motion) and the track between them are picked
     by their stamps relative to the goal's start (Executed.started). Two
     goals left the robot standing between them for as long as the reply took
     to come and go, and the sim's world, which goes on between goals, made
     the start state of the episode depend on the wall clock
     (docs/speed.md, reproducibility). The servos' tracking error is the
-    executor's, over the whole goal: the lead-in's (a smooth move at half the
+    player's, over the whole goal: the lead-in's (a smooth move at half the
     speed limit) counts too.
     """
 
@@ -359,7 +359,7 @@ class EpisodeRunner:
         q0 = io.joints(s.pose_timeout)
         watch.lap('joints')
         # From where the joints are, clipped: a joint pressed a hair past its
-        # limit must not make the executor refuse the whole lead-in.
+        # limit must not make the player refuse the whole lead-in.
         lead_t, lead_q = lead_in(self.table.clip(q0), positions[0], self.table.velocity, s.lead_in_time)
         watch.lap('lead_in')
         if s.one_goal:
@@ -385,7 +385,7 @@ class EpisodeRunner:
         if not executed.ok and 0 <= executed.points <= len(lead_t):
             raise EpisodeFailed(f'lead-in failed: {executed.message}')
         if not math.isfinite(executed.started):
-            raise EpisodeFailed('the executor did not say when the goal started (result.start)')
+            raise EpisodeFailed('the trajectory player did not say when the goal started (result.start)')
         # In the poses' clock: when the episode began, when its motion ended.
         t_begin = executed.started + begin
         end_time = executed.started + executed.duration + s.settle_time

@@ -1,6 +1,6 @@
 """Snapbot's episode reward (the paper's section IV-B, Table I), ROS-free.
 
-Measurements come in SI units (m, rad) from the pose track and the executor;
+Measurements come in SI units (m, rad) from the pose track and the trajectory player;
 the formulas use the paper's units (mm, degrees, ticks of a 0..1024 servo over
 300 degrees), converted here and nowhere else.
 """

@@ -1,6 +1,6 @@
 """The /snapbot/execute_trajectory action server, one for the driver and the sim.
 
-The node that owns an executor (servo bus or MuJoCo) only constructs this. It
+The node that owns a trajectory player (servo bus or MuJoCo) only constructs this. It
 accepts every goal and then refuses a bad one by aborting it with the reason in
 the result message, because a rejected goal tells the client nothing but
 "rejected". One goal runs at a time; a second one is refused, not queued, and
@@ -25,7 +25,7 @@ from snapbot_description.trajectory import (
     Plan,
     Progress,
     TrajectoryError,
-    TrajectoryExecutor,
+    TrajectoryPlayer,
     make_plan,
 )
 from snapbot_ros.node_main import in_thread
@@ -48,7 +48,7 @@ def plan_from_msg(trajectory: JointTrajectory, repeats: int, table: JointTable) 
 
 
 def result_msg(result: ExecutionResult, table: JointTable, called: float = math.nan) -> ExecuteTrajectory.Result:
-    """The action's result; its start is the executor's, else `called` (s, when execute() was called)."""
+    """The action's result; its start is the player's, else `called` (s, when execute() was called)."""
     start = result.started if math.isfinite(result.started) else called
     return ExecuteTrajectory.Result(
         success=bool(result.success),
@@ -63,19 +63,19 @@ def result_msg(result: ExecutionResult, table: JointTable, called: float = math.
 
 
 class TrajectoryActionServer:
-    """ExecuteTrajectory on top of any TrajectoryExecutor."""
+    """ExecuteTrajectory on top of any TrajectoryPlayer."""
 
-    def __init__(self, node: Node, executor: TrajectoryExecutor, table: JointTable,
+    def __init__(self, node: Node, player: TrajectoryPlayer, table: JointTable,
                  action_name: str = 'snapbot/execute_trajectory', callback_group=None,
-                 executor_clock: bool = True, own_thread: bool = False):
-        """executor_clock: whether the executor's ExecutionResult.started is in
+                 player_clock: bool = True, own_thread: bool = False):
+        """player_clock: whether the player's ExecutionResult.started is in
         this node's ROS time; if not (or it is not known), the result's start is
         when execute() was called. own_thread: each goal runs in a thread of its
         own, awaited by the execute callback, so that a node on a
         single-threaded executor goes on serving everything else meanwhile."""
-        self._executor_clock = executor_clock
+        self._player_clock = player_clock
         self._node = node
-        self._executor = executor
+        self._player = player
         self._table = table
         self._busy = threading.Lock()
         self._server = ActionServer(
@@ -115,13 +115,13 @@ class TrajectoryActionServer:
                     elapsed=float(p.elapsed), max_tracking_error=float(p.max_tracking_error)))
 
             called = self._node.get_clock().now().nanoseconds * 1e-9
-            result = self._executor.execute(plan, feedback, lambda: goal_handle.is_cancel_requested)
-            if not self._executor_clock:
+            result = self._player.execute(plan, feedback, lambda: goal_handle.is_cancel_requested)
+            if not self._player_clock:
                 result = replace(result, started=math.nan)
-        except Exception as e:  # an executor fault must end the goal, not hang it
-            self._node.get_logger().error(f'executor fault: {e!r}')
+        except Exception as e:  # a player's fault must end the goal, not hang it
+            self._node.get_logger().error(f'trajectory player fault: {e!r}')
             goal_handle.abort()
-            return ExecuteTrajectory.Result(success=False, message=f'executor fault: {e}',
+            return ExecuteTrajectory.Result(success=False, message=f'trajectory player fault: {e}',
                                             joint_names=list(self._table.names))
         finally:
             self._busy.release()

@@ -118,7 +118,7 @@ class SimNode(Node):
         self.create_service(ResetSim, 'snapbot_sim/reset', self.on_reset, callback_group=timers)
         # With a servo bus, driver_node offers the action and the joint states.
         # Its goals' start in sim time is the stamps' clock only under use_sim_time.
-        self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, executor_clock=self.sim_time,
+        self.server = (TrajectoryActionServer(self, self.sim, self.sim.table, player_clock=self.sim_time,
                                               own_thread=True) if not bus else None)
         # What each rate paces (sim-time observers, wall-clock timers): changed with it.
         self.paced: dict[str, list] = {k: [] for k in RATES}

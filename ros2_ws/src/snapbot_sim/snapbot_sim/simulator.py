@@ -2,7 +2,7 @@
 the stand-in for the servos and the ceiling camera. ROS-free.
 
 `SnapbotSim` plays a validated `Plan` open loop, like the driver does on the
-real robot, so it implements `snapbot_description.TrajectoryExecutor`. Around
+real robot, so it implements `snapbot_description.TrajectoryPlayer`. Around
 the plant's physics it adds what a world in time needs (`PacingSettings`):
 
     * pacing: sim time held to `real_time_factor` x the wall clock;

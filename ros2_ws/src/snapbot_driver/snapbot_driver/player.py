@@ -1,4 +1,4 @@
-"""The open-loop trajectory executor on a servo bus (a TrajectoryExecutor).
+"""The open-loop trajectory player on a servo bus (a TrajectoryPlayer).
 
 One worker thread owns the bus and does all I/O: idle position reads at the
 state rate, plans, torque and shutdown. Callers (the action server, the
@@ -53,10 +53,10 @@ class State(enum.Enum):
 
 
 @dataclass(frozen=True)
-class ExecutorConfig(NodeSettings):
-    """driver_node's settings, the executor's among them, as config/driver.yaml
+class DriverSettings(NodeSettings):
+    """driver_node's settings, the player's among them, as config/driver.yaml
     (what each means: that file's comments). No defaults here: the YAML holds
-    them (ExecutorConfig.from_values())."""
+    them (DriverSettings.from_values())."""
 
     CONFIG = ('snapbot_driver', 'driver.yaml')
     # The bus, the calibration and the state loop's rate are set up at start-up.
@@ -91,16 +91,16 @@ class ExecutorConfig(NodeSettings):
         require(self.max_read_failures >= 1, 'max_read_failures must be at least 1')
 
 
-class ServoExecutor:
-    """Implements snapbot_description's TrajectoryExecutor on a ServoBus."""
+class ServoPlayer:
+    """Implements snapbot_description's TrajectoryPlayer on a ServoBus."""
 
     def __init__(self, bus, calibration: Calibration, table: JointTable,
-                 config: ExecutorConfig | None = None):
+                 config: DriverSettings | None = None):
         if tuple(calibration.joint_names) != tuple(table.names):
             raise ValueError('calibration and joint table disagree on the joints')
         # Replaced whole by the node when a setting changes; read where used.
         self.bus, self.cal, self.table = bus, calibration, table
-        self.cfg = config or ExecutorConfig.from_values()
+        self.cfg = config or DriverSettings.from_values()
         n = len(table)
         self._lock = threading.Lock()        # guards the cached state below
         self._q = np.full(n, np.nan)
@@ -120,7 +120,7 @@ class ServoExecutor:
         self._thread: threading.Thread | None = None
 
     # -- public API (any thread) ------------------------------------------------------
-    def start(self) -> 'ServoExecutor':
+    def start(self) -> 'ServoPlayer':
         self._thread = threading.Thread(target=self._worker, name='servo-bus', daemon=True)
         self._thread.start()
         return self
@@ -463,17 +463,17 @@ def _describe(faults: dict[int, str]) -> str:
     return '; '.join(f'servo {i}: {r}' for i, r in sorted(faults.items()))
 
 
-def executor_from_params(params: dict | ExecutorConfig, table: JointTable) -> ServoExecutor:
+def player_from_params(params: dict | DriverSettings, table: JointTable) -> ServoPlayer:
     """Validate the whole configuration (model, calibration, ids) and build an
-    unstarted executor; raises ConfigError before any bus I/O."""
+    unstarted player; raises ConfigError before any bus I/O."""
     from snapbot_driver.bus import ServoBus
     from snapbot_driver.servo_models import ConfigError, get_model, load_calibration
 
     try:
-        cfg = params if isinstance(params, ExecutorConfig) else ExecutorConfig.from_values(params)
+        cfg = params if isinstance(params, DriverSettings) else DriverSettings.from_values(params)
     except ValueError as e:
         raise ConfigError(str(e)) from None
     model = get_model(cfg.servo_model)
     cal = load_calibration(table, model, cfg.calibration_file or None, list(cfg.ids) or None)
     bus = ServoBus(cfg.port, cfg.baudrate, model, list(cal.ids), cfg.latency_timer_ms)
-    return ServoExecutor(bus, cal, table, cfg)
+    return ServoPlayer(bus, cal, table, cfg)

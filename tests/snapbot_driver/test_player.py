@@ -1,4 +1,4 @@
-"""The servo executor without ROS: its safety rules against the emulated bus."""
+"""The servo player without ROS: its safety rules against the emulated bus."""
 import time
 
 import numpy as np
@@ -8,11 +8,11 @@ from snapbot_description import load_joint_table, make_plan
 from snapbot_driver import protocol as p
 from snapbot_driver.bus import ServoBus
 from snapbot_driver.emulator import BusEmulator
-from snapbot_driver.executor import (
-    ExecutorConfig,
-    ServoExecutor,
+from snapbot_driver.player import (
+    DriverSettings,
+    ServoPlayer,
     State,
-    executor_from_params,
+    player_from_params,
 )
 from snapbot_driver.servo_models import ConfigError, get_model, load_calibration
 
@@ -37,8 +37,8 @@ def make(request):
         for i in silent:
             emu.set_silent(i)
         cal = load_calibration(TABLE, m)
-        ex = ServoExecutor(ServoBus(emu.port, 1_000_000, m, IDS, latency_timer_ms=50), cal, TABLE,
-                           ExecutorConfig.from_values(cfg)).start()
+        ex = ServoPlayer(ServoBus(emu.port, 1_000_000, m, IDS, latency_timer_ms=50), cal, TABLE,
+                           DriverSettings.from_values(cfg)).start()
         made.append((ex, emu))
         return ex, emu, cal
 
@@ -49,12 +49,12 @@ def make(request):
 
 
 def reads(emu) -> int:
-    """Pings and reads seen on the bus (the executor pings until every servo answers)."""
+    """Pings and reads seen on the bus (the player pings until every servo answers)."""
     return sum(ins in (p.PING, p.READ, p.SYNC_READ) for _, ins in emu.instructions)
 
 
 def wait_reads(emu, n=3):
-    """The executor's state loop has polled the bus n more times: it had its chances to act."""
+    """The player's state loop has polled the bus n more times: it had its chances to act."""
     n0 = reads(emu)
     wait(lambda: reads(emu) >= n0 + n, what=f'{n} more pings or reads')
 
@@ -175,11 +175,11 @@ def test_torque_off_on_shutdown(make):
 
 def test_configuration_is_refused_before_bus_io():
     with pytest.raises(ConfigError, match='unknown servo model'):
-        executor_from_params({'servo_model': 'ax12', 'port': '/nonexistent'}, TABLE)
+        player_from_params({'servo_model': 'ax12', 'port': '/nonexistent'}, TABLE)
     with pytest.raises(ConfigError, match='unique'):
-        executor_from_params({'ids': [1, 1, 2, 3, 4, 5, 6, 7], 'port': '/nonexistent'}, TABLE)
+        player_from_params({'ids': [1, 1, 2, 3, 4, 5, 6, 7], 'port': '/nonexistent'}, TABLE)
     with pytest.raises(ConfigError, match='state_rate'):
-        executor_from_params({'state_rate': 5.0, 'port': '/nonexistent'}, TABLE)
+        player_from_params({'state_rate': 5.0, 'port': '/nonexistent'}, TABLE)
 
 
 def test_torque_off_request_stops_a_running_plan(make):
@@ -201,7 +201,7 @@ def test_torque_off_request_stops_a_running_plan(make):
 
 
 def test_a_missing_port_leaves_the_driver_waiting_not_dead():
-    ex = executor_from_params({'port': '/dev/snapbot-no-such-port'}, TABLE).start()
+    ex = player_from_params({'port': '/dev/snapbot-no-such-port'}, TABLE).start()
     try:
         wait(lambda: 'cannot open /dev/snapbot-no-such-port' in ex.status()[1], what='open failure')
         assert ex.status()[0] is State.UNKNOWN and ex._thread.is_alive()
