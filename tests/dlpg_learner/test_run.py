@@ -241,11 +241,11 @@ CRASH_BETWEEN_WRITES = textwrap.dedent("""
     run = TrainingRun(sys.argv[1], cfg, [Stage('curriculum_1', 12)], load_contexts(), load_joint_table(), 20.0, 3)
     saves, crash_at = [0], int(sys.argv[2])   # checkpoints after the run's creation
     real = run_module.save_atomic
-    def save(state, path):
+    def save(state, path, previous=None):
         saves[0] += 1
         if saves[0] > crash_at:      # the log line of this episode is on disk, its checkpoint not
             os._exit(9)
-        real(state, path)
+        real(state, path, previous)
     run_module.save_atomic = save
     while True:
         ep = run.next_episode()
@@ -268,6 +268,9 @@ def test_log_and_checkpoint_agree_after_a_crash_between_the_two_writes(tmp_path)
     resumed = TrainingRun(tmp_path / 'b', small_config(), stages, CONTEXTS, TABLE, *PLAYED, resume=True)
     assert resumed.dropped_lines == 2 and resumed.episodes_done == 3 and resumed.trainer.step == 0
     assert len(read_episodes(tmp_path / 'b')) == 3
+    # Cut, not lost: the lines no checkpoint covered are kept beside the log.
+    assert len(read_episodes(tmp_path / 'b', 'episodes.jsonl.dropped')) == 1
+    assert len(read_episodes(tmp_path / 'b', 'updates.jsonl.dropped')) == 1
     assert (tmp_path / 'b' / 'updates.jsonl').read_text() == ''
     record_some(resumed, 5)
     # The same run as one never interrupted: the dropped episode ran again from the same state.

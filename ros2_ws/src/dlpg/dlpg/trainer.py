@@ -504,7 +504,11 @@ class Trainer:
     @classmethod
     def from_policy(cls, path: str | Path) -> 'Trainer':
         """A trainer holding an exported policy: for deploy_path (it learns on from scratch data)."""
-        s = torch.load(path, weights_only=True)
+        return cls.from_exported(torch.load(path, weights_only=True))
+
+    @classmethod
+    def from_exported(cls, s: dict) -> 'Trainer':
+        """A trainer from a loaded export_policy() file."""
         t = cls(DLPGConfig(**s['config']), None, **s['limits'], mirror=s.get('mirror'))
         t.policy.load_state_dict(s['policy'])
         return t
@@ -514,7 +518,11 @@ class Trainer:
         """A trainer that continues exactly where the checkpoint stopped."""
         # Our own files: numpy's RNG state is plain dicts and ints; weights_only
         # refuses nothing we store, and refuses arbitrary code in a foreign file.
-        s = torch.load(path, weights_only=True)
+        return cls.from_state(torch.load(path, weights_only=True), rollout)
+
+    @classmethod
+    def from_state(cls, s: dict, rollout: Rollout | None = None) -> 'Trainer':
+        """A trainer from a loaded checkpoint (state_dict(), as load() reads it)."""
         cfg = DLPGConfig(**s['config'])
         t = cls(cfg, rollout, **s['limits'], mirror=s.get('mirror'))
         t.policy.load_state_dict(s['policy'])

@@ -3,15 +3,23 @@ and the curriculum's stages. ROS-free; the learner node drives it.
 
     runs/NAME/checkpoint.pt    Trainer state after the last recorded episode, the run's
                                stages, and how many lines of each log it covers
+    runs/NAME/checkpoint.prev.pt  the checkpoint before it, to roll a damaged one back to
     runs/NAME/episodes.jsonl   one line per episode, failed ones included
     runs/NAME/updates.jsonl    one line per DLPG update
+    runs/NAME/*.jsonl.dropped  log lines a resume cut (past what the checkpoint covers)
     runs/NAME/lock             held (flock) by the learner using the run; holds its pid
 
 A run is resumed only when asked (`resume=True`), and only with the config and
 stages it was started with. Every write is fsynced (the checkpoint before its
 rename, the directory after), and the log lines are written before the
 checkpoint that covers them: after a crash or a power cut, resuming cuts the
-logs back to what the checkpoint covers, so log and checkpoint never disagree.
+logs back to what the checkpoint covers, so log and checkpoint never disagree
+(the lines cut are kept in NAME.dropped).
+
+A checkpoint is checked before it is read: torch.save writes a zip archive
+whose every entry carries a CRC-32, which torch.load does not verify. A
+damaged, truncated or empty file is refused with its path and the reason, and
+the refusal says how to roll back to checkpoint.prev.pt.
 """
 from __future__ import annotations
 
@@ -20,6 +28,7 @@ import fcntl
 import json
 import os
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,14 +71,50 @@ class Stage:
     prior_prob: float | None = None
 
 
+PREVIOUS = 'checkpoint.prev.pt'
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    """A checkpoint (or an exported policy), checked whole before torch reads it:
+    every zip entry's CRC-32 (torch.load checks none, and read 2000 random
+    bytes as weights with NaNs in them). Refused (RunRefused) with the path,
+    the reason and, where the previous checkpoint is whole, how to roll back."""
+    path = Path(path)
+    reason = ''
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+        if bad is not None:
+            reason = f'its entry {bad} fails its CRC-32 check: the file is damaged'
+    except (OSError, EOFError, zipfile.BadZipFile, ValueError) as e:
+        reason = f'not a whole checkpoint ({e or type(e).__name__}): truncated or damaged'
+    if not reason:
+        try:
+            return torch.load(path, weights_only=True)
+        except Exception as e:  # noqa: BLE001 - whatever torch found wrong, refused the same way
+            reason = f'torch cannot read it ({type(e).__name__}: {str(e)[:200]})'
+    hint = ''
+    prev = path.with_name(PREVIOUS)
+    if path.name == 'checkpoint.pt' and prev.exists():
+        try:
+            with zipfile.ZipFile(prev) as z:
+                whole = z.testzip() is None
+        except (OSError, EOFError, zipfile.BadZipFile, ValueError):
+            whole = False
+        if whole:
+            hint = (f'. The checkpoint before it is whole: roll back with `cp {prev} {path}` and resume '
+                    '(the episodes only the damaged one covered are cut, into episodes.jsonl.dropped)')
+    raise RunRefused(f'{path}: {reason}{hint}')
+
+
 def load_policy(run_dir: str | Path) -> Trainer:
     """The policy of a run directory: its checkpoint, or an exported policy.pt
     (Trainer.export_policy: a shipped policy, weights and config only)."""
     run_dir = Path(run_dir)
     if (run_dir / 'checkpoint.pt').exists():
-        return Trainer.load(run_dir / 'checkpoint.pt')
+        return Trainer.from_state(read_checkpoint(run_dir / 'checkpoint.pt'))
     if (run_dir / 'policy.pt').exists():
-        return Trainer.from_policy(run_dir / 'policy.pt')
+        return Trainer.from_exported(read_checkpoint(run_dir / 'policy.pt'))
     raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
 
 
@@ -78,7 +123,7 @@ def recorded(run_dir: str | Path) -> dict:
     its last stage)}, each only where it is on record (an exported policy.pt,
     or a run from before these were recorded, has none of them)."""
     path = Path(run_dir) / 'checkpoint.pt'
-    meta = torch.load(path, weights_only=True).get('run', {}) if path.exists() else {}
+    meta = read_checkpoint(path).get('run', {}) if path.exists() else {}
     out = {k: meta[k] for k in ('rate', 'repeats') if k in meta}
     if meta.get('stages'):
         out['profile'] = meta['stages'][-1][0]
@@ -144,15 +189,22 @@ def append_line(path: Path, line: str) -> None:
         fsync_dir(path.parent)
 
 
-def save_atomic(state: dict, path: Path) -> None:
+def save_atomic(state: dict, path: Path, previous: str | None = None) -> None:
     """torch.save to a temporary file, fsync it, rename it over `path`, fsync the
     directory: after a power cut `path` holds the old state or the new, never an
-    empty or half-written file."""
+    empty or half-written file. With `previous`, the old file stays beside it
+    under that name (a hard link renamed into place: there is no moment without
+    `path`)."""
     tmp = path.with_name(path.name + '.tmp')
     with open(tmp, 'wb') as f:
         torch.save(state, f)
         f.flush()
         os.fsync(f.fileno())
+    if previous and path.exists():
+        link = path.with_name(previous + '.tmp')
+        link.unlink(missing_ok=True)
+        os.link(path, link)
+        os.replace(link, path.with_name(previous))
     os.replace(tmp, path)
     fsync_dir(path.parent)
 
@@ -179,6 +231,10 @@ def reconcile_log(path: Path, lines: int) -> int:
         end = data.index(b'\n', end) + 1
     if end == len(data):
         return 0
+    with open(path.with_name(path.name + '.dropped'), 'ab') as kept:  # cut, not lost
+        kept.write(data[end:] if data.endswith(b'\n') else data[end:] + b'\n')
+        kept.flush()
+        os.fsync(kept.fileno())
     with open(path, 'r+b') as f:
         f.truncate(end)
         f.flush()
@@ -218,6 +274,65 @@ class RunLock:
         if self._file is not None:
             self._file.close()   # closing the descriptor drops the flock
             self._file = None
+
+
+def lock_holder(run_dir: Path) -> str | None:
+    """The pid of the live learner that holds the run's lock, if one does (the lock is left as it was)."""
+    path = Path(run_dir) / 'lock'
+    if not path.exists():
+        return None
+    with open(path) as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return f.read().strip() or 'unknown'
+    return None
+
+
+def check_run_dir(run_dir: str | Path, resume: bool) -> dict | None:
+    """What a learner would refuse about RUN_DIR before it trains in it: a run
+    there and no resume, a resume and no run, logs of no run, a damaged
+    checkpoint (RunRefused, why and what to do). The checkpoint when there is
+    one to resume, else None. train_sim.sh asks this before it starts any node,
+    so that a refused start starts nothing and touches no log."""
+    run_dir = Path(run_dir)
+    checkpoint = run_dir / 'checkpoint.pt'
+    if not checkpoint.exists():
+        if resume:
+            raise RunRefused(f'resume: no checkpoint in {run_dir}; nothing to resume')
+        stale = [n for n in LOGS if count_lines(run_dir / n)]
+        if stale:
+            raise RunRefused(f'{run_dir} holds {", ".join(stale)} but no checkpoint: '
+                             'not a run this learner started; choose another run_dir')
+        return None
+    state = read_checkpoint(checkpoint)
+    if not resume:
+        raise RunRefused(f'{run_dir} already holds a run ({state["n_episodes"]} valid episodes); '
+                         'resume it with resume:=true (train_sim.sh --resume), '
+                         'or start a new run in another run_dir')
+    return state
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python -m dlpg_learner.run check RUN_DIR [--resume]: exit 2 with the reason if a
+    learner would refuse it, or if a live learner holds it; exit 0 if it may start."""
+    import argparse
+    import sys
+    ap = argparse.ArgumentParser(prog='python -m dlpg_learner.run', description=main.__doc__.splitlines()[0])
+    ap.add_argument('command', choices=['check'])
+    ap.add_argument('run_dir')
+    ap.add_argument('--resume', action='store_true')
+    args = ap.parse_args(argv)
+    try:
+        holder = lock_holder(Path(args.run_dir))
+        if holder:
+            raise RunRefused(f'{args.run_dir} is in use by another learner (pid {holder}); '
+                             'stop it, or choose another run_dir')
+        check_run_dir(args.run_dir, args.resume)
+    except RunRefused as e:
+        print(f'refused: {e}', file=sys.stderr)
+        return 2
+    return 0
 
 
 def _config_mismatch(saved: dict, wanted: DLPGConfig) -> list[str]:
@@ -265,24 +380,14 @@ class TrainingRun:
             raise
 
     def _open(self, config: DLPGConfig, resume: bool) -> None:
-        if not self.checkpoint.exists():
-            if resume:
-                raise RunRefused(f'resume: no checkpoint in {self.dir}; nothing to resume')
-            stale = [n for n in LOGS if count_lines(self.dir / n)]
-            if stale:
-                raise RunRefused(f'{self.dir} holds {", ".join(stale)} but no checkpoint: '
-                                 'not a run this learner started; choose another run_dir')
+        state = check_run_dir(self.dir, resume)
+        if state is None:
             self.trainer = Trainer.from_joint_table(config, self.table, mirror_contexts=load_mirror_contexts())
             self.resumed = False
             self.lines = dict.fromkeys(LOGS, 0)
             self._save()   # the run exists on disk from its first moment, stages and all
             return
-        state = torch.load(self.checkpoint, weights_only=True)
         meta = state.get('run', {})
-        if not resume:
-            raise RunRefused(f'{self.dir} already holds a run ({state["n_episodes"]} valid episodes); '
-                             'resume it with resume:=true (train_sim.sh --resume), '
-                             'or start a new run in another run_dir')
         diff = _config_mismatch(state['config'], config)
         asked = [dataclasses.astuple(s) for s in self.stages]
         if 'stages' in meta and [tuple(s) for s in meta['stages']] != asked:
@@ -296,7 +401,8 @@ class TrainingRun:
         self.lines = {name: int(meta.get(name, count_lines(self.dir / name))) for name in LOGS}
         for name in LOGS:
             self.dropped_lines += reconcile_log(self.dir / name, self.lines[name])
-        self.trainer = Trainer.load(self.checkpoint)
+            check_log(self.dir / name)
+        self.trainer = Trainer.from_state(state)
         self.resumed = True
 
     def close(self) -> None:
@@ -314,14 +420,14 @@ class TrainingRun:
         return {**self.trainer.state_dict(), 'run': meta}
 
     def _save(self) -> None:
-        save_atomic(self._state(), self.checkpoint)
+        save_atomic(self._state(), self.checkpoint, PREVIOUS)
 
     def flush(self) -> None:
         """Write the checkpoint of a record(defer_checkpoint=True), if one is left."""
         if self._unsaved is not None:
             t0 = time.perf_counter()
             state, self._unsaved = self._unsaved, None
-            save_atomic(state, self.checkpoint)
+            save_atomic(state, self.checkpoint, PREVIOUS)
             self.timing['checkpoint'] = time.perf_counter() - t0
 
     @property
@@ -413,15 +519,51 @@ class TrainingRun:
                 'episodes_total': sum(s.episodes for s in self.stages), 'done': i is None}
 
 
+def parse_log(text: str) -> tuple[list[dict], list[int]]:
+    """(the records of a JSON-lines log, the numbers of its lines that are none)."""
+    records, bad = [], []
+    for i, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except ValueError:
+            record = None
+        if isinstance(record, dict):
+            records.append(record)
+        else:
+            bad.append(i)
+    return records, bad
+
+
+def check_log(path: Path) -> None:
+    """Refuse to resume on a log with a line that is not a JSON record: the
+    episodes the checkpoint covers are the run's record and must all read."""
+    if path.exists():
+        _, bad = parse_log(path.read_text(errors='replace'))
+        if bad:
+            raise RunRefused(f'{path}: line {bad[0]} is not a JSON record ({len(bad)} such lines); '
+                             'the log is damaged; the run cannot be resumed safely')
+
+
 def read_episodes(run_dir: str | Path, name: str = 'episodes.jsonl') -> list[dict]:
     """A run's log lines (episodes.jsonl, or evaluations.jsonl); also from NAME.gz
-    (a run kept in the repository, docs/gaits/runs)."""
+    (a run kept in the repository, docs/gaits/runs). A line that is not a JSON
+    record (a damaged line, one cut by a crash) is skipped and named on stderr."""
     path = Path(run_dir) / name
     if path.exists():
-        text = path.read_text()
+        text = path.read_text(errors='replace')
     elif path.with_name(name + '.gz').exists():
         import gzip
-        text = gzip.decompress(path.with_name(name + '.gz').read_bytes()).decode()
+        text = gzip.decompress(path.with_name(name + '.gz').read_bytes()).decode(errors='replace')
     else:
         return []
-    return [json.loads(line) for line in text.splitlines() if line.strip()]
+    records, bad = parse_log(text)
+    if bad:
+        import sys
+        print(f'{path}: skipped {len(bad)} line(s) that are not JSON records: {bad[:5]}', file=sys.stderr)
+    return records
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -14,6 +14,7 @@ held (RUN_DIR/evaluations.jsonl, written with --evaluate / evaluate_every_update
 from __future__ import annotations
 
 import argparse
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -48,6 +49,22 @@ def curves(run_dir: Path, window: int) -> dict:
     return out
 
 
+def on_one_axis(series: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Runs of any length on one axis of valid episodes: each run's curve
+    interpolated at every episode it reached, NaN past its end (the mean and
+    the band then cover the runs that got there, not the shortest one's end)."""
+    ends = [int(x[-1]) for x, _ in series if len(x)]
+    if not ends:
+        return np.zeros(0), np.zeros((len(series), 0))
+    grid = np.arange(min(int(x[0]) for x, _ in series if len(x)), max(ends) + 1)
+    y = np.full((len(series), len(grid)), np.nan)
+    for k, (x, v) in enumerate(series):
+        if len(x):
+            inside = (grid >= x[0]) & (grid <= x[-1])
+            y[k, inside] = np.interp(grid[inside], x, v)
+    return grid, y
+
+
 def first_pass(run_dir: Path) -> dict:
     first = {}
     for ev in read_episodes(run_dir, 'evaluations.jsonl'):
@@ -73,14 +90,14 @@ def main() -> None:
     for j, c in enumerate(CONTEXTS):
         for i, term in enumerate(rows):
             ax = axes[i, j]
-            n = min(len(d[c, term][0]) for d in data)
-            if n == 0:
+            x, y = on_one_axis([d[c, term] for d in data])
+            if not len(x):
                 continue
-            x = np.mean([d[c, term][0][:n] for d in data], axis=0)
-            y = np.array([d[c, term][1][:n] for d in data])
-            ax.plot(x, y.mean(0), lw=1.2)
-            if len(data) > 1:
-                ax.fill_between(x, y.min(0), y.max(0), alpha=0.25)
+            with np.errstate(all='ignore'), warnings.catch_warnings():
+                warnings.simplefilter('ignore', RuntimeWarning)  # a column no run reaches
+                ax.plot(x, np.nanmean(y, 0), lw=1.2)
+                if len(data) > 1:
+                    ax.fill_between(x, np.nanmin(y, 0), np.nanmax(y, 0), alpha=0.25)
             for s in data[0]['stage_changes']:
                 ax.axvline(s, ls='--', c='k', lw=0.8)
             if i == 0:
