@@ -1,5 +1,9 @@
 #!/usr/bin/env bash
-# Start the episode side of the node graph and keep it running until Ctrl-C.
+# Start the episode side of the node graph and keep it running until Ctrl-C,
+# under one supervisor (snapbot_ros/supervisor.py): it owns every node, appends
+# each one's log to DIR/NAME.log, and as soon as any node ends it stops them
+# all (the learner first) and names the node with the end of its log. No node
+# outlives it, even when it is killed outright.
 # Each configuration is one parameter file of snapbot_bringup config/, given
 # to every node (each takes its own section); this script picks it and passes
 # on what the user gave:
@@ -29,7 +33,10 @@
 #                   (e.g. snapbot_sim config/training.yaml); repeatable
 #   --sim-param NAME:=VALUE  sim and robot-sim: one sim parameter; repeatable
 #   --real-time-factor F  the same as --sim-param real_time_factor:=F
-#   --logs DIR      node logs (default runs/logs); the nodes run there
+#   --logs DIR      node logs (default runs/logs), appended; the nodes run there
+#   --learner ARGS...   last: also learner_node with these ROS arguments
+#                   (train_sim.sh's); its end is the graph's, its output also on
+#                   the terminal, and a signal stops it first (its checkpoint).
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (robot.yaml: 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
 #                   `scripts/run_node.sh snapbot_localizer calibrate` (required)
@@ -42,9 +49,10 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 GRAPHS="$ROOT/ros2_ws/src/snapbot_bringup/config"
 target=sim ground_truth=0 logs="$ROOT/runs/logs" wall_clock=0 workers=1
-sim_user=() localizer_user=()
+sim_user=() localizer_user=() learner=()
 while (($#)); do
   case $1 in
+    --learner) shift; learner=(--ros-args "$@"); break ;;
     sim|robot|robot-sim) target=$1 ;;
     --ground-truth) ground_truth=1 ;;
     --real-time-factor) sim_user+=(-p "real_time_factor:=$2"); shift ;;
@@ -94,23 +102,10 @@ mkdir -p "$logs"
 logs=$(realpath "$logs")
 source "$ROOT/scripts/env.sh"
 cd "$logs"  # the nodes' working directory: robot_sim.yaml's pty link is made here
-pids=()
-stop() {
-  trap - INT TERM EXIT
-  # TERM, not INT: a non-interactive shell starts background jobs with SIGINT
-  # ignored. rclpy shuts down cleanly on either.
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for pid in "${pids[@]}"; do
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$pid" 2>/dev/null || true
-  done
-}
-trap stop INT TERM EXIT
+procs=()
 start() {  # name package executable [ns args...] -- every node gets the graph's file, then its own
   local name=$1 pkg=$2 exe=$3; shift 3
-  "$ROOT/scripts/run_node.sh" "$pkg" "$exe" --ros-args "$@" >"$logs/$name.log" 2>&1 &
-  pids+=($!)
-  echo "started $name (pid $!, log $logs/$name.log)"
+  procs+=(--proc "$name" "$ROOT/scripts/run_node.sh" "$pkg" "$exe" --ros-args "$@")
 }
 echo "graph: $graph$( ((workers == 1)) || echo ' + workers.yaml')"
 if [[ $target == sim ]]; then
@@ -131,6 +126,10 @@ else
   start reward snapbot_episode reward_node "${graph_args[@]}"
 fi
 ((workers == 1)) || echo "$workers workers: /w1 ... /w$workers (learner: -p \"workers:=[$(seq -s, -f 'w%g' 1 "$workers")]\")"
-echo "graph up ($target, ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE); Ctrl-C stops it"
-wait -n "${pids[@]}" || true
-echo "a node exited; stopping the graph (logs in $logs)" >&2
+main=()
+if ((${#learner[@]})); then
+  start learner dlpg_learner learner_node "${learner[@]:1}"
+  main=(--main learner --console learner)
+fi
+echo "ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, logs in $logs; Ctrl-C stops it"
+exec python -m snapbot_ros.supervisor --logs "$logs" "${main[@]}" "${procs[@]}"

@@ -28,7 +28,9 @@
 # trains on N sims at once (start_graph.sh --workers; faster where there are
 # cores for them, not reproducible; their rewards on /wN/dlpg/reward).
 # Watch it: `ros2 topic echo /dlpg/reward` (on a ROS install), or
-# tail -f RUN_DIR/episodes.jsonl; logs in RUN_DIR/logs.
+# tail -f RUN_DIR/episodes.jsonl; every node's log, the learner's too, in
+# RUN_DIR/logs (appended per start). Ctrl-C or SIGTERM stops the learner first
+# (its checkpoint is written), then the graph; a node that ends stops it all.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
@@ -68,13 +70,15 @@ print(fresh_run_dir(seed if seed >= 0 else load_config(sys.argv[1] or None).seed
     "$dlpg_config" "$ROOT/runs" "$seed")
 fi
 echo "run directory: $run_dir"
+# Before any node starts: a refused run starts nothing and touches no log.
+check=(check "$run_dir"); [[ $resume == true ]] && check+=(--resume)
+(source "$ROOT/scripts/env.sh" && python -m dlpg_learner.run "${check[@]}") || exit 2
 mkdir -p "$run_dir/logs"
-bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --workers "$workers" \
-  --logs "$run_dir/logs" &
-graph=$!
-trap 'kill -TERM $graph 2>/dev/null; wait $graph 2>/dev/null || true' EXIT
 extra=("$@")
 [[ ${extra[0]:-} == --ros-args ]] && extra=("${extra[@]:1}")
 learner=(-p run_dir:="$run_dir" -p resume:=$resume)
 ((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
-"$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args "${learner[@]}" "${extra[@]}"
+# One supervisor owns every node, the learner too (start_graph.sh): a signal to
+# this script's pid reaches it, and a node that ends stops the training at once.
+exec bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --workers "$workers" \
+  --logs "$run_dir/logs" --learner "${learner[@]}" "${extra[@]}"
