@@ -24,6 +24,7 @@ ROSDEP_KEYS = {
     'numpy': 'python3-numpy',
     'yaml': 'python3-yaml',
     'torch': 'python3-torch',
+    'tqdm': 'python3-tqdm',
     'cv2': 'python3-opencv',
     'mujoco': 'python3-mujoco-pip',
     'gymnasium': 'python3-gymnasium-pip',

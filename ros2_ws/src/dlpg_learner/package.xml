@@ -16,6 +16,7 @@
   <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <test_depend>snapbot_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-yaml</test_depend>

@@ -30,6 +30,7 @@
     workers: ['']
     episode_timeout: 120.0     # s for one episode, reset included
     max_failures_in_a_row: 20  # then stop: something is broken, not unlucky
+    progress_period: 10.0      # s of wall time between progress lines (terminal and learner.log)
     # After every update, play the policy for each context in perturbed
     # in-process sims (config/evaluation.yaml) and append the verdict to
     # RUN_DIR/evaluations.jsonl. Sim training only; about 2 s an update.

@@ -31,6 +31,7 @@ from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
 from dlpg.trainer import load_config
+from dlpg_learner.progress import Progress
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
@@ -89,6 +90,8 @@ class LearnerNode(Node):
             threading.Thread(target=self.player, daemon=True).start()
         else:
             self.failures, self.active = 0, len(self.clients_)
+            self.progress = Progress(self.run.status(), self.p['progress_period'])
+            self.finished = False
             for c in self.clients_:
                 threading.Thread(target=self.worker, args=(c,), daemon=True).start()
 
@@ -115,6 +118,9 @@ class LearnerNode(Node):
                 info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
                     'outcome': 'invalid', 'message': message}
                 stats = self.run.record(ep, reward, valid, info, defer_checkpoint=True)
+                self.progress.add(valid, reward, info.get('outcome', ''))
+                if self.progress.due():
+                    self.get_logger().info(self.progress.line(self.run.status()))
                 if stats is not None:
                     self.get_logger().info(f"update {stats['step']}: mean reward {stats['reward_mean']:.1f}, "
                                            f"max {stats['reward_max']:.1f}")
@@ -143,10 +149,11 @@ class LearnerNode(Node):
             self.active -= 1
             if self.active > 0:
                 return
-            if self.failures >= self.p['max_failures_in_a_row']:
+            self.finished = True
+            complete = self.run.done()
+            if not complete:
                 self.get_logger().error(f'{self.failures} failed episodes in a row: stopping')
-            else:
-                self.get_logger().info(f'training complete: {self.run.status()}')
+            self.get_logger().info(self.progress.summary(self.run.status(), str(self.run.dir), complete))
         self.publish_status()
         rclpy.try_shutdown()
 
@@ -228,6 +235,8 @@ class LearnerNode(Node):
         if self.p['mode'] == 'train':
             if self.lock.acquire(timeout=10.0):   # held for good: the workers stop at the lock
                 self.run.flush()
+                if not self.finished:
+                    self.get_logger().info(self.progress.summary(self.run.status(), str(self.run.dir), False))
 
     def publish_status(self):
         try:

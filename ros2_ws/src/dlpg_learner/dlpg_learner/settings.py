@@ -23,7 +23,8 @@ class LearnerSettings(NodeSettings):
                            'stage_episodes', 'stage_noise_std', 'stage_prior_prob', 'repeats', 'rate',
                            'workers', 'torch_threads'})
     RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
-              'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256)}
+              'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256),
+              'progress_period': (0.1, 3600.0)}
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -40,6 +41,7 @@ class LearnerSettings(NodeSettings):
     workers: tuple[str, ...]       # namespaces of reward nodes ('' = /dlpg/run_episode)
     episode_timeout: float         # s for one episode, reset included
     max_failures_in_a_row: int     # then stop: something is broken
+    progress_period: float         # s between progress lines
     evaluate_every_update: bool    # play the policy in perturbed in-process sims after each update
     torch_threads: int             # torch's intra-op threads, set at start
 

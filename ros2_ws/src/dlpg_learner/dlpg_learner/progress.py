@@ -1,0 +1,72 @@
+"""What a training says on the terminal while it runs and when it ends:
+a progress line (tqdm's meter: valid episodes, rate, elapsed, time left) with
+the stage, the updates, the recent rewards and falls, at most every `period`
+s of wall time; and a summary at the end. ROS-free: learner_node logs the lines.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+from tqdm import tqdm
+
+#: Episodes the recent mean reward and fall count are taken over.
+RECENT = 50
+
+
+def clock(seconds: float) -> str:
+    return tqdm.format_interval(seconds)
+
+
+class Progress:
+    """Counts of one learner session (a resumed run counts on from its episodes)."""
+
+    def __init__(self, status: dict, period: float = 10.0, now=time.monotonic):
+        self.now, self.period = now, period
+        self.start, self.last = now(), -float('inf')
+        self.done0 = status['episodes_done']   # valid episodes before this session
+        self.total = status['episodes_total']
+        self.recorded = self.failed = self.falls = 0
+        self.recent: deque[tuple[float, bool]] = deque(maxlen=RECENT)   # (reward, fell) of valid ones
+
+    def add(self, valid: bool, reward: float, outcome: str) -> None:
+        self.recorded += 1
+        if not valid:
+            self.failed += 1
+            return
+        fell = outcome == 'fall'
+        self.falls += fell
+        self.recent.append((reward, fell))
+
+    def due(self) -> bool:
+        """Whether a progress line is due (and, if so, the next one only after `period`)."""
+        if self.now() - self.last < self.period:
+            return False
+        self.last = self.now()
+        return True
+
+    def line(self, status: dict) -> str:
+        done = status['episodes_done']
+        stage = 'done' if status['stage'] is None else f"stage {status['stage'] + 1} {status['profile']}"
+        # The meter counts this session's valid episodes; a resumed run says where the run is.
+        prefix = stage if not self.done0 else f'run {done}/{self.total}, {stage}'
+        meter = tqdm.format_meter(done - self.done0, self.total - self.done0, self.now() - self.start,
+                                  ncols=0, prefix=prefix, unit='ep')
+        text = f"{meter} valid episodes; updates {status['updates']}"
+        if self.recent:
+            rewards = [r for r, _ in self.recent]
+            text += (f'; last {len(rewards)}: mean reward {sum(rewards) / len(rewards):.1f}, '
+                     f'falls {sum(f for _, f in self.recent)}')
+        if self.failed:
+            text += f'; failed {self.failed}'
+        return text
+
+    def summary(self, status: dict, run_dir: str, complete: bool) -> str:
+        """The last word of a session: what was done, and what to do next."""
+        head = 'training complete' if complete else 'training stopped'
+        text = (f"{head}: {status['episodes_done']}/{self.total} valid episodes, updates {status['updates']}; "
+                f'this session {self.recorded} episodes ({self.failed} failed, {self.falls} falls) '
+                f'in {clock(self.now() - self.start)}. ')
+        if complete:
+            return text + f'Check the gaits: scripts/run_node.sh snapbot_evaluation evaluate {run_dir}'
+        return text + f'Resume: scripts/train_sim.sh --resume {run_dir} (with the same learner parameters)'

@@ -1,0 +1,48 @@
+"""The training's terminal lines: tqdm's meter over this session's valid
+episodes, the stage, updates, recent rewards and falls, at most every period;
+a summary that says what to do next."""
+from dlpg_learner.progress import Progress
+
+
+class Clock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def status(done, total=1200, stage=0, profile='curriculum_1', updates=0):
+    return {'episodes_done': done, 'episodes_total': total, 'stage': stage, 'profile': profile,
+            'updates': updates, 'done': stage is None}
+
+
+def test_a_line_every_period_with_the_stage_rewards_falls_and_time_left():
+    clock = Clock()
+    p = Progress(status(100), period=10.0, now=clock)   # a resumed run: 100 valid before
+    assert p.due() and not p.due()                       # the first now, the next after the period
+    for k in range(50):
+        clock.t += 1.0
+        p.add(True, float(k), 'fall' if k % 10 == 0 else 'valid')
+    p.add(False, 0.0, 'invalid')
+    clock.t = 50.0
+    assert p.due()
+    line = p.line(status(150, updates=3))
+    assert line.startswith('run 150/1200, stage 1 curriculum_1:')
+    assert '50/1100' in line and '00:50<' in line    # this session's counts, elapsed and time left
+    assert 'updates 3' in line and 'mean reward 24.5, falls 5' in line and 'failed 1' in line
+    fresh = Progress(status(0), now=clock).line(status(0))
+    assert fresh.startswith('stage 1 curriculum_1:') and '0/1200' in fresh
+
+
+def test_the_summary_says_what_to_do_next():
+    clock = Clock()
+    p = Progress(status(0, total=6), now=clock)
+    for _ in range(6):
+        p.add(True, 1.0, 'valid')
+    clock.t = 65.0
+    done = p.summary(status(6, total=6, stage=None, updates=1), 'runs/x', complete=True)
+    assert done.startswith('training complete: 6/6 valid episodes, updates 1') and '01:05' in done
+    assert 'evaluate runs/x' in done
+    stopped = p.summary(status(3, total=6), 'runs/x', complete=False)
+    assert stopped.startswith('training stopped') and 'train_sim.sh --resume runs/x' in stopped
