@@ -59,7 +59,7 @@ if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
   # The lock file pins the whole resolved set of the wheels install; a system
   # ROS brings its own Python and versions, so it is used only with the wheels.
   [[ $MODE == wheels ]] && args+=(-r "$ROOT/requirements/ros-wheels.txt" -c "$ROOT/requirements/lock.txt")
-  "$PY" -m pip install --disable-pip-version-check -q "${args[@]}"
+  "$PY" -m pip install --disable-pip-version-check --progress-bar on "${args[@]}"   # its own progress: minutes the first time
   echo "$want" > "$stamp"
 fi
 
@@ -81,11 +81,27 @@ fi
 source "$ROOT/scripts/env.sh" --no-workspace
 cd "$ROOT/ros2_ws"
 mkdir -p log
-log "colcon build"
 # --symlink-install: Python sources and config files are linked, so an edit
-# needs no rebuild; only new entry points, messages or data files do.
-colcon --log-base log build --symlink-install \
-  --event-handlers console_cohesion- summary- status- terminal_title- \
-  --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$PY" >"$ROOT/ros2_ws/log/last_build.txt" 2>&1 || {
-  cat "$ROOT/ros2_ws/log/last_build.txt" >&2; log "colcon build failed"; exit 1; }
+# needs no rebuild; only new entry points, messages, packages or data files do.
+# What a build reads is hashed, and an unchanged workspace is not rebuilt (a
+# build with nothing to do took about 30 s, and every entry point runs this).
+build_inputs() {
+  cd "$ROOT/ros2_ws/src"
+  find . \( -name package.xml -o -name setup.py -o -name setup.cfg -o -name CMakeLists.txt \
+    -o -name '*.msg' -o -name '*.srv' -o -name '*.action' \) -type f -print0 | sort -z | xargs -0 sha256sum
+  find . -name __pycache__ -prune -o ! -name '*.py' -print | sort   # files and folders a build installs
+  echo "$PY"
+}
+build_stamp="$ROOT/ros2_ws/install/.build-inputs.sha256"
+build_want=$(build_inputs | sha256sum | cut -d' ' -f1)
+if [[ -f $build_stamp && "$(cat "$build_stamp")" == "$build_want" ]]; then
+  log "workspace up to date (nothing to build)"
+else
+  log "colcon build (a minute or two the first time)"
+  colcon --log-base log build --symlink-install \
+    --event-handlers console_cohesion- summary- status- terminal_title- \
+    --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$PY" >"$ROOT/ros2_ws/log/last_build.txt" 2>&1 || {
+    cat "$ROOT/ros2_ws/log/last_build.txt" >&2; log "colcon build failed"; exit 1; }
+  echo "$build_want" > "$build_stamp"
+fi
 log "ready: source scripts/env.sh"

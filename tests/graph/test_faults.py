@@ -1,0 +1,193 @@
+"""Faults injected into a short training through scripts/train_sim.sh: each
+ends in recovery or a clean stop within 30 s, leaves no process behind, loses
+no recorded episode and truncates no log."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.integration
+SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
+#: s a fault may take to end in a clean stop (the issue's deadline).
+STOP_DEADLINE = 30.0
+
+
+def gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] == 'Z'
+    except OSError:
+        return True
+
+
+def lines(path: Path) -> list[str]:
+    return path.read_text().splitlines() if path.exists() else []
+
+
+class Training:
+    """scripts/train_sim.sh in a session of its own, its output kept, its nodes' pids read from it."""
+
+    def __init__(self, run: Path, *args: str, episodes: str = '[300,300]'):
+        self.run, self.out_path = run, run.parent / f'{run.name}.out'
+        self.out = open(self.out_path, 'w')
+        self.proc = subprocess.Popen(['bash', str(SCRIPTS / 'train_sim.sh'), *args, str(run), '--ros-args',
+                                      '-p', f'stage_episodes:={episodes}'],
+                                     stdout=self.out, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def text(self) -> str:
+        return self.out_path.read_text()
+
+    def pids(self) -> dict[str, int]:
+        return {m[0]: int(m[1]) for m in re.findall(r'started (\w+) \(pid (\d+)', self.text())}
+
+    def wait_episodes(self, n: int, timeout: float = 180.0) -> None:
+        deadline = time.monotonic() + timeout
+        while len(lines(self.run / 'episodes.jsonl')) < n:
+            assert self.proc.poll() is None, f'train_sim.sh ended early:\n{self.text()[-3000:]}'
+            assert time.monotonic() < deadline, f'fewer than {n} episodes in {timeout} s:\n{self.text()[-3000:]}'
+            time.sleep(0.2)
+
+    def log_sizes(self) -> dict[str, int]:
+        return {p.name: p.stat().st_size for p in (self.run / 'logs').glob('*.log')}
+
+    def ended(self, timeout: float = STOP_DEADLINE) -> int:
+        """Its exit code, once it and every node it started are gone within `timeout`."""
+        deadline = time.monotonic() + timeout
+        try:
+            code = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            pytest.fail(f'train_sim.sh still running {timeout} s after the fault:\n{self.text()[-3000:]}')
+        pids = self.pids()
+        while not all(gone(p) for p in pids.values()):
+            assert time.monotonic() < deadline, f'left behind: {[n for n, p in pids.items() if not gone(p)]}'
+            time.sleep(0.1)
+        return code
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+            self.proc.wait(10)
+        for pid in self.pids().values():
+            if not gone(pid):
+                os.kill(pid, signal.SIGKILL)
+        self.out.close()
+
+
+@pytest.fixture
+def training(tmp_path):
+    made: list[Training] = []
+
+    def start(*args, run='run', **kw) -> Training:
+        t = Training(tmp_path / run, *args, **kw)
+        made.append(t)
+        return t
+    yield start
+    for t in made:
+        t.close()
+
+
+def check_recorded(run: Path, at_least: int) -> list[dict]:
+    """Every line of the log a record, at least the episodes seen before the fault."""
+    records = [json.loads(line) for line in lines(run / 'episodes.jsonl')]
+    assert len(records) >= at_least
+    return records
+
+
+def resumes(training, run_name: str, seen: int) -> None:
+    """The run goes on from where it stopped: its episodes kept, new ones after them."""
+    t = training('--resume', run=run_name, episodes='[300,300]')
+    t.wait_episodes(seen + 2)
+    assert 'resumed at' in t.text()
+    t.proc.send_signal(signal.SIGINT)
+    assert t.ended() == 128 + signal.SIGINT
+
+
+@pytest.mark.parametrize('node', ['sim', 'reward', 'learner'])
+def test_kill_9_of_a_node_stops_the_training_at_once_and_keeps_everything(training, node):
+    t = training()
+    t.wait_episodes(5)
+    sizes = t.log_sizes()
+    seen = len(lines(t.run / 'episodes.jsonl'))
+    t0 = time.monotonic()
+    os.kill(t.pids()[node], signal.SIGKILL)
+    assert t.ended() == 1
+    assert time.monotonic() - t0 < STOP_DEADLINE
+    text = t.text()
+    assert f'supervisor: {node} ended (killed by SIGKILL)' in text, text[-3000:]
+    check_recorded(t.run, seen)
+    after = t.log_sizes()
+    assert all(after[name] >= size for name, size in sizes.items()), (sizes, after)   # nothing truncated
+    if node != 'learner':
+        assert 'training stopped' in text   # the learner stopped first and said how to resume
+    resumes(training, 'run', seen)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_to_train_sim_stops_the_learner_first_then_everything(training, sig):
+    t = training()
+    t.wait_episodes(5)
+    seen = len(lines(t.run / 'episodes.jsonl'))
+    t.proc.send_signal(sig)
+    assert t.ended() == 128 + sig
+    text = t.text()
+    assert f'{sig.name}: stopping everything, learner first' in text
+    assert 'training stopped' in text and f'train_sim.sh --resume {t.run}' in text
+    check_recorded(t.run, seen)
+    resumes(training, 'run', seen)
+
+
+@pytest.mark.parametrize('damage', ['random bytes', 'truncated', 'empty'])
+def test_a_damaged_checkpoint_is_refused_before_any_node_starts(training, damage):
+    t = training(episodes='[300,300]')
+    t.wait_episodes(3)
+    t.proc.send_signal(signal.SIGINT)
+    t.ended()
+    checkpoint = t.run / 'checkpoint.pt'
+    data = bytearray(checkpoint.read_bytes())
+    if damage == 'random bytes':
+        data[len(data) // 2:len(data) // 2 + 2000] = os.urandom(2000)
+    else:
+        data = data[:len(data) // 2] if damage == 'truncated' else bytearray()
+    checkpoint.write_bytes(bytes(data))
+    sizes = t.log_sizes()
+    again = training('--resume', run='run')
+    assert again.ended(120) == 2
+    assert f'refused: {checkpoint}' in again.text() and 'checkpoint.prev.pt' in again.text()
+    assert not again.pids(), 'a node was started for a run that is refused'
+    assert t.log_sizes() == sizes
+
+
+def test_a_garbage_last_log_line_is_set_aside_and_the_run_goes_on(training):
+    t = training()
+    t.wait_episodes(3)
+    t.proc.send_signal(signal.SIGINT)
+    t.ended()
+    seen = len(lines(t.run / 'episodes.jsonl'))
+    with open(t.run / 'episodes.jsonl', 'a') as f:
+        f.write('garbage\n')
+    resumes(training, 'run', seen)
+    assert 'garbage' in (t.run / 'episodes.jsonl.dropped').read_text()
+    check_recorded(t.run, seen)
+
+
+def test_a_refused_rerun_touches_no_log(training):
+    t = training()
+    t.wait_episodes(2)
+    t.proc.send_signal(signal.SIGTERM)
+    t.ended()
+    sizes = t.log_sizes()
+    again = training(run='run')
+    assert again.ended(120) == 2
+    assert 'already holds a run' in again.text() and not again.pids()
+    assert t.log_sizes() == sizes
