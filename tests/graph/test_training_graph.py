@@ -332,8 +332,8 @@ def test_reward_node_stops_promptly_on_sigterm_mid_episode(ros, procs):
     reward = reward_node(procs, params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     t, q = trot()
-    # 100 cycles in real time: 200 s, far longer than the test waits.
-    future = client.call_async(request('go_straight', t, q, repeats=100))
+    # 25 cycles in real time: 50 s, far longer than the test waits.
+    future = client.call_async(request('go_straight', t, q, repeats=25))
     poses = ros.collect(PoseStamped, GROUND_TRUTH)
     ros.spin_until(lambda: len(poses) > 60, 30, 'the episode to be under way')
     reward.signal(signal.SIGTERM)

@@ -91,6 +91,21 @@ def test_cancel_stops_at_once_and_holds_the_pose(sim):
     np.testing.assert_allclose(sim.body_pose()[:2], pose_stop[:2], atol=0.01)
 
 
+def test_a_cancel_between_two_commands_far_apart_stops_within_a_control_period():
+    """The next command 30 s away: the cancel is not left waiting for it."""
+    from snapbot_sim.simulator import CANCEL_PERIOD
+    s = SnapbotSim(real_time_factor=1.0)
+    plan = make_plan(TABLE.names, [0.0, 30.0], np.tile(TABLE.home, (2, 1)), 1, TABLE)
+    asked = []
+
+    def should_cancel():
+        asked.append(s.time)
+        return s.time > 0.3
+    result = s.execute(plan, None, should_cancel)
+    assert result.canceled and not result.success and result.points_executed == 1
+    assert 0.3 < s.time <= 0.3 + CANCEL_PERIOD + 1e-6   # in sim time, however far the next command was
+
+
 def test_pacing_changes_nothing_but_the_wall_clock():
     t, q = gaits.trot(duration=0.5, period=0.5)
     tracks = []

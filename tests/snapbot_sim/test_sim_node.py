@@ -80,6 +80,8 @@ def bad_goals():
     cases.append(('repeats 0', goal_of((t, q), repeats=0), 'repeats must be a whole number'))
     cases.append(('no points', ExecuteTrajectory.Goal(trajectory=trajectory_msg(names, [], []), repeats=1),
                   'no points'))
+    home = np.tile(TABLE.home, (2, 1))
+    cases.append(('1e5 s long', goal_of(([0.0, 1e5], home), repeats=1), 'longer than the'))
     return cases
 
 
@@ -128,13 +130,13 @@ def test_good_goal_walks_forward_and_reset_brings_it_home(ros, sim_node):
 def test_cancel_stops_the_robot(ros, sim_node):
     client = ros.wait_for_action(ExecuteTrajectory, ACTION)
     feedback = []
-    handle = ros.send_goal(client, goal_of(gaits.trot(), repeats=100), feedback)
+    handle = ros.send_goal(client, goal_of(gaits.trot(), repeats=25), feedback)   # 50 s
     assert handle.accepted
     ros.spin_until(lambda: feedback, 30.0, 'first feedback')
     ros.wait_future(handle.cancel_goal_async(), 30.0, 'cancel response')
     status, result = ros.get_result(handle)
     assert status == GoalStatus.STATUS_CANCELED
-    assert 0 < result.points_executed < 100 * 40
+    assert 0 < result.points_executed < 25 * 40
     stopped = latest_pose(ros)
     ros.spin_for(0.5)
     np.testing.assert_allclose(latest_pose(ros), stopped, atol=1e-9)

@@ -135,3 +135,14 @@ def test_refuses_a_wrap_around_jump_between_repeats():
 @pytest.mark.parametrize('repeats', [0, -1, MAX_REPEATS + 1, 1.5, True])
 def test_refuses_bad_repeat_counts(repeats):
     assert 'repeats' in bad(repeats=repeats)
+
+
+def test_refuses_a_goal_longer_than_the_contract_allows_repeats_included():
+    longest = TABLE.max_trajectory_duration
+    assert 0 < longest < 1e5   # the joint table bounds it
+    far = [0.0, 1e5]
+    assert f'longer than the {longest:g} s a goal may last' in bad(times=far, positions=good_positions(2))
+    # Each cycle short enough, the repeats together too long.
+    cycle = [0.0, longest / 2 + 1.0]
+    make_plan(NAMES, cycle, good_positions(2), 1, TABLE)
+    assert '(2 x ' in bad(times=cycle, positions=good_positions(2), repeats=2)

@@ -42,3 +42,9 @@ mirror:
   rl_knee: [rr_knee, -1]
   rr_hip: [rl_hip, 1]
   rr_knee: [rl_knee, -1]
+
+# The longest goal the trajectory contract accepts, repeats included (the
+# driver and the sim refuse a longer one before anything moves): an episode's
+# goal is about 7 s, a deploy gait 6 s. Without a bound a goal with two points
+# 1e5 s apart tied the sim up for 1e7 s.
+max_trajectory_duration: 60.0   # s

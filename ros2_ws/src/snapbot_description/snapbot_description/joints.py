@@ -39,6 +39,7 @@ class JointTable:
     mirror_index: np.ndarray | None = None  # joint i's mirror image is joint mirror_index[i] ...
     mirror_sign: np.ndarray | None = None   # ... with its angle times mirror_sign[i]
     servo_tick: float | None = None         # rad, one tick of the paper's servo (servo_resolution)
+    max_trajectory_duration: float = math.inf  # s, one goal at most, repeats included (make_plan)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -83,12 +84,16 @@ def _table_from_dict(data: dict) -> JointTable:
         tick = math.radians(float(r['range_deg'])) / float(r['ticks'])
         if not (math.isfinite(tick) and tick > 0):
             raise ValueError(f'joint table: servo_resolution must be positive ticks over degrees, got {r}')
+    longest = float(data.get('max_trajectory_duration', math.inf))
+    if not longest > 0:
+        raise ValueError(f'joint table: max_trajectory_duration must be positive, got {longest}')
     index = sign = None
     if data.get('mirror'):
         index, sign = _mirror_map(data['mirror'], names, arr['lower'], arr['upper'], home)
     for v in (*arr.values(), home, *((index, sign) if index is not None else ())):
         v.setflags(write=False)
-    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home, index, sign, tick)
+    return JointTable(names, arr['lower'], arr['upper'], arr['velocity'], arr['effort'], home, index, sign, tick,
+                      longest)
 
 
 def _mirror_map(mirror: dict, names, lower, upper, home) -> tuple[np.ndarray, np.ndarray]:

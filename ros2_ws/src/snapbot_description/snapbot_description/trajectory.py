@@ -108,6 +108,9 @@ def make_plan(joint_names: Sequence[str], times: Sequence[float],
     idx = [np.zeros(len(t), dtype=int)] + [np.full(len(t) - first, k) for k in range(1, int(repeats))]
     all_t = np.concatenate(cycle_times)
     all_q = np.concatenate(cycle_pos)
+    if all_t[-1] > table.max_trajectory_duration:
+        raise TrajectoryError(f'the goal lasts {all_t[-1]:g} s ({int(repeats)} x {t[-1]:g} s), longer than '
+                              f'the {table.max_trajectory_duration:g} s a goal may last')
     # Speed between consecutive commands; the move to the first point is the
     # player's business (it starts from wherever the joints are).
     if len(all_t) > 1:

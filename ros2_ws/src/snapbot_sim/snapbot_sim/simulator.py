@@ -33,6 +33,8 @@ from snapbot_sim.settings import SimConfig
 
 #: s of wall time between feedback calls of execute().
 FEEDBACK_PERIOD = 0.05
+#: s of sim time at most between checks for a cancel while a goal plays (its control period).
+CANCEL_PERIOD = 0.05
 #: Physics steps between checks of whether the idle robot is at rest (rest_hold).
 REST_CHECK = 10
 #: s of physics at most that reset() goes on after settle_time for the robot to come to rest.
@@ -318,8 +320,9 @@ class SnapbotSim(SnapbotPlant):
 
         Command i goes to the servos at plan.times[i] (from now); the tracking
         error of command i is |command - measured| just before command i + 1,
-        the last one an interval after it. Cancel is polled at every command
-        and leaves the servos holding where they are.
+        the last one an interval after it. Cancel is polled at every command,
+        and every CANCEL_PERIOD of sim time between two commands however far
+        apart, and leaves the servos holding where they are.
         """
         if plan.joint_names != self.table.names:
             raise ValueError('plan joint order differs from the joint table')
@@ -375,8 +378,14 @@ class SnapbotSim(SnapbotPlant):
             with self.lock:
                 self.set_command(plan.positions[i])
             steps = max(int(due[i]) - stepped, 0)
-            self.step(steps)  # paced, without holding the lock while it waits
-            stepped += steps
+            poll, cut = max(1, int(round(CANCEL_PERIOD / dt))), False
+            while steps > 0:  # paced, without holding the lock while it waits
+                k = min(steps, poll)
+                self.step(k)
+                stepped, steps = stepped + k, steps - k
+                if steps and should_cancel is not None and should_cancel():
+                    cut = True  # canceled between two commands: this one's row, then stop
+                    break
             with self.lock:
                 measured[i] = self.data.qpos[self._qadr]
                 pose[i] = self.body_pose()
@@ -384,6 +393,11 @@ class SnapbotSim(SnapbotPlant):
                 bad = int(self.data.warning.number.sum()) > warn0
             err = np.maximum(err, np.abs(plan.positions[i] - measured[i]))
             done = i + 1
+            if cut:
+                canceled, message = True, f'canceled after {done} of {n} commands'
+                with self.lock:
+                    self._goal = self.quantize(self.joint_state()[0])
+                break
             if bad:
                 message = f'physics became unstable at t = {sample_t[i]:.3f} s: {self.warnings()}'
                 break
