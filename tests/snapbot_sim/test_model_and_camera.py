@@ -123,7 +123,7 @@ def test_sim_yaml_holds_every_simconfig_field_and_bad_values_are_refused():
     from snapbot_sim.settings import SimConfig
     config = SimConfig.from_values()  # refuses a YAML that misses a field or has an unknown one
     assert config.camera_height == 1.2 and config.operator_area == (-0.4, 0.4, -0.3, 0.3)
-    with pytest.raises(ValueError, match='pose_rate must be >= 0, got -5.0'):
+    with pytest.raises(ValueError, match=r'pose_rate must be in \[0, 1000\], got -5.0'):
         config.replace(pose_rate=-5)
     with pytest.raises(ValueError, match="image_width must be an integer, got 6.5"):
         SnapbotSim(image_width=6.5)

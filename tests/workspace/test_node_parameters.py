@@ -83,7 +83,8 @@ class Params:
 def test_sim(ros, procs):
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
     p = Params(ros, 'sim')
-    p.refused('pose_rate', -5.0, 'pose_rate must be >= 0, got -5.0')
+    p.refused('pose_rate', -5.0, 'Parameter pose_rate out of range')
+    p.refused('joint_state_rate', 1e9, 'Parameter joint_state_rate out of range')
     p.refused('pose_rate', 'fast', "pose_rate must be a number, got 'fast'")
     p.refused('camera_rate', 10.0, 'would start or stop its publisher')
     p.refused('timestep', 0.001, 'read-only')
@@ -173,8 +174,8 @@ def test_driver(ros, procs):
     try:
         procs.launch('snapbot_driver', 'driver_node', params={'port': emu.port})
         p = Params(ros, 'snapbot_driver')
-        p.refused('home_speed', -0.3, 'home_speed must be a positive number')
-        p.refused('max_read_failures', 0, 'max_read_failures must be at least 1')
+        p.refused('home_speed', -0.3, 'Parameter home_speed out of range')
+        p.refused('max_read_failures', 0, 'Parameter max_read_failures out of range')
         p.refused('port', '/dev/ttyUSB9', 'read-only')
         p.accepted('home_speed', 0.6)
     finally:
@@ -213,12 +214,12 @@ def test_params_file_of_the_node_s_own_config(ros, procs, tmp_path, package, exe
 
 
 @pytest.mark.parametrize('package, exe, params, reason', [
-    ('snapbot_sim', 'sim_node', {'pose_rate': -5.0}, 'pose_rate must be >= 0'),
+    ('snapbot_sim', 'sim_node', {'pose_rate': -5.0}, 'pose_rate must be in [0, 1000], got -5.0'),
     ('snapbot_episode', 'reward_node', {'default_profile': 'bogus'}, 'default_profile must be'),
     ('snapbot_localizer', 'localizer_node', {'open_kernel': 4}, 'open_kernel must be an odd number'),
     ('dlpg_learner', 'learner_node', {'mode': 'deploy'}, 'deploy: run_dir is required'),
     ('dlpg_learner', 'learner_node', {'torch_threads': 0}, 'torch_threads must be in [1, 256], got 0'),
-    ('snapbot_driver', 'driver_node', {'state_rate': 5.0}, 'state_rate must be at least 20 Hz'),
+    ('snapbot_driver', 'driver_node', {'state_rate': 5.0}, 'state_rate must be in [20, 1000], got 5.0'),
 ], ids=['sim_node', 'reward_node', 'localizer_node', 'learner_node', 'learner_threads', 'driver_node'])
 def test_a_bad_value_at_start_up_stops_the_node_with_its_reason(procs, package, exe, params, reason):
     node = procs.launch(package, exe, params=params)

@@ -62,6 +62,8 @@ class DriverSettings(NodeSettings):
     # The bus, the calibration and the state loop's rate are set up at start-up.
     READ_ONLY = frozenset({'port', 'baudrate', 'servo_model', 'ids', 'calibration_file', 'latency_timer_ms',
                            'state_rate', 'torque_on_start'})
+    RANGES = {'baudrate': (9600, 10_500_000), 'latency_timer_ms': (0.1, 100.0), 'state_rate': (20.0, 1000.0),
+              'max_read_failures': (1, 100_000), 'approach_speed': (0.01, 20.0), 'home_speed': (0.01, 20.0)}
     #: rad: closer than this to a plan's first point, no approach.
     approach_tolerance: ClassVar[float] = 0.02
     #: s, spacing of generated (approach, home) commands.
@@ -85,10 +87,6 @@ class DriverSettings(NodeSettings):
         from snapbot_driver.servo_models import get_model
         get_model(self.servo_model)  # ConfigError (a ValueError) names the known models
         require(bool(self.port), 'port must name the serial device')
-        for name in ('baudrate', 'latency_timer_ms', 'state_rate', 'approach_speed', 'home_speed'):
-            require(getattr(self, name) > 0, f'parameter {name} must be a positive number, got {getattr(self, name)!r}')
-        require(self.state_rate >= 20, 'state_rate must be at least 20 Hz (/joint_states)')
-        require(self.max_read_failures >= 1, 'max_read_failures must be at least 1')
 
 
 class ServoPlayer:

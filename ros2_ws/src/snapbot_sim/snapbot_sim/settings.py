@@ -83,7 +83,14 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
     holds them (SimConfig.from_values(), or SnapbotSim(**overrides))."""
 
     CONFIG = ('snapbot_sim', 'sim.yaml')
-    RANGES = {'seed_offset': (0, 1000)}
+    # Bounds where a larger value only means a mistake (a rate of 1e9, a
+    # 1e308 s settle), checked at start-up and declared to ROS.
+    RANGES = {'seed_offset': (0, 1000), 'camera_height': (0.1, 20.0), 'image_width': (16, 8192),
+              'image_height': (16, 8192), 'render_samples': (0, 16), 'timestep': (1e-5, 0.05),
+              'real_time_factor': (0.0, 10_000.0), 'idle_time_factor': (0.0, 10_000.0),
+              'idle_fast_time': (0.0, 600.0), 'settle_time': (0.0, 60.0), 'rest_time': (0.0, 60.0),
+              'reset_noise': (0.0, 1.0), 'camera_rate': (0.0, 240.0), 'joint_state_rate': (0.0, 1000.0),
+              'pose_rate': (0.0, 1000.0), 'clock_rate': (0.1, 10_000.0), 'camera_ahead': (1, 1000)}
     # The compiled model, the pacing, the bus and the operator are made at start-up.
     READ_ONLY = frozenset({
         'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
