@@ -10,8 +10,27 @@
      overflows it, and a reliable reader then holds back every later message
      until the writer's next heartbeat repairs the gap: 3 s by default, which
      the reward node saw as "no pose for N s while upright" (docs/speed.md).
-     At 0.1 s a stalled reader catches up within a tenth of a second. -->
+     At 0.1 s a stalled reader catches up within a tenth of a second.
+
+     leaseDuration: how long the others wait for a silent participant before
+     they drop it (Fast DDS: 20 s). A process stopped for longer (SIGSTOP, a
+     suspended machine) is dropped by its peers but, when it comes back, it
+     has not dropped them; they never match its endpoints again
+     (eProsima/Fast-DDS#155) and the link is gone for good: every reset timed
+     out after a 20 s stall. 60 s absorbs a stall of up to a minute (a test
+     stops the sim for 30 s); after a longer one the reward node stops with
+     the cause (snapbot_episode reward_node, Unanswered). A longer lease would
+     also keep a killed node's ghost on the graph that long. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="snapbot_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>60</sec><nanosec>0</nanosec></leaseDuration>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <data_writer profile_name="snapbot_writer" is_default_profile="true">
     <times>
       <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>

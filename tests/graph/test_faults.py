@@ -37,12 +37,13 @@ def lines(path: Path) -> list[str]:
 class Training:
     """scripts/train_sim.sh in a session of its own, its output kept, its nodes' pids read from it."""
 
-    def __init__(self, run: Path, *args: str, episodes: str = '[300,300]'):
+    def __init__(self, run: Path, *args: str, episodes: str = '[300,300]', env: dict | None = None):
         self.run, self.out_path = run, run.parent / f'{run.name}.out'
-        self.out = open(self.out_path, 'w')
+        self.out = open(self.out_path, 'a')
         self.proc = subprocess.Popen(['bash', str(SCRIPTS / 'train_sim.sh'), *args, str(run), '--ros-args',
                                       '-p', f'stage_episodes:={episodes}'],
-                                     stdout=self.out, stderr=subprocess.STDOUT, start_new_session=True)
+                                     stdout=self.out, stderr=subprocess.STDOUT, start_new_session=True,
+                                     env={**os.environ, **(env or {})})
 
     def text(self) -> str:
         return self.out_path.read_text()
@@ -191,3 +192,42 @@ def test_a_refused_rerun_touches_no_log(training):
     assert again.ended(120) == 2
     assert 'already holds a run' in again.text() and not again.pids()
     assert t.log_sizes() == sizes
+
+
+def test_a_sim_stopped_for_30_s_and_continued_trains_on(training):
+    """Within the DDS lease (scripts/fastdds.xml): the episodes during the
+    stall fail, the ones after it run."""
+    t = training()
+    t.wait_episodes(5)
+    sim = t.pids()['sim']
+    os.kill(sim, signal.SIGSTOP)
+    time.sleep(30)
+    os.kill(sim, signal.SIGCONT)
+    after = len(lines(t.run / 'episodes.jsonl'))
+    t.wait_episodes(after + 10, timeout=90)
+    recent = [json.loads(line) for line in lines(t.run / 'episodes.jsonl')[-5:]]
+    assert all(e['valid'] for e in recent), recent
+    t.proc.send_signal(signal.SIGTERM)
+    assert t.ended() == 128 + signal.SIGTERM
+
+
+def test_a_stall_longer_than_the_dds_lease_stops_the_training_with_its_cause(training, tmp_path):
+    """Past the lease the link does not come back: the reward node says so and
+    the training stops cleanly. Here on Fast DDS's own 20 s lease, so that 30 s
+    is past it (the graph's 60 s would make the test long)."""
+    profile = tmp_path / 'default_lease.xml'
+    lease = '<leaseDuration><sec>60</sec><nanosec>0</nanosec></leaseDuration>'
+    text = (SCRIPTS / 'fastdds.xml').read_text()
+    assert lease in text
+    profile.write_text(text.replace(lease, '<leaseDuration><sec>20</sec><nanosec>0</nanosec></leaseDuration>'))
+    t = training(env={'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile)})
+    t.wait_episodes(5)
+    sim = t.pids()['sim']
+    os.kill(sim, signal.SIGSTOP)
+    time.sleep(30)
+    os.kill(sim, signal.SIGCONT)
+    assert t.ended(timeout=120) == 1
+    text = t.text()
+    assert 'supervisor: reward ended (exit 3)' in text, text[-3000:]
+    assert 'cut off' in (t.run / 'logs' / 'reward.log').read_text()
+    check_recorded(t.run, 5)

@@ -66,6 +66,18 @@ MIN_WAIT_WALL = 0.5
 #: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
 #: load 16 a goal accepted later than that was abandoned while the sim played it.
 MIN_REPLY_WALL = 5.0
+#: Episodes in a row whose server is on the graph but does not answer: this
+#: node is cut off from it (see Unanswered) and stops, with the cause.
+CUT_OFF_EPISODES = 3
+#: The DDS participant lease of the graph (scripts/fastdds.xml), for the message.
+LEASE = '60 s'
+
+
+class Unanswered(EpisodeFailed):
+    """A server on the graph that does not answer our probes. After a process
+    stood still for longer than the DDS lease, the peers that dropped it match
+    its endpoints no more when it comes back (eProsima/Fast-DDS#155): the link
+    is gone until one side restarts."""
 
 
 def stamp_or_none(t: float):
@@ -159,7 +171,10 @@ class GraphIO:
         to discovery (snapbot_ros.ready); asked again after a wait on it failed
         (a restarted server is discovered anew)."""
         if server not in self._answered:
-            self.until(Answered(probe), self.p['pose_timeout'], f'an answer from {what}', MIN_REPLY_WALL)
+            try:
+                self.until(Answered(probe), self.p['pose_timeout'], f'an answer from {what}', MIN_REPLY_WALL)
+            except EpisodeFailed as e:
+                raise Unanswered(str(e)) from None
             self._answered.add(server)
 
     def joints(self, timeout: float) -> np.ndarray:
@@ -240,6 +255,8 @@ class RewardNode(Node):
         self.one_goal = bool(self.get_parameter('use_sim_time').value)
         self.runner = EpisodeRunner(self.io, self.table, self.episode_settings(self.p.value))
         self.episodes, self.busy = 0, threading.Lock()
+        self.unanswered = 0          # episodes in a row failed by a server that does not answer
+        self.exit_code = 0           # node_main's, when this node stops itself
         self.last_timing: dict | None = None   # wall s by stage of the episode just run
         self.reward_pub = self.create_publisher(Float64, 'dlpg/reward', 10)
         self.episode_pub = self.create_publisher(EpisodeResult, 'dlpg/episode', 10)
@@ -272,7 +289,9 @@ class RewardNode(Node):
             response.result = self.episode(request)
             response.success = response.result.valid
             response.message = response.result.message
+            self.unanswered = 0
         except EpisodeFailed as e:
+            self.unanswered = self.unanswered + 1 if isinstance(e, Unanswered) else 0
             response.success, response.message = False, str(e)
             response.result = EpisodeResult(context=request.context, valid=False, outcome='invalid',
                                             reward_profile=request.reward_profile, message=str(e))
@@ -281,6 +300,8 @@ class RewardNode(Node):
             # sees why it failed instead of nothing.
             self.episode_pub.publish(response.result)
             self.get_logger().warning(f'episode failed: {e}')
+            if self.unanswered >= CUT_OFF_EPISODES:
+                self.cut_off(e)
         finally:
             self.busy.release()
         if self.last_timing is not None:
@@ -289,6 +310,16 @@ class RewardNode(Node):
                 {**self.last_timing, 'service': time.perf_counter() - start}))
             self.last_timing = None
         return response
+
+    def cut_off(self, e: EpisodeFailed) -> None:
+        """Stop, with the cause: a graph this node cannot reach trains nothing."""
+        self.get_logger().error(
+            f'cut off: {CUT_OFF_EPISODES} episodes in a row, {e}, though it is on the graph. A process '
+            f'that stood still (suspended, stopped) for longer than the DDS lease ({LEASE}, scripts/fastdds.xml) '
+            'is not matched again when it comes back: stopping. Restart the graph; a training resumes '
+            'with scripts/train_sim.sh --resume RUN_DIR')
+        self.exit_code = 3
+        self.context.try_shutdown()
 
     def episode(self, req) -> EpisodeResult:
         """Checks everything before anything moves, then runs and publishes one episode."""

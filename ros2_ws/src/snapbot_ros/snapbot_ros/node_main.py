@@ -8,7 +8,8 @@ and any error raised once a signal has come is the shutdown racing the
 spin loop, not a fault. A node's optional shutdown() runs
 before it is destroyed (torque off, render thread joined); a configuration
 the node refuses in its constructor exits with code 2 and the reason, before
-anything has moved. ``in_thread`` is how a callback of such a node does
+anything has moved; a node that stops itself for a fault sets ``exit_code``
+(non-zero) first. ``in_thread`` is how a callback of such a node does
 long work without holding its one executor thread.
 """
 from __future__ import annotations
@@ -66,6 +67,7 @@ def run_node(make_node: Callable[[], Node], threads: int = 1,
             raise
     finally:
         if node is not None:
+            code = code or int(getattr(node, 'exit_code', 0))
             shutdown = getattr(node, 'shutdown', None)
             if callable(shutdown):
                 shutdown()
