@@ -231,3 +231,18 @@ def test_a_stall_longer_than_the_dds_lease_stops_the_training_with_its_cause(tra
     assert 'supervisor: reward ended (exit 3)' in text, text[-3000:]
     assert 'cut off' in (t.run / 'logs' / 'reward.log').read_text()
     check_recorded(t.run, 5)
+
+
+def test_a_second_learner_on_the_graph_is_refused_and_the_first_trains_on(training, tmp_path):
+    t = training()
+    t.wait_episodes(3)
+    second = subprocess.run(['bash', str(SCRIPTS / 'run_node.sh'), 'dlpg_learner', 'learner_node', '--ros-args',
+                             '-p', f'run_dir:={tmp_path / "other"}'],
+                            capture_output=True, text=True, timeout=STOP_DEADLINE + 30)
+    assert second.returncode == 2, second.stderr[-2000:]
+    assert 'another learner is on this graph' in second.stderr and str(t.run) in second.stderr
+    assert not lines(tmp_path / 'other' / 'episodes.jsonl')      # it sent no episode
+    before = len(lines(t.run / 'episodes.jsonl'))
+    t.wait_episodes(before + 3)                                   # the first trains on
+    t.proc.send_signal(signal.SIGTERM)
+    assert t.ended() == 128 + signal.SIGTERM

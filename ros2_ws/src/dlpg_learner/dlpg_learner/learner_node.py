@@ -7,20 +7,23 @@ logged, not learned from. deploy: for each std_msgs/String on
 /snapbot/command (turn_left | go_straight | turn_right), play the policy's
 trajectory for it from where the robot stands (no reset); a command that
 arrives during a gait waits in a queue of one (`on_busy`). Progress:
-/dlpg/status (JSON).
+/dlpg/status (JSON). One learner a graph: each says who it is on /dlpg/status,
+and the one that started later stops (exit 2) before it sends an episode.
 Parameters: config/learner_node.yaml (settings.LearnerSettings); what shapes
 the run is read-only.
 
 | endpoint | type | role |
 | --- | --- | --- |
 | [workers] dlpg/run_episode | snapbot_interfaces/RunEpisode | clients: one a worker (W/dlpg/run_episode) |
-| dlpg/status | std_msgs/String | published: the run's progress (JSON), a wall second |
+| dlpg/status | std_msgs/String | published: the run's progress (JSON), a wall second; subscribed: another learner's |
 | snapbot/command | std_msgs/String | subscribed in deploy: turn_left, go_straight, turn_right |
 """
 import importlib
 import json
+import os
 import threading
 import time
+import uuid
 
 import rclpy
 import torch
@@ -42,6 +45,10 @@ from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.ready import get_parameters_of, wait_answered
 from snapbot_ros.trajectory_server import trajectory_msg
+
+
+#: s a learner listens on /dlpg/status for an earlier one before its first episode (status: 1 Hz).
+ALONE_AFTER = 2.5
 
 
 class LearnerNode(Node):
@@ -69,6 +76,15 @@ class LearnerNode(Node):
         self.lock = threading.Lock()
         group = ReentrantCallbackGroup()
         self.status_pub = self.create_publisher(String, 'dlpg/status', 10)
+        # Who this learner is, for the others on the graph: the later of two stops.
+        self.me = {'learner': uuid.uuid4().hex, 'started': time.time(), 'run_dir': run_dir, 'mode': p['mode']}
+        self.alone = threading.Event()   # set once no earlier learner spoke for ALONE_AFTER s
+        self.exit_code = 0
+        self.create_subscription(String, 'dlpg/status', self.on_status, 10, callback_group=group)
+        self.warned: set[str] = set()
+        alone = threading.Timer(ALONE_AFTER, self.alone.set)
+        alone.daemon = True
+        alone.start()
         self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
         self.answered: set[str] = set()   # reward nodes that have answered a probe (snapbot_ros.ready)
@@ -97,7 +113,8 @@ class LearnerNode(Node):
 
     # --- train -------------------------------------------------------------
     def worker(self, client):
-        while rclpy.ok():
+        self.alone.wait()   # no episode before another learner on the graph had its say
+        while rclpy.ok() and not self.exit_code:
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
@@ -177,7 +194,8 @@ class LearnerNode(Node):
 
     def player(self):
         """Plays queued gaits one at a time, each from where the robot stands."""
-        while rclpy.ok():
+        self.alone.wait()
+        while rclpy.ok() and not self.exit_code:
             with self.commands:
                 if not self.commands.wait_for(lambda: self.pending is not None, timeout=0.5):
                     continue
@@ -238,9 +256,30 @@ class LearnerNode(Node):
                 if not self.finished:
                     self.get_logger().info(self.progress.summary(self.run.status(), str(self.run.dir), False))
 
+    def on_status(self, msg: String):
+        """Another learner's status: the later of the two stops before it sends an episode."""
+        try:
+            other = json.loads(msg.data)
+        except ValueError:
+            return
+        if other.get('learner') in (None, self.me['learner']):
+            return
+        if (other.get('started', 0.0), other['learner']) < (self.me['started'], self.me['learner']):
+            if not self.exit_code:
+                self.get_logger().error(
+                    f"another learner is on this graph (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}): "
+                    f"{other.get('mode')} in {other.get('run_dir')}, started before this one; stopping. Stop it "
+                    'first, or give this graph its own ROS_DOMAIN_ID')
+                self.exit_code = 2
+                self.alone.set()
+                self.context.try_shutdown()
+        elif other['learner'] not in self.warned:
+            self.warned.add(other['learner'])
+            self.get_logger().warning(f"a second learner ({other.get('run_dir')}) appeared on this graph; it stops")
+
     def publish_status(self):
         try:
-            self.status_pub.publish(String(data=json.dumps({'mode': self.p['mode'], **self.run.status()})))
+            self.status_pub.publish(String(data=json.dumps({**self.me, **self.run.status()})))
         except Exception:  # a worker ending its episode after Ctrl-C's shutdown (RCLError, InvalidHandle)
             if self.context.ok():
                 raise
