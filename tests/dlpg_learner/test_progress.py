@@ -1,4 +1,4 @@
-"""The training's terminal lines: tqdm's meter over this session's valid
+"""The training's terminal lines: tqdm's meter over the valid
 episodes, the stage, updates, recent rewards and falls, at most every period;
 a summary that says what to do next."""
 from dlpg_learner.progress import Progress
@@ -29,7 +29,7 @@ def test_a_line_every_period_with_the_stage_rewards_falls_and_time_left():
     assert p.due()
     line = p.line(status(150, updates=3))
     assert line.startswith('run 150/1200, stage 1 curriculum_1:')
-    assert '50/1100' in line and '00:50<' in line    # this session's counts, elapsed and time left
+    assert '50/1100' in line and '00:50<' in line    # counts since this start, elapsed and time left
     assert 'updates 3' in line and 'mean reward 24.5, falls 5' in line and 'failed 1' in line
     fresh = Progress(status(0), now=clock).line(status(0))
     assert fresh.startswith('stage 1 curriculum_1:') and '0/1200' in fresh

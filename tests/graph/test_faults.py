@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from harness.processes import pid_alive
+
 pytestmark = pytest.mark.integration
 SCRIPTS = Path(__file__).resolve().parents[2] / 'scripts'
 #: s a fault may take to end in a clean stop (the issue's deadline).
@@ -20,14 +22,7 @@ STOP_DEADLINE = 30.0
 
 
 def gone(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    try:
-        return Path(f'/proc/{pid}/stat').read_text().split()[2] == 'Z'
-    except OSError:
-        return True
+    return not pid_alive(pid)
 
 
 def lines(path: Path) -> list[str]:
@@ -38,8 +33,9 @@ class Training:
     """scripts/train_sim.sh in a session of its own, its output kept, its nodes' pids read from it."""
 
     def __init__(self, run: Path, *args: str, episodes: str = '[300,300]', env: dict | None = None):
-        self.run, self.out_path = run, run.parent / f'{run.name}.out'
-        self.out = open(self.out_path, 'a')
+        self.run = run
+        self.out_path = next(p for k in range(100) if not (p := run.parent / f'{run.name}.{k}.out').exists())
+        self.out = open(self.out_path, 'w')
         self.proc = subprocess.Popen(['bash', str(SCRIPTS / 'train_sim.sh'), *args, str(run), '--ros-args',
                                       '-p', f'stage_episodes:={episodes}'],
                                      stdout=self.out, stderr=subprocess.STDOUT, start_new_session=True,

@@ -13,6 +13,18 @@ INSTALL = ROOT / 'ros2_ws' / 'install'
 GRAPHS = ROOT / 'ros2_ws' / 'src' / 'snapbot_bringup' / 'config'
 
 
+def pid_alive(pid: int) -> bool:
+    """Whether a process runs (a zombie does not: it answers kill(0), but runs nothing)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
 def graph_config(*names: str) -> list[str]:
     """`--ros-args --params-file` of these graph files: a test's node starts in
     the configuration start_graph.sh gives it (a test's own -p come after)."""

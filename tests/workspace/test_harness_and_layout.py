@@ -9,23 +9,11 @@ from pathlib import Path
 import pytest
 
 from harness.domain import claim_domain_id
-from harness.processes import ProcessGroup
+from harness.processes import ProcessGroup, pid_alive
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 # Modules of snapbot_ros that are the thin ROS layer by design.
 ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'node_parameters', 'intake', 'ready', 'wire', 'topic_echo'}
-
-
-def pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # A zombie still answers kill(0); read its state.
-    try:
-        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
-    except FileNotFoundError:
-        return False
 
 
 def test_stop_all_kills_a_node_and_the_children_it_spawned(tmp_path):

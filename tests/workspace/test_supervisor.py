@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from harness.processes import pid_alive
 from snapbot_ros.supervisor import Supervisor, parse
 
 PY = sys.executable
@@ -34,12 +35,7 @@ STUBBORN = 'import signal, time\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\n
 
 
 def gone(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    # A zombie of ours counts as gone: it runs nothing.
-    return Path(f'/proc/{pid}/stat').read_text().split()[2] == 'Z'
+    return not pid_alive(pid)
 
 
 def wait_for(path: Path, timeout: float = 20.0) -> str:

@@ -19,12 +19,12 @@ def clock(seconds: float) -> str:
 
 
 class Progress:
-    """Counts of one learner session (a resumed run counts on from its episodes)."""
+    """Counts since the learner started (a resumed run counts on from its episodes)."""
 
     def __init__(self, status: dict, period: float = 10.0, now=time.monotonic):
         self.now, self.period = now, period
         self.start, self.last = now(), -float('inf')
-        self.done0 = status['episodes_done']   # valid episodes before this session
+        self.done0 = status['episodes_done']   # valid episodes before this start (a resume)
         self.total = status['episodes_total']
         self.recorded = self.failed = self.falls = 0
         self.recent: deque[tuple[float, bool]] = deque(maxlen=RECENT)   # (reward, fell) of valid ones
@@ -48,7 +48,7 @@ class Progress:
     def line(self, status: dict) -> str:
         done = status['episodes_done']
         stage = 'done' if status['stage'] is None else f"stage {status['stage'] + 1} {status['profile']}"
-        # The meter counts this session's valid episodes; a resumed run says where the run is.
+        # The meter counts the valid episodes since this start; a resumed run says where the run is.
         prefix = stage if not self.done0 else f'run {done}/{self.total}, {stage}'
         meter = tqdm.format_meter(done - self.done0, self.total - self.done0, self.now() - self.start,
                                   ncols=0, prefix=prefix, unit='ep')
@@ -62,10 +62,10 @@ class Progress:
         return text
 
     def summary(self, status: dict, run_dir: str, complete: bool) -> str:
-        """The last word of a session: what was done, and what to do next."""
+        """The last word of a start: what was done, and what to do next."""
         head = 'training complete' if complete else 'training stopped'
         text = (f"{head}: {status['episodes_done']}/{self.total} valid episodes, updates {status['updates']}; "
-                f'this session {self.recorded} episodes ({self.failed} failed, {self.falls} falls) '
+                f'since this start {self.recorded} episodes ({self.failed} failed, {self.falls} falls) '
                 f'in {clock(self.now() - self.start)}. ')
         if complete:
             return text + f'Check the gaits: scripts/run_node.sh snapbot_evaluation evaluate {run_dir}'

@@ -62,7 +62,7 @@ class DriverSettings(NodeSettings):
     # The bus, the calibration and the state loop's rate are set up at start-up.
     READ_ONLY = frozenset({'port', 'baudrate', 'servo_model', 'ids', 'calibration_file', 'latency_timer_ms',
                            'state_rate', 'torque_on_start'})
-    RANGES = {'baudrate': (9600, 10_500_000), 'latency_timer_ms': (0.1, 100.0), 'state_rate': (20.0, 1000.0),
+    RANGES = {'baudrate': (9600, 10_500_000), 'latency_timer_ms': (0.1, 1000.0), 'state_rate': (20.0, 1000.0),
               'max_read_failures': (1, 100_000), 'approach_speed': (0.01, 20.0), 'home_speed': (0.01, 20.0)}
     #: rad: closer than this to a plan's first point, no approach.
     approach_tolerance: ClassVar[float] = 0.02

@@ -5,7 +5,7 @@ none behind. ROS-free (processes and signals only).
     python -m snapbot_ros.supervisor --logs DIR [--main NAME] [--console NAME]
         --proc NAME CMD [ARGS...] --proc NAME CMD [ARGS...] ...
 
-- Each process runs in a session of its own, so a terminal's Ctrl-C reaches
+- Each process runs detached from the terminal (setsid), so a terminal's Ctrl-C reaches
   only the supervisor, which then stops them in order: the main process
   (the learner: its checkpoint is flushed on SIGINT) first, then the rest
   with SIGTERM, and SIGKILL for whatever is left after `stop_timeout`.
