@@ -16,8 +16,11 @@ graph=$!
 "$ROOT/scripts/run_node.sh" dlpg_learner learner_node --ros-args -p mode:=deploy -p run_dir:="$policy" \
   -p use_sim_time:=true >"$logs/learner.log" 2>&1 &
 learner=$!
-trap 'kill -TERM $learner $graph 2>/dev/null; wait $learner $graph 2>/dev/null || true' EXIT
+ok=false
+# The logs go with the graph when every gait played; after a failure they stay, and are named.
+trap 'kill -TERM $learner $graph 2>/dev/null; wait $learner $graph 2>/dev/null || true
+      if $ok; then rm -rf "$logs"; else echo "logs in $logs" >&2; fi' EXIT
 for context in turn_left turn_right go_straight; do
   "$ROOT/scripts/send_command.sh" "$context" --wait 60 --result 120
 done
-echo "logs in $logs"
+ok=true

@@ -124,3 +124,13 @@ def test_topic_echo_prints_what_a_node_publishes(ros, procs):
     ros.spin_until(lambda: (pub.publish(Float64(data=123.5)), not echo.alive())[1], 30, 'topic_echo to exit')
     assert echo.proc.returncode == 0
     assert 'data: 123.5' in echo.output()
+
+
+def test_topic_echo_with_no_publisher_names_the_domain_it_looked_on():
+    import os
+    import subprocess
+    script = Path(__file__).resolve().parents[2] / 'scripts' / 'topic_echo.sh'
+    r = subprocess.run(['bash', str(script), '/nobody/publishes/this', '--wait', '1'], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 1
+    assert f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}" in r.stderr and 'export ROS_DOMAIN_ID' in r.stderr

@@ -467,7 +467,8 @@ class TrainingRun:
     def deploy_trajectory(self, context: str) -> tuple[np.ndarray, np.ndarray]:
         """The policy's trajectory for a context, without exploration noise."""
         if context not in self.contexts:
-            raise ValueError(f'unknown context {context!r}; expected one of {self.contexts}')
+            shown = context if len(context) <= 40 else f'{context[:40]}... ({len(context)} characters)'
+            raise ValueError(f'unknown context {shown!r}; expected one of {self.contexts}')
         return policy_cycle(self.trainer, self.contexts.index(context), self.table, self.rate)
 
     def record(self, episode: Episode, reward: float, valid: bool, info: dict | None = None,

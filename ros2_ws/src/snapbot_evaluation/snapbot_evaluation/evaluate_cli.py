@@ -16,9 +16,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 
-from dlpg_learner.run import load_policy, recorded
+from dlpg_learner.run import RunRefused, load_policy, recorded
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts, reward_profile
@@ -31,10 +32,15 @@ def main() -> int:
     ap.add_argument('run_dir')
     ap.add_argument('--trials', type=int, help='per context (default: evaluation.yaml)')
     ap.add_argument('--seed', type=int, default=0, help='of the perturbations')
-    ap.add_argument('--out', help='JSON file (default RUN_DIR/evaluation.json)')
+    ap.add_argument('--out', help='JSON file (default RUN_DIR/evaluation.json; for an exported '
+                                  'policy, which may be in the source tree, runs/NAME-evaluation.json)')
     args = ap.parse_args()
     run_dir = Path(args.run_dir)
-    trainer = load_policy(run_dir)
+    try:
+        trainer = load_policy(run_dir)
+    except RunRefused as e:
+        print(f'evaluate: {e}', file=sys.stderr)
+        return 2
     # What the run played, where it is on record; else the learner's defaults.
     learner = LearnerSettings.from_values().as_dict()
     played = {'rate': learner['rate'], 'repeats': learner['repeats'], 'profile': learner['stage_profiles'][-1],
@@ -47,8 +53,15 @@ def main() -> int:
     print(table_text(trials))
     result = {'run_dir': str(run_dir), 'episodes': trainer.n_episodes, 'updates': trainer.step,
               'summary': summary(trials), 'trials': [dataclasses.asdict(t) for t in trials]}
-    out = Path(args.out) if args.out else run_dir / 'evaluation.json'
+    if args.out:
+        out = Path(args.out)
+    elif (run_dir / 'checkpoint.pt').exists():
+        out = run_dir / 'evaluation.json'
+    else:  # a shipped policy.pt: nothing is written into the source tree
+        out = Path('runs') / f'{run_dir.resolve().name}-evaluation.json'
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
+    print(f'wrote {out}')
     return 0 if all(s['pass'] for s in result['summary'].values()) else 1
 
 

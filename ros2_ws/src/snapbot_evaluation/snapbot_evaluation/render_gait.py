@@ -88,7 +88,10 @@ def main() -> None:
     args = ap.parse_args()
 
     table = load_joint_table()
-    t, q = load_trajectory(args, table)
+    try:
+        t, q = load_trajectory(args, table)
+    except ValueError as e:   # RunRefused too: a missing or damaged run, in one line
+        raise SystemExit(f'render_gait: {e}') from None
     plan = make_plan(table.names, t, q, args.repeats, table)
     s = RewardSettings.from_values()
     lead_t, lead_q = lead_in(table.home, plan.positions[0], table.velocity, s.lead_in_time)

@@ -8,6 +8,7 @@ The type is looked up in the ROS graph; messages print as YAML-like text.
 """
 import argparse
 import importlib
+import os
 import signal
 import sys
 import time
@@ -78,7 +79,9 @@ def echo(node: Node, args, stop: list) -> None:
     if stop:
         return
     if not types:
-        print(f'topic_echo: no publisher of {args.topic} appeared in {args.wait} s', file=sys.stderr)
+        print(f'topic_echo: no publisher of {args.topic} appeared in {args.wait} s on ROS_DOMAIN_ID='
+              f"{os.environ.get('ROS_DOMAIN_ID', '0')} (discovery {os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')}): "
+              'is the graph up, and on this domain? (export ROS_DOMAIN_ID=N as the graph has it)', file=sys.stderr)
         sys.exit(1)
     seen = 0
 
