@@ -168,7 +168,7 @@ class LearnerNode(Node):
                 return
             self.finished = True
             complete = self.run.done()
-            if not complete:
+            if self.failures >= self.p['max_failures_in_a_row']:
                 self.get_logger().error(f'{self.failures} failed episodes in a row: stopping')
             self.get_logger().info(self.progress.summary(self.run.status(), str(self.run.dir), complete))
         self.publish_status()
