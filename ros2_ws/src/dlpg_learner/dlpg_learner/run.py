@@ -74,20 +74,23 @@ class Stage:
 PREVIOUS = 'checkpoint.prev.pt'
 
 
+def zip_fault(path: Path) -> str:
+    """Why a torch.save file is not whole ('' if every zip entry passes its CRC-32)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+    except (OSError, EOFError, zipfile.BadZipFile, ValueError) as e:
+        return f'not a whole checkpoint ({e or type(e).__name__}): truncated or damaged'
+    return '' if bad is None else f'its entry {bad} fails its CRC-32 check: the file is damaged'
+
+
 def read_checkpoint(path: str | Path) -> dict:
     """A checkpoint (or an exported policy), checked whole before torch reads it:
     every zip entry's CRC-32 (torch.load checks none, and read 2000 random
     bytes as weights with NaNs in them). Refused (RunRefused) with the path,
     the reason and, where the previous checkpoint is whole, how to roll back."""
     path = Path(path)
-    reason = ''
-    try:
-        with zipfile.ZipFile(path) as z:
-            bad = z.testzip()
-        if bad is not None:
-            reason = f'its entry {bad} fails its CRC-32 check: the file is damaged'
-    except (OSError, EOFError, zipfile.BadZipFile, ValueError) as e:
-        reason = f'not a whole checkpoint ({e or type(e).__name__}): truncated or damaged'
+    reason = zip_fault(path)
     if not reason:
         try:
             return torch.load(path, weights_only=True)
@@ -95,15 +98,9 @@ def read_checkpoint(path: str | Path) -> dict:
             reason = f'torch cannot read it ({type(e).__name__}: {str(e)[:200]})'
     hint = ''
     prev = path.with_name(PREVIOUS)
-    if path.name == 'checkpoint.pt' and prev.exists():
-        try:
-            with zipfile.ZipFile(prev) as z:
-                whole = z.testzip() is None
-        except (OSError, EOFError, zipfile.BadZipFile, ValueError):
-            whole = False
-        if whole:
-            hint = (f'. The checkpoint before it is whole: roll back with `cp {prev} {path}` and resume '
-                    '(the episodes only the damaged one covered are cut, into episodes.jsonl.dropped)')
+    if path.name == 'checkpoint.pt' and prev.exists() and not zip_fault(prev):
+        hint = (f'. The checkpoint before it is whole: roll back with `cp {prev} {path}` and resume '
+                '(the episodes only the damaged one covered are cut, into episodes.jsonl.dropped)')
     raise RunRefused(f'{path}: {reason}{hint}')
 
 
