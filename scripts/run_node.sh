@@ -6,8 +6,8 @@
 # --graph NAME starts it as a piece of one of snapbot_bringup's graphs instead
 # (config/NAME.yaml, e.g. sim: on /clock, as scripts/start_graph.sh runs it):
 #   scripts/run_node.sh --graph sim snapbot_sim sim_node
-# Discovery stays on this host; --network opens it to the subnet, for a
-# node on another machine (docs/graph.md, network).
+# DDS stays on this host; --network opens it to the subnet, for a node on
+# another machine, with ROS_DOMAIN_ID set (docs/graph.md, network).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 graph=()

@@ -40,9 +40,9 @@
 #   --camera-device DEV   robot: the ceiling camera the localizer opens (robot.yaml: 0)
 #   --calibration FILE    robot: the localizer's floor calibration, written by
 #                   `scripts/run_node.sh snapbot_localizer calibrate` (required)
-#   --network       DDS discovery on the subnet instead of this host only, for a
-#                   learner on another machine (same ROS_DOMAIN_ID there; see
-#                   docs/graph.md, network). Anyone on that network can then
+#   --network       DDS on the subnet instead of this host only, for a learner
+#                   on another machine; needs ROS_DOMAIN_ID set (the same there;
+#                   see docs/graph.md, network). Anyone on that network can then
 #                   move the robot: use SROS2 on a ROS install that has it.
 # Then: scripts/run_node.sh dlpg_learner learner_node, or send episodes yourself.
 set -euo pipefail
@@ -131,5 +131,7 @@ if ((${#learner[@]})); then
   start learner dlpg_learner learner_node "${learner[@]:1}"
   main=(--main learner --console learner)
 fi
-echo "ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, logs in $logs; Ctrl-C stops it"
+domain="ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
+[[ -n "${SNAPBOT_DOMAIN_DEFAULTED:-}" ]] && domain+=" (unset: the default, shared with any graph on this computer on $ROS_DOMAIN_ID)"
+echo "$domain, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, logs in $logs; Ctrl-C stops it"
 exec python -m snapbot_ros.supervisor --logs "$logs" "${main[@]}" "${procs[@]}"

@@ -2,19 +2,12 @@
 episodes, the stage, updates, recent rewards and falls, at most every period;
 a summary that says what to do next."""
 from dlpg_learner.progress import Progress
+from harness.clocks import ManualClock as Clock
 
 
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-
-def status(done, total=1200, stage=0, profile='curriculum_1', updates=0):
+def status(done, total=1200, stage=0, profile='curriculum_1', updates=0, falls=0):
     return {'episodes_done': done, 'episodes_total': total, 'stage': stage, 'profile': profile,
-            'updates': updates, 'done': stage is None}
+            'updates': updates, 'falls': falls, 'done': stage is None}
 
 
 def test_a_line_every_period_with_the_stage_rewards_falls_and_time_left():
@@ -41,8 +34,9 @@ def test_the_summary_says_what_to_do_next():
     for _ in range(6):
         p.add(True, 1.0, 'valid')
     clock.t = 65.0
-    done = p.summary(status(6, total=6, stage=None, updates=1), 'runs/x', complete=True)
-    assert done.startswith('training complete: 6/6 valid episodes, updates 1') and '01:05' in done
+    done = p.summary(status(6, total=6, stage=None, updates=1, falls=3), 'runs/x', complete=True)
+    # The run's falls (a resumed run's too), beside this start's.
+    assert done.startswith('training complete: 6/6 valid episodes, 3 falls (50.0 %), updates 1') and '01:05' in done
     assert 'evaluate runs/x' in done
     stopped = p.summary(status(3, total=6), 'runs/x', complete=False)
     assert stopped.startswith('training stopped') and 'train_sim.sh --resume runs/x' in stopped

@@ -242,3 +242,26 @@ def test_a_second_learner_on_the_graph_is_refused_and_the_first_trains_on(traini
     t.wait_episodes(before + 3)                                   # the first trains on
     t.proc.send_signal(signal.SIGTERM)
     assert t.ended() == 128 + signal.SIGTERM
+
+
+def test_a_trajectory_1e5_s_long_sent_into_a_training_is_refused_and_it_trains_on(training, ros):
+    """Anyone on the graph may ask the reward node for an episode: a goal that
+    would tie the robot up for a day is refused at once with the reason, and
+    the learner's episodes go on."""
+    from snapbot_description import load_joint_table
+    from snapbot_interfaces.srv import RunEpisode
+    from snapbot_ros.trajectory_server import trajectory_msg
+    table = load_joint_table()
+    t = training()
+    t.wait_episodes(3)
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=30)
+    home = [table.home.tolist()] * 2
+    asked = time.monotonic()
+    r = ros.call(client, RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(table.names, [0.0, 1e5], home),
+                                            repeats=1, reward_profile='curriculum_1'), timeout=STOP_DEADLINE)
+    assert not r.success and 'longer than' in r.message, r.message
+    assert time.monotonic() - asked < STOP_DEADLINE
+    before = len(lines(t.run / 'episodes.jsonl'))
+    t.wait_episodes(before + 3)
+    t.proc.send_signal(signal.SIGTERM)
+    assert t.ended() == 128 + signal.SIGTERM
