@@ -3,7 +3,7 @@
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
 #   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--fast] [--resume] [--sim-param NAME:=VALUE]...
-#                        [--workers N] [RUN_DIR] [learner --ros-args ...]
+#                        [--workers N] [--variant NAME] [--fine-tune FROM] [RUN_DIR] [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
@@ -12,6 +12,14 @@
 # The sim trains on a floor whose friction is drawn anew at every reset, from
 # the learner's seed, and on a 25 % heavier robot (snapbot_sim
 # config/training.yaml); --nominal trains on the nominal model alone.
+# --variant NAME trains on a robot that is not the model (snapbot_sim
+# config/variants.yaml: weaker servos, a heavier robot, another floor): the
+# model with that variant's parameters, neither drawn nor made heavier.
+# --fine-tune FROM starts a new run with the policy of FROM (a run directory,
+# or a shipped policy directory or policy.pt) and fine-tunes it: 100 episodes
+# of small noise on the final stage's reward (dlpg_learner config/fine_tune.yaml).
+# The path for a new robot: train here, fine-tune there. E.g.
+#   scripts/train_sim.sh --variant servos_weak --fine-tune ros2_ws/src/dlpg_learner/policies/snapbot_gaits
 # --fast trains on a cheaper sim, about 1.4 times as fast through the graph:
 # a 4 ms physics step and the ground-truth pose at the camera's 10 Hz
 # (snapbot_sim config/fast.yaml; other results than the default's, the
@@ -35,9 +43,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
-sim_set=() fast=()
+sim_set=() fast=() variant="" fine_tune=""
 workers=1
-while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers)$ ]]; do
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers|variant|fine-tune)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
@@ -48,12 +56,30 @@ while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers)$
   elif [[ $1 == --workers ]]; then
     [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || { echo "--workers needs a count of at least 1, got '${2:-}'" >&2; exit 2; }
     workers=$2; shift
+  elif [[ $1 == --variant ]]; then
+    [[ -n ${2:-} && ${2:-} != -* ]] || { echo "--variant needs a NAME (snapbot_sim config/variants.yaml)" >&2; exit 2; }
+    variant=$2; shift
+  elif [[ $1 == --fine-tune ]]; then
+    [[ -e ${2:-/nonexistent} ]] || { echo "--fine-tune needs a run directory or a policy.pt, got '${2:-}'" >&2; exit 2; }
+    fine_tune=$(realpath "$2"); shift
   else graph_args+=(--wall-clock); fi
   shift
 done
+if [[ ${1:-} == -h || ${1:-} == --help ]]; then sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0; fi
+if [[ ${1:-} == -* && $1 != --ros-args ]]; then
+  echo "train_sim.sh: unknown option '$1' (options come first, then RUN_DIR, then --ros-args ...; --help)" >&2; exit 2
+fi
 if (($#)) && [[ $1 != --* ]]; then run_dir=$(realpath -m "$1"); shift; fi
+if (($#)) && [[ $1 != --ros-args ]]; then
+  echo "train_sim.sh: after RUN_DIR only the learner's --ros-args ..., got '$1' (--help)" >&2; exit 2
+fi
 if [[ $resume == true && -z $run_dir ]]; then echo "--resume needs the RUN_DIR to resume" >&2; exit 2; fi
 bash "$ROOT/scripts/setup.sh"
+if [[ -n $variant ]]; then   # that robot as it is: the model and the variant, nothing drawn
+  robot=$(source "$ROOT/scripts/env.sh" && python -m snapbot_sim.variants "$variant") || exit 2
+  sim_params=()
+  while read -r v; do sim_set=(--sim-param "$v" "${sim_set[@]}"); done <<< "$robot"
+fi
 dlpg_config="" seed=-1
 for a in "$@"; do
   [[ $a == dlpg_config:=* ]] && dlpg_config=${a#dlpg_config:=}
@@ -77,6 +103,8 @@ mkdir -p "$run_dir/logs"
 extra=("$@")
 [[ ${extra[0]:-} == --ros-args ]] && extra=("${extra[@]:1}")
 learner=(-p run_dir:="$run_dir" -p resume:=$resume)
+[[ -z $fine_tune ]] || learner=(--params-file "$ROOT/ros2_ws/src/dlpg_learner/config/fine_tune.yaml"
+                               -p start_from:="$fine_tune" "${learner[@]}")
 ((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
 # One supervisor owns every node, the learner too (start_graph.sh): a signal to
 # this script's pid reaches it, and a node that ends stops the training at once.

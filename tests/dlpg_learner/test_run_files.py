@@ -139,3 +139,19 @@ def test_check_tells_a_refused_start_before_anything_starts(tmp_path):
     finally:
         lock.release()
     assert check(run_dir, '--resume').returncode == 0   # and the check left the lock as it was
+
+
+def test_a_run_counts_its_falls_across_a_resume(tmp_path):
+    run = open_run(tmp_path / 'r')
+    for k in range(5):
+        ep = run.next_episode()
+        run.record(ep, 1.0, True, {'outcome': 'fall' if k in (1, 3) else 'valid'})
+    assert run.status()['falls'] == 2
+    run.close()
+    again = open_run(tmp_path / 'r', resume=True)
+    try:
+        ep = again.next_episode()
+        again.record(ep, 1.0, True, {'outcome': 'fall'})
+        assert again.status()['falls'] == 3
+    finally:
+        again.close()

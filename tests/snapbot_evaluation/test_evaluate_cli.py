@@ -25,3 +25,15 @@ def test_the_shipped_policy_is_evaluated_without_writing_into_the_source_tree(tm
     assert r.returncode in (0, 1), r.stderr[-2000:]
     assert sorted(p.name for p in SHIPPED.iterdir()) == before
     assert (tmp_path / 'runs' / 'snapbot_gaits-evaluation.json').exists()
+
+
+def test_a_variant_is_played_and_recorded_and_an_unknown_one_refused(tmp_path):
+    import json
+    r = evaluate(str(SHIPPED), '--trials', '1', '--variant', 'servos_weak', cwd=tmp_path)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    assert "on the servos_weak robot: {'servo_torque_scale': 0.68}" in r.stdout
+    result = json.loads((tmp_path / 'runs' / 'snapbot_gaits-evaluation-servos_weak.json').read_text())
+    assert result['variant'] == 'servos_weak' and result['robot'] == {'servo_torque_scale': 0.68}
+    bad = evaluate(str(SHIPPED), '--variant', 'nope', cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.startswith("evaluate: unknown robot variant 'nope'; known: ")
+    assert len(bad.stderr.strip().splitlines()) == 1

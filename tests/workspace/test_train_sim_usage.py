@@ -24,6 +24,9 @@ NODES = {'sim': SimConfig, 'reward': RewardSettings, 'localizer': LocalizerSetti
 @pytest.mark.parametrize('script, args, message', [
     ('train_sim.sh', ['--sim-param', 'real_time_factor'], "--sim-param needs NAME:=VALUE, got 'real_time_factor'"),
     ('train_sim.sh', ['--workers', '0'], "--workers needs a count of at least 1, got '0'"),
+    ('train_sim.sh', ['--run-dir'], "unknown option '--run-dir'"),
+    ('train_sim.sh', ['--variant', 'nope'], "variants: unknown robot variant 'nope'; known: battery_low"),
+    ('train_sim.sh', ['--variant', '--fast'], '--variant needs a NAME'),
     ('start_graph.sh', ['--workers', 'two'], "--workers needs a count from 1 to 8 (workers.yaml's namespaces), got 'two'"),
     ('start_graph.sh', ['--workers', '9'], "--workers needs a count from 1 to 8"),
     ('start_graph.sh', ['robot'], 'robot: --calibration FILE is required'),
@@ -35,6 +38,16 @@ def test_a_malformed_option_is_refused_before_anything_starts(tmp_path, script, 
     r = subprocess.run(['bash', str(SCRIPTS / script), *args, *where], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and message in r.stderr, r.stderr
     assert not (tmp_path / 'run').exists()
+
+
+def test_train_sim_refuses_a_stray_word_after_the_run_and_says_its_usage(tmp_path):
+    r = subprocess.run(['bash', str(SCRIPTS / 'train_sim.sh'), str(tmp_path / 'run'), '-p', 'seed:=1'],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "only the learner's --ros-args ..., got '-p'" in r.stderr, r.stderr
+    assert not (tmp_path / 'run').exists()
+    usage = subprocess.run(['bash', str(SCRIPTS / 'train_sim.sh'), '--help'], capture_output=True, text=True, timeout=60)
+    assert usage.returncode == 0 and usage.stdout.startswith('The main job') and '--resume' in usage.stdout
+    assert 'set -euo' not in usage.stdout
 
 
 @pytest.mark.parametrize('path', sorted(GRAPHS.glob('*.yaml')), ids=lambda p: p.name)

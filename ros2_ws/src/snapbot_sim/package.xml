@@ -19,11 +19,14 @@
   <exec_depend>snapbot_ros</exec_depend>
   <exec_depend>snapbot_driver</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <test_depend>action_msgs</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>python3-imageio</test_depend>
   <test_depend>python3-opencv</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

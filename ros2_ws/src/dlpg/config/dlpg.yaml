@@ -2,7 +2,7 @@
 # dlpg.trainer.DLPGConfig (each field's docstring says what it does);
 # load with dlpg.trainer.load_config(). Units: seconds; anchors are
 # normalised, joint = home + half_range * u, from the joint table's limits.
-dlpg:
+dlpg: &dlpg
   # The trajectory: 8 joints, 2 s, 10 anchors a joint, first = last (paper),
   # played 3 times (the repeat count is the rollout's business).
   n_joints: 8
@@ -62,3 +62,19 @@ dlpg:
   reinforce_iters: 5               # 20 steps an update drifted out of the joint limits
   reinforce_likelihood: laplace    # DLPG's likelihood (paper: identical configuration)
   seed: 0
+
+# Fine-tuning a policy on a robot that is not the one it learned on (the
+# learner's start_from, dlpg_learner config/fine_tune.yaml): the paper's
+# settings but for what a policy that already walks needs. Small noise
+# around it (0.05, the paper's floor, from the first episode): a gait near a
+# good one, not a search of the whole space (on servos_weak, 3 seeds, 0.05
+# passed 34 of 45 evaluator trials and fell 6 times in 300 episodes; 0.1, 7
+# of 15 with 5 falls in 100; 0.2, 9 of 15 with 10; docs/dlpg.md). No p0: its random
+# paths would undo the policy, not refine it. An update every 20 episodes, so
+# that 100 robot episodes give 5 updates, not 2 (the first on 20 episodes of
+# the starting policy, then on D_{step-1} U D_step as always).
+fine_tune:
+  <<: *dlpg
+  rollouts_per_update: 20
+  prior_prob: 0.0
+  noise_std: 0.05

@@ -175,7 +175,9 @@ def load_config(path: str | Path | None = None, section: str = 'dlpg', **overrid
     path = Path(path) if path is not None else config_dir() / 'dlpg.yaml'
     with open(path) as f:
         data = yaml.safe_load(f) or {}
-    values = dict(data.get(section, {}) or {})
+    if section not in data:
+        raise ValueError(f'{path}: no section {section!r} (sections: {", ".join(data) or "none"})')
+    values = dict(data[section] or {})
     values.update(overrides)
     known = {f.name for f in dataclasses.fields(DLPGConfig)}
     unknown = sorted(set(values) - known)
@@ -511,6 +513,7 @@ class Trainer:
         """A trainer from a loaded export_policy() file."""
         t = cls(DLPGConfig(**s['config']), None, **s['limits'], mirror=s.get('mirror'))
         t.policy.load_state_dict(s['policy'])
+        t.n_episodes = int(s.get('episodes', 0))   # what it was trained on, for the record
         return t
 
     @classmethod

@@ -64,7 +64,10 @@ class Progress:
     def summary(self, status: dict, run_dir: str, complete: bool) -> str:
         """The last word of a start: what was done, and what to do next."""
         head = 'training complete' if complete else 'training stopped'
-        text = (f"{head}: {status['episodes_done']}/{self.total} valid episodes, updates {status['updates']}; "
+        done = status['episodes_done']
+        rate = f" ({100 * status['falls'] / done:.1f} %)" if done else ''
+        text = (f"{head}: {done}/{self.total} valid episodes, {status['falls']} falls{rate}, "
+                f"updates {status['updates']}; "
                 f'since this start {self.recorded} episodes ({self.failed} failed, {self.falls} falls) '
                 f'in {clock(self.now() - self.start)}. ')
         if complete:

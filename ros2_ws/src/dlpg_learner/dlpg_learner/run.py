@@ -7,6 +7,7 @@ and the curriculum's stages. ROS-free; the learner node drives it.
     runs/NAME/episodes.jsonl   one line per episode, failed ones included
     runs/NAME/updates.jsonl    one line per DLPG update
     runs/NAME/*.jsonl.dropped  log lines a resume cut (past what the checkpoint covers)
+    runs/NAME/events.jsonl     what happened to the run besides episodes: pauses, resumes (append only)
     runs/NAME/lock             held (flock) by the learner using the run; holds its pid
 
 A run is resumed only when asked (`resume=True`), and only with the config and
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import fcntl
+import hashlib
 import json
 import os
 import time
@@ -104,15 +106,47 @@ def read_checkpoint(path: str | Path) -> dict:
     raise RunRefused(f'{path}: {reason}{hint}')
 
 
+def policy_file(run_dir: str | Path) -> Path | None:
+    """Where a run directory's policy is: its checkpoint, else an exported
+    policy.pt (Trainer.export_policy: a shipped policy, weights and config
+    only); None if it holds neither."""
+    return next((Path(run_dir) / n for n in ('checkpoint.pt', 'policy.pt') if (Path(run_dir) / n).exists()), None)
+
+
+def read_policy(file: Path) -> Trainer:
+    """A trainer from a checkpoint or an exported policy.pt."""
+    state = read_checkpoint(file)
+    return Trainer.from_state(state) if 'optimizer' in state else Trainer.from_exported(state)
+
+
 def load_policy(run_dir: str | Path) -> Trainer:
-    """The policy of a run directory: its checkpoint, or an exported policy.pt
-    (Trainer.export_policy: a shipped policy, weights and config only)."""
-    run_dir = Path(run_dir)
-    if (run_dir / 'checkpoint.pt').exists():
-        return Trainer.from_state(read_checkpoint(run_dir / 'checkpoint.pt'))
-    if (run_dir / 'policy.pt').exists():
-        return Trainer.from_exported(read_checkpoint(run_dir / 'policy.pt'))
-    raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
+    """The policy of a run directory (policy_file)."""
+    file = policy_file(run_dir)
+    if file is None:
+        raise RunRefused(f'no checkpoint.pt or policy.pt in {run_dir} (train first, or point run_dir at a run)')
+    return read_policy(file)
+
+
+#: What shapes a policy and its trajectories: a policy fine-tuned from another must agree on these.
+ARCHITECTURE = ('n_joints', 'n_anchors', 'period', 'periodic', 'length_ratio', 'n_contexts', 'latent_dim',
+                'hidden', 'activation', 'algorithm')
+
+
+def start_policy(path: str | Path) -> tuple[Trainer, Path]:
+    """The policy a fine-tuning starts from, and the file it came from: a run
+    directory (its checkpoint), a directory holding an exported policy.pt (a
+    shipped one), or either file itself."""
+    path = Path(path).resolve()
+    if not path.exists():
+        raise RunRefused(f'start_from: {path} does not exist (a run directory or a policy.pt)')
+    file = policy_file(path) if path.is_dir() else path
+    if file is None:
+        raise RunRefused(f'start_from: no checkpoint.pt or policy.pt in {path}')
+    return read_policy(file), file
+
+
+def file_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def recorded(run_dir: str | Path) -> dict:
@@ -348,7 +382,7 @@ class TrainingRun:
 
     def __init__(self, run_dir: str | Path, config: DLPGConfig, stages: list[Stage],
                  contexts: list[str], table: JointTable, rate: float, repeats: int,
-                 resume: bool = False, read_only: bool = False):
+                 resume: bool = False, read_only: bool = False, start_from: str = ''):
         if config.n_joints != len(table) or config.n_contexts != len(contexts):
             raise ValueError(f'config has {config.n_joints} joints and {config.n_contexts} contexts; '
                              f'the robot has {len(table)} joints and {len(contexts)} contexts')
@@ -357,9 +391,12 @@ class TrainingRun:
         self.dir = Path(run_dir)
         self.stages, self.contexts, self.table, self.rate = list(stages), list(contexts), table, rate
         self.repeats = repeats
+        self.start_from = str(Path(start_from).resolve()) if start_from else ''
+        self.origin: dict | None = None   # the policy a fine-tuning started from: path, sha256, episodes
         self.checkpoint = self.dir / 'checkpoint.pt'
         self.read_only = read_only
         self.in_flight = 0   # proposed, not yet recorded
+        self.falls = 0       # episodes of the run that ended in a fall
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
         self.timing: dict[str, float] = {}   # wall s of the last record(), by part
@@ -380,6 +417,10 @@ class TrainingRun:
         state = check_run_dir(self.dir, resume)
         if state is None:
             self.trainer = Trainer.from_joint_table(config, self.table, mirror_contexts=load_mirror_contexts())
+            if self.start_from:
+                self._start_from_policy()
+            first = self.stages[0]   # the first stage's exploration too, not the config's
+            self.trainer.begin_stage(0, first.noise_std, first.prior_prob)
             self.resumed = False
             self.lines = dict.fromkeys(LOGS, 0)
             self._save()   # the run exists on disk from its first moment, stages and all
@@ -392,6 +433,10 @@ class TrainingRun:
         for name in ('rate', 'repeats'):
             if name in meta and meta[name] != getattr(self, name):
                 diff.append(f'{name} {getattr(self, name)} (the run has {meta[name]})')
+        origin = meta.get('start_from')
+        if (origin or {}).get('path', '') != self.start_from:
+            diff.append(f'start_from {self.start_from!r} (the run has {(origin or {}).get("path", "")!r})')
+        self.origin = origin
         if diff:
             raise RunRefused(f'resume {self.dir}: asked for ' + '; '.join(diff)
                              + '. Resume with the run\'s own settings, or start a new run')
@@ -400,7 +445,27 @@ class TrainingRun:
             self.dropped_lines += reconcile_log(self.dir / name, self.lines[name])
             check_log(self.dir / name)
         self.trainer = Trainer.from_state(state)
+        self.falls = sum(e.get('outcome') == 'fall' for e in read_episodes(self.dir))
         self.resumed = True
+
+    def _start_from_policy(self) -> None:
+        """A new run that starts with another policy's weights (fine-tuning):
+        the architecture, the joint limits and the mirror map must be the
+        run's; the optimiser, the episodes and the schedule start afresh."""
+        origin, file = start_policy(self.start_from)
+        mine, theirs = dataclasses.asdict(self.trainer.cfg), dataclasses.asdict(origin.cfg)
+        diff = [f'{k} {mine[k]!r} (the policy has {theirs[k]!r})' for k in ARCHITECTURE if mine[k] != theirs[k]]
+        for name in ('lower', 'upper', 'home'):
+            if not np.allclose(getattr(self.trainer, name), getattr(origin, name)):
+                diff.append(f'joint {name} of the joint table (the policy was trained with others)')
+        if self.trainer.mirror != origin.mirror:
+            diff.append('the mirror map')
+        if diff:
+            raise RunRefused(f'start_from {file}: ' + '; '.join(diff) + '. Fine-tune a policy of this robot '
+                             'and DLPG architecture, or train from scratch')
+        self.trainer.policy.load_state_dict(origin.policy.state_dict())
+        self.origin = {'path': self.start_from, 'file': str(file), 'sha256': file_sha256(file),
+                       'episodes': origin.n_episodes}
 
     def close(self) -> None:
         """Write what is left to write and release the run directory (the process
@@ -413,7 +478,7 @@ class TrainingRun:
     def _state(self) -> dict:
         """The checkpoint, with the stages and the log lines it covers."""
         meta = {'stages': [list(dataclasses.astuple(s)) for s in self.stages], 'rate': self.rate,
-                'repeats': self.repeats, **self.lines}
+                'repeats': self.repeats, 'start_from': self.origin, **self.lines}
         return {**self.trainer.state_dict(), 'run': meta}
 
     def _save(self) -> None:
@@ -492,6 +557,7 @@ class TrainingRun:
                 'reward': float(reward), 'valid': bool(valid),
                 'episodes_done': self.episodes_done, 'step': self.trainer.step, **(info or {})}
         self._append('episodes.jsonl', json.dumps(line))
+        self.falls += line.get('outcome') == 'fall'
         if stats is not None:
             self._append('updates.jsonl', json.dumps(
                 {k: v for k, v in stats.items() if isinstance(v, (int, float, str))}))
@@ -510,9 +576,15 @@ class TrainingRun:
         append_line(self.dir / name, line)
         self.lines[name] += 1
 
+    def event(self, kind: str, **fields) -> None:
+        """A line of events.jsonl: what happened besides episodes (a pause and
+        its reasons, a resume). Not covered by the checkpoint: never cut."""
+        append_line(self.dir / 'events.jsonl', json.dumps(
+            {'time': time.time(), 'event': kind, 'episodes_done': self.episodes_done, **fields}))
+
     def status(self) -> dict:
         i = self.stage_index()
-        return {'episodes_done': self.episodes_done, 'updates': self.trainer.step,
+        return {'episodes_done': self.episodes_done, 'updates': self.trainer.step, 'falls': self.falls,
                 'stage': i, 'profile': None if i is None else self.stages[i].profile,
                 'episodes_total': sum(s.episodes for s in self.stages), 'done': i is None}
 

@@ -19,7 +19,8 @@ class LearnerSettings(NodeSettings):
 
     CONFIG = ('dlpg_learner', 'learner_node.yaml')
     # The run (its directory, config, curriculum, workers) is fixed when the node starts.
-    READ_ONLY = frozenset({'mode', 'run_dir', 'resume', 'dlpg_config', 'seed', 'stage_profiles',
+    READ_ONLY = frozenset({'mode', 'run_dir', 'resume', 'start_from', 'dlpg_config', 'dlpg_section', 'seed',
+                           'stage_profiles',
                            'stage_episodes', 'stage_noise_std', 'stage_prior_prob', 'repeats', 'rate',
                            'workers', 'torch_threads'})
     RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
@@ -30,7 +31,9 @@ class LearnerSettings(NodeSettings):
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
     run_dir: str                   # '' = a new runs/sim-YYYYmmdd-HHMMSS-seedN
     resume: bool                   # continue the run in run_dir; never implied
+    start_from: str                # '' = from scratch; a run or a policy.pt whose weights a new run starts with
     dlpg_config: str               # '' = config/dlpg.yaml
+    dlpg_section: str              # its section: 'dlpg', or 'fine_tune'
     seed: int                      # -1 = the DLPG config's
     stage_profiles: tuple[str, ...]   # the curriculum: a reward profile a stage ...
     stage_episodes: tuple[int, ...]   # ... and its valid episodes
@@ -50,6 +53,8 @@ class LearnerSettings(NodeSettings):
         one_of('on_busy', self.on_busy, ('queue', 'replace'))
         require(self.mode != 'deploy' or bool(self.run_dir),
                 'deploy: run_dir is required (the run whose policy to play)')
+        require(not (self.mode == 'deploy' and self.start_from),
+                'deploy plays run_dir\'s policy; start_from is for a new training run')
         require(len(self.workers) >= 1, "workers must name at least one worker ('' = dlpg/run_episode)")
         require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '

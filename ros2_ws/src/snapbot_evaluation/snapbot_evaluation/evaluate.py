@@ -51,14 +51,20 @@ class Trial:
     message: str
 
 
-def perturbed_sim(trial: int, cfg: dict, seed: int):
-    """A SnapbotSim for one trial: nominal for trial 0, else scaled friction and mass."""
+def perturbed_sim(trial: int, cfg: dict, seed: int, robot: dict | None = None):
+    """A SnapbotSim for one trial: nominal for trial 0, else scaled friction and
+    mass. `robot`: sim parameters of a robot that is not the model (a variant,
+    snapbot_sim config/variants.yaml); its friction and mass scales multiply
+    the trial's."""
     from snapbot_sim.simulator import SnapbotSim
+    robot = dict(robot or {})
     rng = np.random.default_rng([seed, trial])
     f = 1.0 if trial == 0 else float(rng.uniform(*cfg['friction_scale']))
     m = 1.0 if trial == 0 else float(rng.uniform(*cfg['mass_scale']))
+    f *= robot.pop('friction_scale', [1.0])[0]
+    m *= robot.pop('mass_scale', [1.0])[0]
     sim = SnapbotSim(reset_noise=0.0 if trial == 0 else float(cfg['reset_noise']), seed=seed * 1000 + trial,
-                     friction_scale=(f, f), mass_scale=(m, m))
+                     friction_scale=(f, f), mass_scale=(m, m), **robot)
     sim.reset()  # the trial's reset noise, drawn after the construction's, as it always was
     return sim, f, m
 
@@ -74,15 +80,16 @@ def play_trial(sim, context: str, t, q, table, profile, settings: EpisodeSetting
 
 def evaluate(trainer, contexts: list[str], table, profile, settings: EpisodeSettings,
              repeats: int, rate: float, cfg: dict | None = None, trials: int | None = None,
-             seed: int = 0) -> list[Trial]:
-    """Every context's policy gait over ``trials`` perturbed sims."""
+             seed: int = 0, robot: dict | None = None) -> list[Trial]:
+    """Every context's policy gait over ``trials`` perturbed sims (of the robot
+    `robot` describes, perturbed_sim)."""
     cfg = cfg or load_evaluation()
     n = int(cfg['trials'] if trials is None else trials)
     out = []
     for ci, context in enumerate(contexts):
         t, q = policy_cycle(trainer, ci, table, rate)
         for k in range(n):
-            sim, f, m = perturbed_sim(k, cfg, seed)
+            sim, f, m = perturbed_sim(k, cfg, seed, robot)
             try:
                 s, ok = play_trial(sim, context, t, q, table, profile, settings, repeats, cfg['criteria'])
                 out.append(Trial(context, k, f, m, s.outcome, s.measurement.d_fwd, s.measurement.heading_change,

@@ -56,6 +56,12 @@
     friction_scale: [1.0, 1.0]
     mass_scale: [1.0, 1.0]  # [lo, hi] of every body's mass and inertia scale (friction_scale: the floor's)
     marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen
+    # The robot as it differs from the model, fixed (config/variants.yaml: named
+    # robots that are not the model, held out of training). 1 and 0: the model.
+    servo_torque_scale: 1.0    # stall torque and P gain (the supply voltage, hot windings)
+    servo_gain_scale: 1.0      # P gain alone (a softer servo)
+    joint_friction_scale: 1.0  # joint friction loss (the gears)
+    com_offset: [0.0, 0.0]     # m, x forward, y left: the torso's centre of mass moved
     seed: 0                 # of the reset noise and the randomised scales
     seed_offset: 0          # added to seed: rollout worker K draws from seed + K - 1
                             # (snapbot_bringup config/workers.yaml)

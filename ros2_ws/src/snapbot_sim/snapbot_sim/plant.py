@@ -142,8 +142,12 @@ class SnapbotPlant:
         self._max_step = self.table.velocity * m.opt.timestep
         self._goal = self.table.home.copy()
         self._target = self.table.home.copy()
-        # Position-servo gains as compiled; a servo with torque off gets none (limp).
-        self._kp = m.actuator_gainprm[self._act, 0].copy()
+        self._differ_from_model()
+        # Position-servo gains and torque limits as built (_apply_gains scales them
+        # by the supply; a servo with torque off gets no gain: limp).
+        self._kp0 = m.actuator_gainprm[self._act, 0].copy()
+        self._force0 = m.actuator_forcerange[self._act].copy()
+        self.supply = 1.0   # the supply voltage over the servos' rated one (set_supply)
         # Nominal dynamics, which reset() scales from (never compounding).
         self._friction0 = m.geom_friction[:, 0].copy()
         self._mass0 = (m.body_mass.copy(), m.body_inertia.copy())
@@ -169,6 +173,20 @@ class SnapbotPlant:
             aid = m.actuator(name).id
             if not np.isclose(m.actuator_forcerange[aid, 1], self.table.effort[j], rtol=1e-3):
                 raise ValueError(f'MJCF forcerange of {name} differs from the joint table effort')
+
+    def _differ_from_model(self) -> None:
+        """The robot as the config says it differs from the MJCF, after the
+        MJCF was checked against the joint table. A lower supply voltage (or hot
+        windings) scales a servo's stall torque and, through its PWM, its torque
+        per radian of error alike; the motor's torque-speed slope (the joint
+        damping) stays, so the no-load speed falls by the same factor."""
+        m, c = self.model, self.config
+        m.actuator_forcerange[self._act] *= c.servo_torque_scale
+        gain = c.servo_torque_scale * c.servo_gain_scale
+        m.actuator_gainprm[self._act, 0] *= gain
+        m.actuator_biasprm[self._act, 1] *= gain
+        m.dof_frictionloss[self._vadr] *= c.joint_friction_scale
+        m.body_ipos[self._torso, :2] += np.asarray(c.com_offset, dtype=float)
 
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, q: np.ndarray | None = None) -> None:
         """Put the robot on the floor at (x, y, yaw) in joint pose q (default
@@ -234,21 +252,38 @@ class SnapbotPlant:
                 self._wake()
             self._goal = goal
 
+    def set_supply(self, scale: float) -> None:
+        """The servos' supply voltage over their rated one (a battery running
+        down): their stall torque and P gain scale with it, from what the
+        robot was built with (docs/sim.md), never compounding."""
+        scale = float(scale)
+        if not 0.0 < scale < 5.0:
+            raise ValueError(f'supply scale must be in (0, 5), got {scale}')
+        with self.lock:
+            if scale == self.supply:
+                return
+            self.supply = scale
+            self.model.actuator_forcerange[self._act] = self._force0 * scale
+            self._apply_gains()
+
+    def _apply_gains(self) -> None:
+        """Each servo's P gain: as built times the supply, none if it does not drive (under lock)."""
+        kp = np.where(self._driving, self._kp0 * self.supply, 0.0)
+        self.model.actuator_gainprm[self._act, 0] = kp
+        self.model.actuator_biasprm[self._act, 1] = -kp
+
     def set_servos(self, q: np.ndarray, driving: np.ndarray) -> None:
         """Goals (rad) and which servos drive (torque on, no fault); the others
         go limp (no actuator force, joint damping only) and take their goal up
         where their joint is once torque is back, as a servo does."""
         driving = np.asarray(driving, dtype=bool)
         with self.lock:
-            m = self.model
             changed = not np.array_equal(driving, self._driving)
             back = driving & ~self._driving
             if back.any():
                 self._target[back] = self.data.qpos[self._qadr][back]
             self._driving = driving.copy()
-            kp = np.where(driving, self._kp, 0.0)
-            m.actuator_gainprm[self._act, 0] = kp
-            m.actuator_biasprm[self._act, 1] = -kp
+            self._apply_gains()
             goal = self.quantize(np.where(driving, np.asarray(q, dtype=float), self.data.qpos[self._qadr]))
             if changed or not np.array_equal(goal, self._goal):
                 self._wake()  # a bus writes its goals again and again: only a change wakes

@@ -32,6 +32,12 @@ class PlantSettings:
     friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
     mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
     marker_view_limit: float       # deg: a disc turned further from the camera is not seen
+    # The robot as it differs from the model (config/variants.yaml names sets of
+    # these): fixed for the plant's life, not drawn.
+    servo_torque_scale: float      # every servo's stall torque and P gain x this (supply voltage, hot windings)
+    servo_gain_scale: float        # every servo's P gain x this (compliance), torque limit unchanged
+    joint_friction_scale: float    # every joint's friction loss x this (gears: wear, dry grease, cold)
+    com_offset: tuple[float, ...]  # m, [x forward, y left]: the torso's centre of mass moved (a battery off-centre)
     seed: int
     seed_offset: int               # added to seed: rollout worker K draws from seed + K - 1
 
@@ -45,6 +51,9 @@ class PlantSettings:
             r = getattr(self, name)
             require(len(r) == 2 and 0 < r[0] <= r[1],
                     f'{name} must be [lo, hi] with 0 < lo <= hi, got {list(r)}')
+        require(len(self.com_offset) == 2 and all(abs(v) <= 0.05 for v in self.com_offset),
+                f'com_offset must be [x, y] m, each within 0.05 (the torso is 0.075 in radius), '
+                f'got {list(self.com_offset)}')
         require(0 <= self.marker_view_limit <= 90,
                 f'marker_view_limit must be in [0, 90] deg, got {self.marker_view_limit}')
 
@@ -90,11 +99,14 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
               'real_time_factor': (0.0, 10_000.0), 'idle_time_factor': (0.0, 10_000.0),
               'idle_fast_time': (0.0, 600.0), 'settle_time': (0.0, 60.0), 'rest_time': (0.0, 60.0),
               'reset_noise': (0.0, 1.0), 'camera_rate': (0.0, 240.0), 'joint_state_rate': (0.0, 1000.0),
-              'pose_rate': (0.0, 1000.0), 'clock_rate': (0.1, 10_000.0), 'camera_ahead': (1, 1000)}
+              'pose_rate': (0.0, 1000.0), 'clock_rate': (0.1, 10_000.0), 'camera_ahead': (1, 1000),
+              'servo_torque_scale': (0.05, 5.0), 'servo_gain_scale': (0.05, 20.0),
+              'joint_friction_scale': (0.0, 100.0)}
     # The compiled model, the pacing, the bus and the operator are made at start-up.
     READ_ONLY = frozenset({
         'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
         'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
+        'servo_torque_scale', 'servo_gain_scale', 'joint_friction_scale', 'com_offset',
         'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
         'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
 
