@@ -207,3 +207,21 @@ def test_shutdown_turns_torque_off(own_rig):
     assert code == 0, rig.node.output()
     assert not any(rig.emu.state(i).torque for i in IDS)
 
+
+
+def test_diagnostics_show_each_servos_temperature_and_voltage_and_a_hot_one_is_an_error(own_rig):
+    """What `ros2 topic echo /diagnostics` shows on the robot (the rig's driver is namespaced)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    rig = own_rig
+    first = rig.client.wait_for_message(DiagnosticArray, rig.name('diagnostics'), timeout=30.0,
+                                        predicate=lambda m: len(m.status) == 8)
+    names = [s.name for s in first.status]
+    assert names == [f'snapbot_driver: servo {i} ({n})' for i, n in zip(rig.cal.ids, NAMES)]
+    for s in first.status:
+        values = {kv.key: kv.value for kv in s.values}
+        assert s.level == bytes([0]) and set(values) == {'temperature_c', 'voltage_v', 'load'}
+        assert float(values['voltage_v']) == pytest.approx(rig.emu.state(1).voltage, abs=0.11)
+    rig.emu.set_temperature(rig.cal.ids[2], 63.0)
+    hot = rig.client.wait_for_message(DiagnosticArray, rig.name('diagnostics'), timeout=30.0,
+                                      predicate=lambda m: len(m.status) == 8 and m.status[2].level == bytes([2]))
+    assert hot.status[2].message.startswith('hot: 6') and all(s.level == bytes([0]) for s in hot.status[3:])

@@ -208,3 +208,48 @@ def test_a_missing_port_leaves_the_driver_waiting_not_dead():
         assert ex.set_torque(True) == (False, 'bus not open')
     finally:
         ex.shutdown()
+
+
+def goal_writes(emu) -> int:
+    return sum(ins == p.SYNC_WRITE for _, ins in emu.instructions)
+
+
+def stall_at_write(ex, n: int, seconds: float) -> None:
+    """The player's thread held up for `seconds` in its n-th goal write of the
+    next plan (what a stopped process or a blocked USB adapter does to it)."""
+    write, count = ex.bus.write_goals, [0]
+
+    def held(ticks):
+        count[0] += 1
+        write(ticks)
+        if count[0] == n:
+            time.sleep(seconds)
+    ex.bus.write_goals = held
+
+
+def test_a_short_stall_skips_the_missed_commands_never_a_burst_of_them(make):
+    """Behind the plan by less than max_lateness: the latest due command is
+    written, the missed ones are not sent all at once."""
+    ex, emu, _ = make(max_lateness=1.0)
+    ready(ex)
+    n0 = goal_writes(emu)
+    stall_at_write(ex, 5, 0.4)   # 8 commands' worth
+    r = ex.execute(plan_ramp(n=40), lambda _: None, lambda: False)
+    assert r.success, r.message
+    assert goal_writes(emu) - n0 <= 40 - 6
+
+
+def test_a_stall_past_max_lateness_stops_the_plan_and_holds(make):
+    """The process stopped or the host suspended mid-plan: what would be played
+    afterwards is not the plan, so it is not played."""
+    ex, emu, _ = make(max_lateness=0.3)
+    ready(ex)
+    n0 = goal_writes(emu)
+    stall_at_write(ex, 5, 0.8)
+    r = ex.execute(plan_ramp(n=40), lambda _: None, lambda: False)
+    assert not r.success and 'behind the plan at command 5' in r.message, r.message
+    assert r.points_executed == 5
+    wait_reads(emu)
+    assert goal_writes(emu) - n0 <= 6            # the five, and at most the hold
+    state, _, torque = ex.status()
+    assert state is State.READY and torque       # a stall is not a servo fault

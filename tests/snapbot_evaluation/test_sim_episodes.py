@@ -98,3 +98,24 @@ def test_the_evaluator_plays_each_context_in_perturbed_sims():
     # an untrained policy (the home pose, nearly) walks nowhere: no context passes
     assert not any(v['pass'] for v in s.values())
     assert all(np.isfinite(t.d_fwd) for t in trials)
+
+
+def test_a_gait_asked_for_a_robot_out_of_view_moves_nothing_and_says_what_to_do():
+    """Deploy: the gait starts from where the robot stands; there, outside the
+    camera's view, nothing is played and the message names cause and fix."""
+    from snapbot_episode.episode import EpisodeFailed, explain
+    sim = SnapbotSim()
+    io = SimIO(sim, reset_pose=(1.2, 0.0, 0.0))   # past the image's edge (about 0.83 m)
+    io.reset()
+    played = []
+    io.execute = lambda *a, **k: played.append(a)
+    t, q = gaits.trot(table=TABLE)
+    try:
+        with pytest.raises(EpisodeFailed) as failed:
+            EpisodeRunner(io, TABLE, SETTINGS).run(PROFILE, 'go_straight', t, q, 3, skip_reset=True)
+    finally:
+        sim.close()
+    assert not played
+    message = explain(str(failed.value))
+    assert message.startswith(f'no pose of the robot in the last {SETTINGS.pose_timeout:.1f} s: nothing was played')
+    assert 'What to do: the camera does not see the robot' in message and 'put it back in view' in message

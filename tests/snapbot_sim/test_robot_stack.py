@@ -5,9 +5,13 @@ workspace (reset: workspace, no tilt source), the sim's operator carrying a
 fallen robot back. Each node in its own process over real DDS, on the wall
 clock as on the robot."""
 import math
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.srv import RunEpisode
@@ -63,15 +67,21 @@ def pose_at(poses, t):
     return floor(poses[int(np.argmin(np.abs(stamps - t)))])
 
 
-def test_episodes_through_the_driver_on_the_sims_bus_and_the_localizer(ros, procs, tmp_path):
-    sim_node, driver = robot_stack(procs, tmp_path)
+def ready(ros):
+    """The episode service, once the robot's stack can move the robot: as on the
+    robot, the driver opens the bus (retrying until the pty's link exists) and
+    reads every servo; then torque on, by its service if the start-up's
+    attempt was lost on a loaded host (the operator's way)."""
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
-    # As on the robot: the driver opens the bus (retrying until the pty's link
-    # exists) and reads every servo; then torque on, by its service if the
-    # start-up's attempt was lost on a loaded host (the operator's way).
     ros.wait_for_message(JointState, '/joint_states', timeout=60.0)
     torque = ros.wait_for_service(SetBool, '/snapbot_driver/set_torque')
     ros.spin_until(lambda: ros.call(torque, SetBool.Request(data=True)).success, 60.0, 'torque on')
+    return client
+
+
+def test_episodes_through_the_driver_on_the_sims_bus_and_the_localizer(ros, procs, tmp_path):
+    sim_node, driver = robot_stack(procs, tmp_path)
+    client = ready(ros)
     truth = ros.collect(PoseStamped, GROUND_TRUTH, 5000, publishers=1)
     seen = ros.collect(PoseStamped, '/snapbot/pose', 5000, publishers=1)
     gaits = [('go_straight', trot()), ('turn_left', turn('left')), ('go_straight', trot()),
@@ -104,10 +114,19 @@ def test_episodes_through_the_driver_on_the_sims_bus_and_the_localizer(ros, proc
     # Every localizer pose against the ground truth of its instant.
     for m in seen[::5]:
         np.testing.assert_allclose(floor(m)[:2], pose_at(truth, stamp_s(m.header.stamp))[:2], atol=0.01)
-    # A hardware error on request: the driver faults (torque off) and the next
-    # episode fails naming the servo, through the unchanged driver.
+    # /diagnostics: every servo's temperature, voltage and load, from the
+    # emulated tables the physics' torques warm and drain; a hot servo is an error.
+    diag = ros.wait_for_message(DiagnosticArray, '/diagnostics', timeout=30.0, predicate=lambda m: len(m.status) == 8)
+    assert all({kv.key for kv in st.values} == {'temperature_c', 'voltage_v', 'load'} for st in diag.status)
+    assert all(6.0 < float({kv.key: kv.value for kv in st.values}['voltage_v']) < 8.4 for st in diag.status)
     faults = ros.publisher(String, '/snapbot_sim/servo_fault')
     ros.wait_for_subscribers(faults)
+    faults.publish(String(data='temperature 3 64'))
+    hot = ros.wait_for_message(DiagnosticArray, '/diagnostics', timeout=30.0,
+                               predicate=lambda m: any(st.level == bytes([2]) for st in m.status))
+    assert [st.hardware_id for st in hot.status if st.level == bytes([2])] == ['dynamixel 3']
+    # A hardware error on request: the driver faults (torque off) and the next
+    # episode fails naming the servo, through the unchanged driver.
     faults.publish(String(data='error 3 0x20'))
     t, q = trot()
     r = ros.call(client, request('go_straight', t, q), timeout=180)
@@ -115,3 +134,59 @@ def test_episodes_through_the_driver_on_the_sims_bus_and_the_localizer(ros, proc
     # The third trot ended outside the workspace: the operator carried it back,
     # and the reward node started only from there.
     assert 'carried back' in sim_node.output(100_000)
+
+
+@pytest.mark.parametrize('stalled', ['driver', 'sim'])
+def test_a_driver_or_bus_stopped_for_30_s_mid_episode_and_continued(ros, procs, tmp_path, stalled):
+    """A stall (a suspended laptop, a stopped process) within the DDS lease:
+    the episode it hit ends with its cause, the next one runs. 'sim' stops
+    the servos' bus (and the camera) with it."""
+    sim_node, driver = robot_stack(procs, tmp_path)
+    client = ready(ros)
+    t, q = trot()
+    first = client.call_async(request('go_straight', t, q))
+    ros.spin_until(lambda: 'executing' in driver.output(100_000) or first.done(), 60.0, 'the trajectory under way')
+    victim = driver if stalled == 'driver' else sim_node
+    os.kill(victim.pid, signal.SIGSTOP)
+    time.sleep(30)
+    os.kill(victim.pid, signal.SIGCONT)
+    ros.spin_until(first.done, 180.0, 'the stalled episode answered')
+    r = first.result()
+    # The episode it hit is not scored: what the robot did was not the plan.
+    cause = {'driver': 'behind the plan', 'sim': 'no reply (timeout)'}[stalled]
+    assert not r.success and r.result.outcome == 'invalid' and cause in r.message, r.message
+    again = ros.call(client, request('go_straight', t, q), timeout=180)
+    assert again.result.outcome in ('valid', 'fall'), again.message
+    assert again.result.d_fwd > 0.05 or again.result.outcome == 'fall'
+
+
+def test_a_hot_servo_pauses_training_and_it_resumes_once_cooled(ros, procs, tmp_path):
+    """The learner on the robot's stack: a servo reported too hot on
+    /diagnostics holds the next episode back (said once, in the log and in
+    RUN/events.jsonl); once it is cool again the training goes on by itself."""
+    import json
+    robot_stack(procs, tmp_path)
+    ready(ros)
+    run = tmp_path / 'run'
+    learner = procs.launch('dlpg_learner', 'learner_node', args=graph_config('robot_sim.yaml'), params={
+        'run_dir': str(run), 'stage_profiles': ['curriculum_1'], 'stage_episodes': [40]})
+
+    def episodes():
+        path = run / 'episodes.jsonl'
+        return len(path.read_text().splitlines()) if path.exists() else 0
+    ros.spin_until(lambda: episodes() >= 1, 180.0, 'a first episode')
+    faults = ros.publisher(String, '/snapbot_sim/servo_fault')
+    ros.wait_for_subscribers(faults)
+    faults.publish(String(data='temperature 3 64'))
+    ros.spin_until(lambda: 'paused before the next episode' in learner.output(100_000), 60.0, 'the pause')
+    assert 'servo 3' in learner.output(100_000) and 'cool' in learner.output(100_000)
+    held = episodes()
+    time.sleep(8.0)   # longer than an episode: none starts while the servo is hot
+    assert episodes() <= held + 1          # at most the one that was already playing
+    faults.publish(String(data='temperature 3 40'))
+    ros.spin_until(lambda: 'resumed after a pause' in learner.output(100_000), 60.0, 'the resume')
+    after = episodes()
+    ros.spin_until(lambda: episodes() >= after + 1, 180.0, 'an episode after the pause')
+    events = [json.loads(line) for line in (run / 'events.jsonl').read_text().splitlines()]
+    assert [e['event'] for e in events] == ['pause', 'resume']
+    assert any('servo 3' in r and 'hot' in r for r in events[0]['reasons']) and events[1]['paused'] > 5.0

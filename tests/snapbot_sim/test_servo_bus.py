@@ -124,3 +124,13 @@ def test_the_operator_leaves_a_driven_robot_alone():
     assert carry.carried == 0
     sim.idle(2.0)
     assert carry.carried == 1
+
+
+def test_the_battery_running_down_weakens_the_sims_servos(rig):
+    sim, bus, _ = rig
+    rated = bus.cal.model.rated_voltage
+    bus.emulator.set_battery(0.9 * rated)   # within the LiPo's range (full to empty)
+    volts = bus.emulator.state(bus.cal.ids[0]).voltage
+    assert volts < 0.9 * rated                                   # resting voltage, less the sag
+    assert sim.supply == pytest.approx(volts / rated)
+    np.testing.assert_allclose(sim.model.actuator_forcerange[sim._act, 1], sim.supply * sim.table.effort)

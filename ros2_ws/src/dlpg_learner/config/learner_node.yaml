@@ -11,7 +11,13 @@
     # runs/sim-YYYYmmdd-HHMMSS-seedN (under the working directory).
     run_dir: ''
     resume: false              # true: continue the run in run_dir (same config and stages); never implied
-    dlpg_config: ''            # '' = dlpg/config/dlpg.yaml (section 'dlpg')
+    # Fine-tuning: a new run that starts with another policy's weights (a run
+    # directory, or a shipped policy.pt; same robot and DLPG architecture) and
+    # learns on from there. '' = from scratch. config/fine_tune.yaml holds the
+    # schedule that goes with it (docs/dlpg.md, fine-tuning).
+    start_from: ''
+    dlpg_config: ''            # '' = dlpg/config/dlpg.yaml
+    dlpg_section: dlpg         # its section: dlpg (the paper's), fine_tune (fine-tuning's)
     seed: -1                   # of every random number of the run; -1 = the DLPG config's (dlpg.yaml: 0)
     # Curriculum (section IV-B-2): stage 1 rewards going forward, stage 2 the
     # context; the same policy carries over. One stage = learning from scratch.

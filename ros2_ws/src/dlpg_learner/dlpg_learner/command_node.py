@@ -17,8 +17,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('context', choices=load_contexts())
     ap.add_argument('--wait', type=float, default=30.0, help='s to wait for a subscriber')
-    ap.add_argument('--result', type=float, default=0.0, metavar='S',
-                    help='wait up to S s for the episode it plays (/dlpg/episode) and print it')
+    ap.add_argument('--result', type=float, default=60.0, metavar='S',
+                    help='wait up to S s for the episode it plays (/dlpg/episode) and print it '
+                         '(default 60; 0: send and go)')
     args = ap.parse_args()
     rclpy.init()
     node = Node('send_command')

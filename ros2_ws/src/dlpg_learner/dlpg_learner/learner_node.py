@@ -17,9 +17,11 @@ the run is read-only.
 | [workers] dlpg/run_episode | snapbot_interfaces/RunEpisode | clients: one a worker (W/dlpg/run_episode) |
 | dlpg/status | std_msgs/String | published: the run's progress (JSON), a wall second; subscribed: another learner's |
 | snapbot/command | std_msgs/String | subscribed in deploy: turn_left, go_straight, turn_right |
+| diagnostics | diagnostic_msgs/DiagnosticArray | subscribed in train: an ERROR (a servo too hot, the battery low) pauses it |
 """
 import importlib
 import json
+import math
 import os
 import threading
 import time
@@ -27,6 +29,7 @@ import uuid
 
 import rclpy
 import torch
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -34,6 +37,7 @@ from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
 from dlpg.trainer import load_config
+from dlpg_learner.holds import Holds, advice
 from dlpg_learner.progress import Progress
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.settings import LearnerSettings
@@ -63,11 +67,15 @@ class LearnerNode(Node):
         self.episode_settings = RewardSettings.from_values().episode_settings()
         stages = stages_from_params(p, self.profiles)
         self.table = load_joint_table()
-        config = load_config(p['dlpg_config'] or None, **({'seed': p['seed']} if p['seed'] >= 0 else {}))
+        config = load_config(p['dlpg_config'] or None, p['dlpg_section'],
+                             **({'seed': p['seed']} if p['seed'] >= 0 else {}))
         deploy = p['mode'] == 'deploy'
         run_dir = p['run_dir'] or str(fresh_run_dir(config.seed))
         self.run = TrainingRun(run_dir, config, stages, load_contexts(), self.table, p['rate'], p['repeats'],
-                               resume=p['resume'], read_only=deploy)
+                               resume=p['resume'], read_only=deploy, start_from=p['start_from'])
+        if self.run.origin and not self.run.resumed:
+            self.get_logger().info(f"fine-tuning from {self.run.origin['file']} "
+                                   f"({self.run.origin['episodes']} episodes)")
         if self.run.lock is not None and self.run.lock.stale_pid:
             self.get_logger().info(f'took over the lock of pid {self.run.lock.stale_pid} (no longer running)')
         if self.run.dropped_lines:
@@ -106,15 +114,51 @@ class LearnerNode(Node):
             threading.Thread(target=self.player, daemon=True).start()
         else:
             self.failures, self.active = 0, len(self.clients_)
+            self.holds, self.paused = Holds(), False
+            self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
             self.progress = Progress(self.run.status(), self.p['progress_period'])
             self.finished = False
             for c in self.clients_:
                 threading.Thread(target=self.worker, args=(c,), daemon=True).start()
 
     # --- train -------------------------------------------------------------
+    def on_diagnostics(self, msg: DiagnosticArray):
+        """The robot's reports: every ERROR holds the next episode back, by reporter."""
+        by_source: dict[str, list[str]] = {}
+        for st in msg.status:
+            source = st.name.split(':', 1)[0]
+            by_source.setdefault(source, [])
+            if st.level == DiagnosticStatus.ERROR:
+                by_source[source].append(f'{st.name}: {st.message}')
+        for source, reasons in by_source.items():
+            self.holds.report(source, reasons)
+
+    def wait_for_holds(self):
+        """Before an episode: while the robot reports an error (a servo too hot,
+        the battery low), wait, saying so once, and go on by itself once clear."""
+        reasons = self.holds.reasons()
+        if not reasons:
+            return
+        with self.lock:
+            first, self.paused = not self.paused, True
+        if first:
+            self.get_logger().warning('paused before the next episode: ' + '; '.join(
+                f'{r} ({advice(r)})' for r in reasons))
+            with self.lock:
+                self.run.event('pause', reasons=reasons)
+        t0 = time.monotonic()
+        while rclpy.ok() and not self.exit_code and not self.holds.wait_clear(1.0):
+            pass
+        with self.lock:
+            if self.paused:
+                self.paused = False
+                self.get_logger().info(f'resumed after a pause of {time.monotonic() - t0:.0f} s')
+                self.run.event('resume', paused=time.monotonic() - t0)
+
     def worker(self, client):
         self.alone.wait()   # no episode before another learner on the graph had its say
         while rclpy.ok() and not self.exit_code:
+            self.wait_for_holds()
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
@@ -201,9 +245,22 @@ class LearnerNode(Node):
                     continue
                 (command, t, q), self.pending = self.pending, None
             self.get_logger().info(f'playing {command!r}')
+            if not self.clients_[0].service_is_ready():
+                self.get_logger().warning(
+                    f"no reward node on {self.clients_[0].srv_name} yet: waiting up to {self.p['episode_timeout']:g} s. "
+                    'Is the graph running on this ROS_DOMAIN_ID (scripts/start_graph.sh)?')
             result = self.call(self.clients_[0], command, t, q, self.p['stage_profiles'][-1], skip_reset=True)
-            self.get_logger().info(f'{command}: ' + ('no answer' if result is None else
-                                   f'reward {result.result.reward:.1f} {result.message}'))
+            if result is None:
+                self.get_logger().warning(
+                    f"{command}: not played: no reward node answered on {self.clients_[0].srv_name} within "
+                    f"{self.p['episode_timeout']:g} s. What to do: start the graph (scripts/start_graph.sh robot "
+                    '--calibration FILE, or sim) on this ROS_DOMAIN_ID')
+            elif not result.success:
+                self.get_logger().warning(f'{command}: not played or not scored: {result.message}')
+            else:
+                r = result.result
+                self.get_logger().info(f'{command}: reward {r.reward:.1f}, {r.outcome}, d_fwd {1000 * r.d_fwd:.0f} mm, '
+                                       f'turned {math.degrees(r.heading_change):+.0f} deg')
 
     # --- helpers -----------------------------------------------------------
     def call(self, client, context, times, positions, profile, skip_reset=False):

@@ -1,7 +1,7 @@
 # driver_node parameters (snapbot_driver.player.DriverSettings): the node
 # declares these with these defaults; pass another file with --params-file or
-# override with -p. The bus, the calibration, state_rate and torque_on_start
-# are read-only while it runs; the rest can change.
+# override with -p. The bus, the calibration, state_rate, torque_on_start and
+# health_rate are read-only while it runs; the rest can change.
 snapbot_driver:
   ros__parameters:
     port: /dev/ttyUSB0           # U2D2 / USB2Dynamixel
@@ -20,3 +20,20 @@ snapbot_driver:
     max_read_failures: 10        # consecutive failed reads before FAULT
     approach_speed: 0.5          # rad/s, move to a trajectory's first point
     home_speed: 0.3              # rad/s, ~/go_home
+    # s a command may fall behind its time. Behind by less, the latest due
+    # command is written and the missed ones skipped (never a burst of them);
+    # by more (the process stopped, the laptop suspended), the plan stops, the
+    # servos hold, and the episode fails with the cause.
+    max_lateness: 0.5
+    # Servo health (snapbot_driver.health; /diagnostics): each servo's
+    # temperature, input voltage and load, read between goals at health_rate
+    # (never while a trajectory plays; 0 = not read). Limits for the XL-320 on
+    # a 2S LiPo: it shuts itself down at 65 C (its Temperature Limit); 3.4 and
+    # 3.2 V a cell under load are a battery to change soon and now. For the
+    # XM430-W210 on 12 V: about 70 / 75 C and 11.1 / 10.5 V.
+    health_rate: 1.0             # Hz
+    temperature_warn: 55.0       # C
+    temperature_error: 60.0      # C
+    voltage_warn: 6.8            # V
+    voltage_error: 6.4           # V
+    load_warn: 0.9               # |load|, of the stall torque

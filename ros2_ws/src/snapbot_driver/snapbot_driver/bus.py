@@ -117,10 +117,7 @@ class ServoBus:
                 else:
                     pending = []
         for i in pending:  # no sync read, or find who is silent after a failed one
-            res = self._ph.readTx(self._port, i, self._pos.address, self._pos.size)
-            if res == sdk.COMM_SUCCESS:
-                self._wait_readable()
-                data, res, err = self._ph.readRx(self._port, i, self._pos.size)
+            data, res, err = self._read_block(i, self._pos.address, self._pos.size)
             why = self._why(res, 0)
             if why:
                 out.faults[i] = why
@@ -143,6 +140,32 @@ class ServoBus:
         res = self._sync_write.txPacket()
         if res != sdk.COMM_SUCCESS:
             raise BusError(f'sync write failed: {self._ph.getTxRxResult(res)}', {})
+
+    # -- health --------------------------------------------------------------------------
+    def read_health(self) -> dict[int, tuple[float, float, float] | str]:
+        """Each servo's (temperature C, input voltage V, load as a signed fraction
+        of the stall torque), or why it could not be read: one READ a servo of
+        the block from the first health register to the last. {} for a model
+        without them."""
+        self._own()
+        m = self.model
+        if not all(m.has(n) for n in m.HEALTH):
+            return {}
+        regs = {n: m.reg(n) for n in m.HEALTH}
+        start = min(r.address for r in regs.values())
+        size = max(r.address + r.size for r in regs.values()) - start
+        out: dict[int, tuple[float, float, float] | str] = {}
+        for i in self.ids:
+            data, res, err = self._read_block(i, start, size)
+            why = self._why(res, err & ~_ALERT)
+            if why:
+                out[i] = why
+                continue
+            raw = {n: int.from_bytes(bytes(data[r.address - start:r.address - start + r.size]), 'little')
+                   for n, r in regs.items()}
+            out[i] = (float(raw['present_temperature']), raw['present_voltage'] * m.VOLT_PER_TICK,
+                      m.decode_load(raw['present_load']))
+        return out
 
     # -- torque and errors --------------------------------------------------------------
     def set_torque(self, on: bool, ids: list[int] | None = None) -> dict[int, str]:
@@ -176,6 +199,15 @@ class ServoBus:
         else:
             out.ticks[dxl_id] = int.from_bytes(bytes(data[:self._pos.size]), 'little',
                                                signed=self._pos.size == 4)
+
+    def _read_block(self, dxl_id: int, address: int, size: int) -> tuple[list, int, int]:
+        """One READ: (data, communication result, error byte), waiting for the
+        reply without spinning."""
+        res = self._ph.readTx(self._port, dxl_id, address, size)
+        if res != sdk.COMM_SUCCESS:
+            return [], res, 0
+        self._wait_readable()
+        return self._ph.readRx(self._port, dxl_id, size)
 
     def _wait_readable(self) -> None:
         """Block (no CPU) until the reply starts or the SDK's packet timeout

@@ -17,6 +17,7 @@ Standalone:  python -m snapbot_driver.emulator --model xl320 --ids 1-8
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import select
 import sys
@@ -29,7 +30,8 @@ from snapbot_driver import protocol as p
 from snapbot_driver.servo_models import ServoModel, get_model
 
 _READ_ONLY = ('model_number', 'present_position', 'present_speed', 'present_velocity',
-              'moving', 'moving_status', 'hardware_error_status')
+              'moving', 'moving_status', 'hardware_error_status', 'present_load', 'present_voltage',
+              'present_temperature')
 
 
 @dataclass
@@ -44,6 +46,9 @@ class EmulatedServo:
     hw_error: int = 0
     silent: bool = False
     garbled: bool = False
+    temperature: float = 25.0  # C, of the windings (Heat)
+    voltage: float = 7.4       # V at its input (Battery)
+    load: float = 0.0          # fraction of the stall torque, from the ServoMotion
     table: bytearray = field(default_factory=lambda: bytearray(1024))
 
     def __post_init__(self):
@@ -67,6 +72,9 @@ class EmulatedServo:
         self._put('goal_position', self.goal)
         self._put('torque_enable', int(self.torque))
         self._put('hardware_error_status', self.hw_error)
+        self._put('present_temperature', int(round(self.temperature)))
+        self._put('present_voltage', int(round(self.voltage / self.model.VOLT_PER_TICK)))
+        self._put('present_load', self.model.encode_load(self.load))
         moving = int(self.torque and abs(self.goal - self.present) > 0.5 and not self.hw_error)
         self._put('moving', moving)
 
@@ -101,6 +109,54 @@ class EmulatedServo:
         return self.error_byte
 
 
+@dataclass
+class Heat:
+    """Winding temperature, first order: towards ambient + rise x load^2 with
+    time constant tau. With these defaults a servo held at its stall torque
+    passes the XL-320's 65 C limit in about 3.5 minutes; one that walks at a
+    third of it settles near 34 C; at rest it cools by 1/e in 5 minutes."""
+
+    ambient: float = 25.0   # C
+    rise: float = 80.0      # C above ambient, at the stall torque held
+    tau: float = 300.0      # s
+
+    def step(self, temperature: float, load: float, dt: float) -> float:
+        target = self.ambient + self.rise * load * load
+        return target + (temperature - target) * math.exp(-dt / self.tau)
+
+
+@dataclass
+class Battery:
+    """The supply every servo shares: a 2S LiPo (8.4 V full) whose voltage
+    falls with the charge drawn, linearly to `empty`, and sags under the
+    current (internal resistance). Each servo draws its no-load current plus
+    its load's share of the stall current (XL-320 at 7.4 V: 0.18 A, 1.1 A)."""
+
+    full: float = 8.4          # V
+    empty: float = 6.4         # V at capacity drawn
+    capacity: float = 1.0      # Ah
+    resistance: float = 0.1    # ohm
+    idle_current: float = 0.18  # A a servo
+    stall_current: float = 1.1  # A a servo
+    drawn: float = 0.0         # Ah so far
+
+    @classmethod
+    def for_model(cls, model) -> 'Battery':
+        """A LiPo of as many cells as the model's rated voltage asks for (3.7 V
+        a cell: 2S for the XL-320, 3S for the XM430-W210), 4.2 V a cell full,
+        3.2 V empty."""
+        cells = max(1, round((model.rated_voltage or 7.4) / 3.7))
+        return cls(full=4.2 * cells, empty=3.2 * cells)
+
+    def step(self, loads: list[float], dt: float) -> float:
+        """Draw for dt s; the voltage at the servos now."""
+        current = sum(self.idle_current + (self.stall_current - self.idle_current) * min(abs(x), 1.0)
+                      for x in loads)
+        self.drawn += current * dt / 3600.0
+        rest = self.full - (self.full - self.empty) * min(self.drawn / self.capacity, 1.0)
+        return rest - self.resistance * current
+
+
 class ServoMotion:
     """What the servos behind the control tables do: the pluggable part.
 
@@ -113,6 +169,12 @@ class ServoMotion:
 
     def apply(self, servos: dict[int, EmulatedServo]) -> None:
         """Goals, torque or hardware errors changed."""
+
+    def loads(self, servos: dict[int, EmulatedServo]) -> dict[int, float]:
+        """Each servo's load now, a fraction of its stall torque: by default a
+        third while it moves towards its goal, a twentieth while it holds."""
+        return {i: (0.33 if abs(s.goal - s.present) > 0.5 else 0.05) if s.driving else 0.0
+                for i, s in servos.items()}
 
 
 class SpeedLimitedMotion(ServoMotion):
@@ -137,10 +199,14 @@ class BusEmulator:
 
     def __init__(self, model: str | ServoModel = 'xl320', ids=range(1, 9), speed_rad_s: float = 6.0,
                  initial_ticks: dict[int, float] | None = None, sync_read: bool | None = None,
-                 motion: ServoMotion | None = None, torque_on: bool = False):
+                 motion: ServoMotion | None = None, torque_on: bool = False,
+                 heat: Heat | None = None, battery: Battery | None = None):
         """`motion`: what moves the servos (default: SpeedLimitedMotion at
-        speed_rad_s); `torque_on`: the servos start with torque enabled."""
+        speed_rad_s); `torque_on`: the servos start with torque enabled;
+        `heat`, `battery`: how they warm up and what supplies them."""
         self.model = get_model(model) if isinstance(model, str) else model
+        self.heat, self.battery = heat or Heat(), battery or Battery.for_model(self.model)
+        self._t_health: float | None = None
         self.sync_read = self.model.sync_read if sync_read is None else sync_read
         self.motion = motion or SpeedLimitedMotion(speed_rad_s / self.model.rad_per_tick)
         self.servos = {i: EmulatedServo(i, self.model, float((initial_ticks or {}).get(i, self.model.center)),
@@ -218,9 +284,25 @@ class BusEmulator:
                 s.hw_error = 0
             self.motion.apply(self.servos)
 
+    def set_temperature(self, dxl_id: int, celsius: float) -> None:
+        """A servo as hot as that now (it cools or warms from there)."""
+        with self.lock:
+            self._advance(time.monotonic())
+            self.servos[dxl_id].temperature = float(celsius)
+            self.servos[dxl_id]._sync_table()
+
+    def set_battery(self, volts: float) -> None:
+        """The battery's resting voltage now (a flat one, or a fresh one after a swap)."""
+        with self.lock:
+            self._advance(time.monotonic())
+            b = self.battery
+            b.drawn = b.capacity * (b.full - float(volts)) / (b.full - b.empty)
+            self._advance(time.monotonic())
+
     def command(self, line: str) -> str:
         """A fault command as the standalone emulator takes it on stdin:
-        `silent ID`, `error ID [BITS]`, `garble ID`, `clear`. Returns 'ok' or why not."""
+        `silent ID`, `error ID [BITS]`, `garble ID`, `clear`, `temperature ID C`,
+        `battery V`. Returns 'ok' or why not."""
         cmd = line.split()
         try:
             if not cmd:
@@ -228,8 +310,13 @@ class BusEmulator:
             if cmd[0] == 'clear' and len(cmd) == 1:
                 self.clear_faults()
                 return 'ok'
-            if cmd[0] not in ('silent', 'error', 'garble') or len(cmd) not in (2, 3 if cmd[0] == 'error' else 2):
-                return f'unknown: {line.strip()} (silent ID, error ID [BITS], garble ID, clear)'
+            if cmd[0] == 'battery' and len(cmd) == 2:
+                self.set_battery(float(cmd[1]))
+                return 'ok'
+            known = {'silent': (2,), 'error': (2, 3), 'garble': (2,), 'temperature': (3,)}
+            if cmd[0] not in known or len(cmd) not in known[cmd[0]]:
+                return (f'unknown: {line.strip()} (silent ID, error ID [BITS], garble ID, temperature ID C, '
+                        'battery V, clear)')
             dxl_id = int(cmd[1])
             if dxl_id not in self.servos:
                 return f'no servo {dxl_id} on this bus (ids {sorted(self.servos)})'
@@ -237,6 +324,8 @@ class BusEmulator:
                 self.set_silent(dxl_id)
             elif cmd[0] == 'garble':
                 self.set_garbled(dxl_id)
+            elif cmd[0] == 'temperature':
+                self.set_temperature(dxl_id, float(cmd[2]))
             else:
                 self.set_hardware_error(dxl_id, int(cmd[2], 0) if len(cmd) > 2 else 0x20)
             return 'ok'
@@ -266,7 +355,14 @@ class BusEmulator:
 
     def _advance(self, now: float) -> None:
         self.motion.advance(self.servos, now)
-        for s in self.servos.values():
+        dt = 0.0 if self._t_health is None else max(0.0, now - self._t_health)
+        self._t_health = now
+        loads = self.motion.loads(self.servos)
+        voltage = self.battery.step(list(loads.values()), dt)
+        for i, s in self.servos.items():
+            s.load = loads[i]
+            s.temperature = self.heat.step(s.temperature, s.load, dt)
+            s.voltage = voltage
             s._sync_table()
 
     def _handle(self, pkt: p.Packet) -> bytes:

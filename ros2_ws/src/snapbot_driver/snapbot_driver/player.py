@@ -40,6 +40,7 @@ from snapbot_description.trajectory import (
     make_plan,
 )
 from snapbot_driver.bus import BusError, ReadResult
+from snapbot_driver.health import HealthLimits, ServoHealth
 from snapbot_driver.servo_models import Calibration
 from snapbot_ros.settings import NodeSettings, require
 
@@ -61,9 +62,12 @@ class DriverSettings(NodeSettings):
     CONFIG = ('snapbot_driver', 'driver.yaml')
     # The bus, the calibration and the state loop's rate are set up at start-up.
     READ_ONLY = frozenset({'port', 'baudrate', 'servo_model', 'ids', 'calibration_file', 'latency_timer_ms',
-                           'state_rate', 'torque_on_start'})
+                           'state_rate', 'torque_on_start', 'health_rate'})
     RANGES = {'baudrate': (9600, 10_500_000), 'latency_timer_ms': (0.1, 1000.0), 'state_rate': (20.0, 1000.0),
-              'max_read_failures': (1, 100_000), 'approach_speed': (0.01, 20.0), 'home_speed': (0.01, 20.0)}
+              'max_read_failures': (1, 100_000), 'approach_speed': (0.01, 20.0), 'home_speed': (0.01, 20.0),
+              'max_lateness': (0.01, 10.0), 'health_rate': (0.0, 10.0), 'temperature_warn': (0.0, 150.0),
+              'temperature_error': (0.0, 150.0), 'voltage_warn': (0.0, 30.0), 'voltage_error': (0.0, 30.0),
+              'load_warn': (0.0, 2.0)}
     #: rad: closer than this to a plan's first point, no approach.
     approach_tolerance: ClassVar[float] = 0.02
     #: s, spacing of generated (approach, home) commands.
@@ -82,11 +86,27 @@ class DriverSettings(NodeSettings):
     max_read_failures: int         # consecutive failed reads before FAULT
     approach_speed: float          # rad/s, move to a trajectory's first point
     home_speed: float              # rad/s, ~/go_home
+    max_lateness: float            # s a command may fall behind its time before the plan stops (a stall)
+    health_rate: float             # Hz of temperature, voltage and load reads between goals (0: none)
+    temperature_warn: float        # C
+    temperature_error: float       # C
+    voltage_warn: float            # V, at or below
+    voltage_error: float           # V, at or below
+    load_warn: float               # |load|, a fraction of the stall torque
 
     def check(self) -> None:
         from snapbot_driver.servo_models import get_model
         get_model(self.servo_model)  # ConfigError (a ValueError) names the known models
         require(bool(self.port), 'port must name the serial device')
+        require(self.temperature_warn <= self.temperature_error,
+                f'temperature_warn {self.temperature_warn} must not exceed temperature_error {self.temperature_error}')
+        require(self.voltage_warn >= self.voltage_error,
+                f'voltage_warn {self.voltage_warn} must not be below voltage_error {self.voltage_error}')
+
+    @property
+    def health_limits(self) -> HealthLimits:
+        return HealthLimits(self.temperature_warn, self.temperature_error, self.voltage_warn,
+                            self.voltage_error, self.load_warn)
 
 
 class ServoPlayer:
@@ -105,6 +125,7 @@ class ServoPlayer:
         self._dq = np.zeros(n)
         self._t_read = None
         self._ticks: dict[int, int] = {}     # last good reading per id (raw)
+        self._health: list[ServoHealth] = []  # the last health read, joint-table order
         self._state = State.UNKNOWN
         self._message = 'starting'
         self._torque = False
@@ -240,7 +261,7 @@ class ServoPlayer:
         # jobs are refused and the open is retried once a second.
         self._try_open()
         period = 1.0 / self.cfg.state_rate
-        next_read = time.monotonic()
+        next_read = next_health = time.monotonic()
         while not self._stop.is_set():
             try:
                 fn, fut = self._jobs.get(timeout=max(0.0, next_read - time.monotonic()))
@@ -260,6 +281,10 @@ class ServoPlayer:
                 continue
             try:
                 self._idle_read()
+                # Between goals only (a plan is a job): never in the way of its writes.
+                if self.cfg.health_rate > 0 and time.monotonic() >= next_health:
+                    next_health = time.monotonic() + 1.0 / self.cfg.health_rate
+                    self._read_health()
             except Exception:  # keep the bus thread alive; a real fault shows up as failed reads
                 log.exception('idle read failed')
 
@@ -284,6 +309,23 @@ class ServoPlayer:
             self._start_torque = not ok  # a transient failure: try again at the next read
             if not ok:
                 log.error('torque on at start-up failed: %s', msg)
+
+    def _read_health(self) -> None:
+        read = self.bus.read_health()
+        if not read:
+            return
+        health = []
+        for dxl_id, joint in zip(self.cal.ids, self.table.names):
+            r = read.get(dxl_id, 'not read')
+            health.append(ServoHealth(dxl_id, joint, error=r) if isinstance(r, str)
+                          else ServoHealth(dxl_id, joint, *r))
+        with self._lock:
+            self._health = health
+
+    def health(self) -> list[ServoHealth]:
+        """The last health read, joint-table order (empty: none yet)."""
+        with self._lock:
+            return list(self._health)
 
     def _read(self) -> ReadResult:
         """Read all positions, update the cache, count failures, trip FAULT."""
@@ -388,8 +430,9 @@ class ServoPlayer:
         last_goal, last_is_plan = q_now, False
         t0 = time.monotonic()
         state_period = 1.0 / self.cfg.state_rate
-        k = 0
-        for k in range(n_cmd):
+        k = -1
+        while k + 1 < n_cmd:
+            k += 1
             target = t0 + times[k]
             while True:  # sleep until the command's time; never spin
                 if self._cancel.is_set():
@@ -404,6 +447,18 @@ class ServoPlayer:
                     self._read()  # keep /joint_states fresh through slow plans
                 else:
                     time.sleep(left)
+            # Behind the plan (a slow read, a loaded host): the latest command
+            # whose time has come, never the missed ones in a burst. Far behind
+            # (the process stopped, the machine suspended): stop; what is
+            # played now would not be the plan.
+            late = time.monotonic() - target
+            if late > self.cfg.max_lateness:
+                self._hold()
+                return self._fail(f'fell {late:.2f} s behind the plan at command {k - first} (max_lateness '
+                                  f'{self.cfg.max_lateness:g} s): the driver or its host stalled', False, err,
+                                  time.monotonic() - t0, max(0, k - first))
+            while k + 1 < n_cmd and t0 + times[k + 1] <= time.monotonic():
+                k += 1
             # Write first, at the deadline: a read's round trip (up to the USB
             # latency timer) must not delay the command. The read right after
             # it still sees where the previous goal got the servos.

@@ -43,6 +43,26 @@ class ServoModel:
     sync_read: bool
     registers: Mapping[str, Register]
     error_bits: Mapping[int, str] = None  # Hardware Error Status bit -> name
+    load_encoding: str = 'signed'         # present_load's sign: 'signed' or 'direction_bit'
+    rated_voltage: float = 0.0            # V of the datasheet's torque and speed (0: not given)
+
+    #: The health registers (present_load, _voltage, _temperature) and their units.
+    HEALTH = ('present_load', 'present_voltage', 'present_temperature')
+    VOLT_PER_TICK, LOAD_PER_TICK = 0.1, 0.001
+
+    def decode_load(self, raw: int) -> float:
+        """present_load as a signed fraction of the stall torque."""
+        if self.load_encoding == 'direction_bit':
+            return (-1.0 if raw & 0x400 else 1.0) * (raw & 0x3FF) * self.LOAD_PER_TICK
+        bits = 8 * self.reg('present_load').size
+        return (raw - (1 << bits) if raw >> (bits - 1) else raw) * self.LOAD_PER_TICK
+
+    def encode_load(self, fraction: float) -> int:
+        """The raw present_load of a signed fraction (the emulator's side)."""
+        ticks = min(int(round(abs(fraction) / self.LOAD_PER_TICK)), 1023)
+        if self.load_encoding == 'direction_bit':
+            return ticks | (0x400 if fraction < 0 else 0)
+        return -ticks if fraction < 0 else ticks
 
     def describe_hardware_error(self, bits: int) -> str:
         names = [(self.error_bits or {}).get(b, f'bit {b}') for b in range(8) if bits >> b & 1]
@@ -70,9 +90,13 @@ def _model_from_dict(name: str, d: dict) -> ServoModel:
                        range_ticks=int(d['range_ticks']), range_deg=float(d['range_deg']),
                        center=int(d['center']), sync_read=bool(d.get('sync_read', False)),
                        registers=regs,
-                       error_bits={int(k): str(v) for k, v in (d.get('hardware_error_bits') or {}).items()})
+                       error_bits={int(k): str(v) for k, v in (d.get('hardware_error_bits') or {}).items()},
+                       load_encoding=str(d.get('load_encoding', 'signed')),
+                       rated_voltage=float(d.get('rated_voltage', 0.0)))
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise ConfigError(f'servo model {name}: malformed entry ({e})') from None
+    if m.load_encoding not in ('signed', 'direction_bit'):
+        raise ConfigError(f"servo model {name}: load_encoding must be signed or direction_bit, got {m.load_encoding!r}")
     missing = [r for r in _REQUIRED if r not in regs]
     if missing:
         raise ConfigError(f'servo model {name}: missing registers {missing}')

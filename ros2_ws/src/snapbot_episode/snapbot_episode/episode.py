@@ -44,6 +44,24 @@ class EpisodeFailed(Exception):
     """The episode could not be run at all (refused, no reset, no answer)."""
 
 
+#: The cause of a failed episode, by its words, and what the operator can do about it.
+FIXES = (
+    ('no pose of the robot', 'the camera does not see the robot (out of view, markers covered, or no '
+                             'localizer): put it back in view; scripts/topic_echo.sh /snapbot/pose shows '
+                             'when it is seen'),
+    ('servo fault', "check the named servo's cable and power, then torque on again "
+                    '(/snapbot_driver/set_torque, data: true)'),
+    ('driver in fault', 'fix what the driver names, then torque on again (/snapbot_driver/set_torque, data: true)'),
+    ('behind the plan', 'the driver or its computer stalled; the next episode runs as usual'),
+)
+
+
+def explain(message: str) -> str:
+    """A failure's message with what to do about it, where that is known."""
+    fix = next((what for words, what in FIXES if words in message), None)
+    return f'{message}. What to do: {fix}' if fix and 'What to do' not in message else message
+
+
 def lead_in(current: np.ndarray, target: np.ndarray, max_speed: np.ndarray,
             min_duration: float = 0.5, rate: float = 20.0) -> tuple[np.ndarray, np.ndarray]:
     """A smooth move from the current joints to the trajectory's first point.
@@ -355,6 +373,13 @@ class EpisodeRunner:
         watch = _Stopwatch()
         if not skip_reset:
             io.reset()
+        else:   # from where the robot stands (deploy): it must be seen before anything moves
+            try:
+                io.until(lambda: len(io.poses.array(since=io.now() - s.pose_timeout)) > 0, s.pose_timeout,
+                         'a pose of the robot')
+            except EpisodeFailed:
+                raise EpisodeFailed(f'no pose of the robot in the last {s.pose_timeout:.1f} s: '
+                                    'nothing was played') from None
         watch.lap('reset')
         q0 = io.joints(s.pose_timeout)
         watch.lap('joints')

@@ -43,7 +43,7 @@ from snapbot_interfaces.srv import ResetSim, RunEpisode
 from std_msgs.msg import Float64
 
 from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track, explain
 from snapbot_episode.rewards import load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
@@ -292,14 +292,14 @@ class RewardNode(Node):
             self.unanswered = 0
         except EpisodeFailed as e:
             self.unanswered = self.unanswered + 1 if isinstance(e, Unanswered) else 0
-            response.success, response.message = False, str(e)
+            response.success, response.message = False, explain(str(e))
             response.result = EpisodeResult(context=request.context, valid=False, outcome='invalid',
-                                            reward_profile=request.reward_profile, message=str(e))
+                                            reward_profile=request.reward_profile, message=response.message)
             # On /dlpg/episode too (not /dlpg/reward: nothing was scored), so that
             # whoever watches the episodes, or waits for the one they asked for,
             # sees why it failed instead of nothing.
             self.episode_pub.publish(response.result)
-            self.get_logger().warning(f'episode failed: {e}')
+            self.get_logger().warning(f'episode failed: {response.message}')
             if self.unanswered >= CUT_OFF_EPISODES:
                 self.cut_off(e)
         finally:

@@ -6,7 +6,9 @@ snapbot_driver's BusEmulator (its control tables: XL-320 or XM430-W210); only
 what moves the servos is the sim's: `SimServos` puts present positions from
 the physics into the tables and goals, torque and hardware errors from the
 tables into the sim's servos, through the same calibration (servo id, offset,
-direction) the driver reads, so joint radians agree on both sides. ROS-free.
+direction) the driver reads, so joint radians agree on both sides; the
+physics' torques are the loads that warm the servos and drain the battery
+(the emulator's Heat and Battery). ROS-free.
 """
 from __future__ import annotations
 
@@ -34,6 +36,15 @@ class SimServos(ServoMotion):
     def advance(self, servos: dict[int, EmulatedServo], now: float) -> None:
         for i, t in zip(self.cal.ids, self.ticks()):
             servos[i].present = float(t)
+        # The battery's voltage (the emulator's, as of the last packet) drives the physics' servos.
+        volts = servos[self.cal.ids[0]].voltage
+        if self.cal.model.rated_voltage and volts > 0:
+            self.sim.set_supply(volts / self.cal.model.rated_voltage)
+
+    def loads(self, servos: dict[int, EmulatedServo]) -> dict[int, float]:
+        """What heats each servo and draws on the battery: its torque in the
+        physics, as a fraction of its stall torque."""
+        return dict(zip(self.cal.ids, self.sim.servo_load().tolist()))
 
     def apply(self, servos: dict[int, EmulatedServo]) -> None:
         ordered = [servos[i] for i in self.cal.ids]
