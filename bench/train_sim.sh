@@ -24,7 +24,7 @@ import time
 
 import mujoco
 from snapbot_description import load_joint_table, make_plan
-from snapbot_sim.gaits import trot
+from snapbot_description.gaits import trot
 from snapbot_sim.simulator import SnapbotSim
 sim, table = SnapbotSim(seed=0), load_joint_table()
 t, q = trot()

@@ -116,7 +116,7 @@ def main():
 
     # While walking: frames every 0.05 s of sim time through 6 s gaits (3 cycles).
     from snapbot_description import load_joint_table, make_plan
-    from snapbot_sim import gaits
+    from snapbot_description import gaits
     table = load_joint_table()
     print('\nwhile walking (frames every 0.05 s, 3 cycles from (-0.3, -0.2, 0.3)); the torso tilts:')
     for name, (t, q) in (('trot', gaits.trot()), ('turn left', gaits.turn('left'))):

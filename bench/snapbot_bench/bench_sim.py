@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / 'tests'))  # the process harness of the tests
 
 from harness.domain import isolate_ros_environment  # noqa: E402
 from snapbot_description import load_joint_table, make_plan  # noqa: E402
-from snapbot_sim import gaits  # noqa: E402
+from snapbot_description import gaits  # noqa: E402
 from snapbot_sim.simulator import SnapbotSim  # noqa: E402
 
 EPISODE = 6.0  # s: a 2 s trajectory repeated 3 times, as in the paper

@@ -13,7 +13,7 @@ from dlpg.trainer import Trainer, load_config
 from snapbot_description import load_joint_table, make_plan, share_dir
 from snapbot_description.joints import _table_from_dict
 from snapbot_episode.rewards import EpisodeMeasurement, load_mirror_contexts, load_reward_profiles
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()

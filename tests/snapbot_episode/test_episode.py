@@ -17,7 +17,7 @@ from snapbot_episode.episode import (
 )
 from snapbot_episode.rewards import reward_profile
 from snapbot_episode.settings import RewardSettings
-from snapbot_sim.gaits import trot
+from snapbot_description.gaits import trot
 
 TABLE = load_joint_table()
 PROFILE = reward_profile('curriculum_1')
@@ -112,6 +112,23 @@ def test_a_tilt_past_the_limit_is_a_fall_scored_with_the_fall_reward():
     assert below.outcome == 'valid'
 
 
+def test_a_trajectory_stopped_by_the_tilt_guard_is_a_fall_learned_from_said_to_be_caught():
+    track = walk()
+    tilts = upright(track)
+    tilts[30:, 1] = math.radians(40)            # stopped at 37 deg, held, stayed at 40
+    s = score_episode(PROFILE, 'go_straight', track, 0.0, False, 'canceled after 30 of 60 commands',
+                      tilts=tilts, limits=LIMITS, caught_tilt=math.radians(37))
+    assert s.outcome == 'fall' and s.valid and s.reward.total == PROFILE.fall_reward
+    assert s.message.startswith('caught: tilted 37 deg (guard 35)') and 'canceled' not in s.message
+    tilts[40:, 1] = math.radians(120)           # went over all the same
+    over = score_episode(PROFILE, 'go_straight', track, 0.0, False, 'canceled', tilts=tilts, limits=LIMITS,
+                         caught_tilt=math.radians(37))
+    assert over.outcome == 'fall' and over.message.startswith('tilted 120 deg (limit 60), although caught at 37')
+    # A cancel that is not the guard's stays a failed trajectory.
+    assert score_episode(PROFILE, 'go_straight', track, 0.0, False, 'canceled', tilts=tilts[:30],
+                         limits=LIMITS).outcome == 'invalid'
+
+
 def test_markers_lost_mid_view_without_a_tilt_source_are_a_fall():
     track = walk()                               # ends at x = 0.118 m, mid-view
     limits = replace(LIMITS, view=(-0.7, 0.7, -0.5, 0.5))
@@ -188,7 +205,7 @@ class BacklogIO:
     def joints(self, timeout):
         return TABLE.home.copy()
 
-    def execute(self, times, positions, repeats, what):
+    def execute(self, times, positions, repeats, what, guard_tilt=math.inf):
         """One goal: the lead-in and the hold standing, then the trot's 6 s going
         0.1 m forward, then 1 s at rest; a pose every 1/30 s of the clock."""
         t0, duration = self.t, repeats * float(times[-1])
@@ -223,7 +240,7 @@ class FallIO(BacklogIO):
             while queue and queue[0][0] <= self.t:
                 track.add(*queue.pop(0))
 
-    def execute(self, times, positions, repeats, what):
+    def execute(self, times, positions, repeats, what, guard_tilt=math.inf):
         t0 = self.t
         executed = super().execute(times, positions, repeats, what)
         fall = t0 + 2.0

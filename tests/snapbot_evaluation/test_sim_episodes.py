@@ -15,7 +15,7 @@ from snapbot_episode.rewards import load_mirror_contexts, reward_profile
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate, load_evaluation, meets, summary
 from snapbot_evaluation.sim_io import SimIO
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()
@@ -57,6 +57,30 @@ def test_a_robot_thrown_on_its_back_is_a_fall_and_the_camera_sees_nothing_after(
     assert 'tilted' in s.message and s.max_tilt > math.radians(150)
     poses = io.poses.array()
     assert poses[-1, 0] < io.now() - 2.0   # no pose once the discs face the floor
+
+
+def test_the_tilt_guard_stops_a_trajectory_that_would_throw_the_robot_over():
+    """gaits.flip (seed 2) played to the end lands the robot on its back; with
+    the guard (reward_node.yaml's guard_tilt) it is stopped where it tips past
+    it, the servos hold, and the robot stays on its feet: a fall, caught."""
+    t, q = gaits.flip(seed=2, table=TABLE)
+    outcomes = {}
+    for guard in (math.pi, SETTINGS.limits.guard_tilt):
+        settings = replace(SETTINGS, limits=replace(SETTINGS.limits, guard_tilt=guard))
+        sim = SnapbotSim()
+        io = SimIO(sim)
+        try:
+            r = EpisodeRunner(io, TABLE, settings).run(PROFILE, 'go_straight', t, q, 3)
+            io.sleep(2.0)
+            outcomes[guard] = r, sim.tilt()
+        finally:
+            sim.close()
+    (free, free_tilt), (held, held_tilt) = outcomes.values()
+    assert free.score.outcome == 'fall' and free_tilt > math.radians(150)     # on its back
+    assert held.score.outcome == 'fall' and held.score.valid and held.score.message.startswith('caught')
+    assert held.executed.caught_tilt > SETTINGS.limits.guard_tilt
+    assert held.executed.points < free.executed.points
+    assert held_tilt < SETTINGS.limits.fall_tilt                                # still on its feet
 
 
 def test_walking_out_of_the_view_is_truncated_not_lost():

@@ -1,7 +1,8 @@
 """Accuracy on images rendered by the MuJoCo sim (snapbot_sim.SnapbotSim) at
 poses across the camera's view, against the sim's ground truth: position
 within 5 mm and heading within 2 degrees, also under changed lighting (of
-the image and of the model's lights) and with image noise."""
+the image and of the model's lights) and with image noise; and the markers'
+tilt: right under the camera, a lower bound elsewhere, blind to a roll."""
 import math
 import subprocess
 import sys
@@ -97,6 +98,39 @@ def test_accuracy_across_the_view(sim, localizer, name, transform):
     assert err[:, 1].max() <= YAW_TOL, f'{name}: heading errors (deg) {np.round(np.degrees(err[:, 1]), 2)}'
 
 
+def tipped(sim, localizer, pose, pitch, roll=0.0):
+    """(true tilt, the localizer's estimate or None without a pose), rad."""
+    sim.reset(*pose)
+    sim.tip(pitch, roll)
+    localizer.reset()
+    est = localizer.process(sim.render_camera(), 1.0)
+    return sim.tilt(), est.tilt if est.ok else None
+
+
+@pytest.mark.parametrize('yaw', [0.0, 1.0, 2.2])
+def test_the_markers_tilt_under_the_camera_is_the_torsos(sim, localizer, yaw):
+    for deg in (-30, -15, 15, 30):
+        truth, est = tipped(sim, localizer, (0.0, 0.0, yaw), math.radians(deg))
+        assert est is not None and est == pytest.approx(truth, abs=math.radians(3)), (deg, est)
+
+
+def test_the_markers_tilt_elsewhere_is_a_lower_bound_and_blind_to_a_roll(sim, localizer):
+    """Off the camera's axis the rays slant: a disc raised and one lowered
+    look like a level pair further apart, so the estimate, the least tilt
+    that explains the image, can only fall short of the truth."""
+    seen = 0
+    for x, y in ((0.3, 0.0), (0.5, 0.35), (-0.5, -0.35), (0.0, 0.35)):
+        for yaw in (0.0, 1.0, 2.2):
+            for deg in (-30, -15, 0, 15, 30):
+                truth, est = tipped(sim, localizer, (x, y, yaw), math.radians(deg))
+                if est is not None:
+                    seen += 1
+                    assert est <= truth + math.radians(3), ((x, y, yaw, deg), math.degrees(est))
+            _, rolled = tipped(sim, localizer, (x, y, yaw), 0.0, math.radians(25))
+            assert rolled is not None and rolled < math.radians(15)
+    assert seen >= 45   # of 60: beyond about 30 deg near the edge the pose itself is lost
+
+
 @pytest.fixture
 def dim_warm_lights(sim):
     """The model's lights dimmed to about a third and tinted warm, restored afterwards."""
@@ -168,7 +202,7 @@ def test_every_frame_of_a_walk_gives_a_pose(gait):
     a top view cannot see: heading errors then reach about 2 deg, so this
     test allows 3 deg; the 2 deg budget above is for a robot at rest."""
     from snapbot_description import load_joint_table, make_plan
-    from snapbot_sim import gaits
+    from snapbot_description import gaits
     table = load_joint_table()
     t, q = gaits.trot() if gait == 'trot' else gaits.turn('left')
     s = sim_mod.SnapbotSim()

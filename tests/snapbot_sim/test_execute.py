@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from snapbot_description import TrajectoryPlayer, load_joint_table, make_plan
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.settings import SimConfig
 from snapbot_sim.simulator import SnapbotSim
 

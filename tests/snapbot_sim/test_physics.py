@@ -8,7 +8,7 @@ import pytest
 
 from snapbot_description import load_joint_table, make_plan
 from snapbot_ros.settings import node_defaults
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 TABLE = load_joint_table()

@@ -22,7 +22,7 @@ from harness.processes import graph_config
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
-from snapbot_sim.gaits import trot, turn
+from snapbot_description.gaits import trot, turn
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()

@@ -10,7 +10,7 @@ import pytest
 
 from snapbot_description import load_joint_table, make_plan
 from snapbot_driver.bus import ServoBus
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.carry_back import CarryBack
 from snapbot_sim.servo_bus import SimServoBus
 from snapbot_sim.simulator import SnapbotSim

@@ -20,7 +20,7 @@ from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.tilt import tilt
 from snapbot_ros.trajectory_server import trajectory_msg
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 pytestmark = pytest.mark.integration

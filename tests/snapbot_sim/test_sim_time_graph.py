@@ -1,8 +1,9 @@
 """The graph under use_sim_time, each node in its own process: the same
 episode scored on the ground truth gives the same result whatever the sim's
-real-time factor, and with the camera in the loop the localizer publishes
-at the camera rate while the robot stands idle, right within 5 mm and 2
-degrees of the ground truth."""
+real-time factor, a trajectory that tips the robot over is stopped by the
+reward node's tilt guard, and with the camera in the loop the localizer
+publishes at the camera rate while the robot stands idle, right within 5 mm
+and 2 degrees of the ground truth."""
 import math
 
 import numpy as np
@@ -16,7 +17,7 @@ from std_msgs.msg import Header
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
-from snapbot_sim.gaits import trot
+from snapbot_description.gaits import flip, trot
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
@@ -28,13 +29,13 @@ def floor(msg):
     return np.array([msg.pose.position.x, msg.pose.position.y, 2 * math.atan2(q.z, q.w)])
 
 
-def episode(ros, procs, factor):
+def episode(ros, procs, factor, gait=trot):
     sim = procs.launch('snapbot_sim', 'sim_node', name=f'sim_{factor:g}',
                        params={**SIM_TIME, 'real_time_factor': factor, 'camera_rate': 0.0})
     reward = procs.launch('snapbot_episode', 'reward_node', name=f'reward_{factor:g}', params={
         **SIM_TIME, 'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
-    t, q = trot()
+    t, q = gait()
     r = ros.call(client, RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(TABLE.names, t, q),
                                             repeats=3, reward_profile='curriculum_1'), timeout=180)
     for p in (reward, sim):
@@ -55,6 +56,18 @@ def test_an_episode_scores_the_same_at_any_real_time_factor(ros, procs):
     assert b.d_fwd == pytest.approx(a.d_fwd, abs=2e-3)
     assert b.heading_change == pytest.approx(a.heading_change, abs=math.radians(0.5))
     assert b.reward == pytest.approx(a.reward, rel=0.02)
+
+
+def test_a_trajectory_that_tips_the_robot_over_is_stopped_before_it_falls(ros, procs):
+    """gaits.flip (seed 2) throws the robot on its back when played to the end
+    (test_sim_episodes checks that, in-process); through the graph the reward
+    node's guard cancels it past guard_tilt, the sim holds, the robot stays
+    on its feet, and the episode is a fall to learn from, said to be caught."""
+    r = episode(ros, procs, 8.0, gait=lambda: flip(seed=2))
+    assert r.success, r.message
+    e = r.result
+    assert e.outcome == 'fall' and e.valid and e.message.startswith('caught: tilted'), e.message
+    assert math.radians(35) < e.max_tilt < math.radians(60)
 
 
 def test_localizer_in_sim_time_publishes_idle_poses_at_the_camera_rate(ros, procs):

@@ -23,7 +23,7 @@ from snapbot_driver.emulator import BusEmulator
 from snapbot_episode.rewards import load_contexts
 from snapbot_ros.frames import FLOOR_FRAME
 from snapbot_ros.trajectory_server import trajectory_msg
-from snapbot_sim.gaits import trot
+from snapbot_description.gaits import trot
 
 pytestmark = pytest.mark.integration
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'

@@ -8,4 +8,4 @@
 /**/reward:
   ros__parameters:
     reset: workspace          # the operator carries the robot back
-    tilt_topic: ''            # no IMU: falls are judged from the markers
+    tilt_topic: snapbot_localizer/tilt   # no IMU: the markers' tilt (docs/localizer.md, tilt)

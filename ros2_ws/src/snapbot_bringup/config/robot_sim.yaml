@@ -14,4 +14,4 @@
 /**/reward:
   ros__parameters:
     reset: workspace
-    tilt_topic: ''
+    tilt_topic: snapbot_localizer/tilt

@@ -9,8 +9,9 @@
     pose_topic: snapbot/pose            # or snapbot_sim/ground_truth_pose
     # Where the torso's tilt from the vertical comes from: a sensor_msgs/Imu of
     # the torso (its orientation; stamped, so each tilt falls in its episode):
-    # the sim's physics, or an IMU on the robot. '' = none (the robot without
-    # one): falls are then judged from the markers.
+    # the sim's physics, an IMU on the robot, or the localizer's estimate from
+    # the markers (snapbot_localizer/tilt, the robot's graphs). '' = none:
+    # falls are then judged from markers lost mid-view.
     tilt_topic: snapbot_sim/imu
     action: snapbot/execute_trajectory   # ExecuteTrajectory action of the driver or the sim
     # Between episodes: 'sim' calls reset_service; 'workspace' waits until the
@@ -41,6 +42,11 @@
     # elsewhere mid-view is a fall without a tilt source and invalid with one
     # that says upright.
     fall_tilt: 1.0472                   # rad (60 deg)
+    # The tilt guard: the torso tipping past guard_tilt while a trajectory
+    # plays cancels it, the servos hold where they are, and the episode is a
+    # fall for learning, "caught" in its message (docs/graph.md, the tilt
+    # guard). Walking gaits stay under about 25 deg; pi turns the guard off.
+    guard_tilt: 0.6109                  # rad (35 deg)
     # xmin, xmax, ymin, ymax of the floor frame, m; [] = what the sim's ceiling
     # camera sees at the localizer's marker_height (its calibration,
     # snapbot_localizer config/calibration_sim.yaml: about 1.48 m x 1.10 m).

@@ -9,8 +9,10 @@ evaluator gives it the simulator in-process. Both score the same way.
 An episode ends in one of three outcomes (docs/graph.md):
 
 - ``valid``: scored with its profile and learned from;
-- ``fall``: the torso tipped past ``fall_tilt``, or the markers were lost
-  mid-view while no tilt source said the robot was upright; scored with the
+- ``fall``: the torso tipped past ``fall_tilt``, or past ``guard_tilt``
+  while the trajectory played (the guard stopped it and the servos held:
+  a fall caught before it happened), or the markers were lost mid-view
+  while no tilt measured meanwhile said the robot was upright; scored with the
   profile's ``fall_reward`` and learned from, so the learner learns away;
 - ``invalid``: it could not be run or measured (a refused or failed
   trajectory, markers lost while upright, too few poses); kept on disk,
@@ -137,6 +139,9 @@ class EpisodeLimits:
     """xmin, xmax, ymin, ymax (m) of the floor the camera sees; None: unknown."""
     view_margin: float
     """m: markers lost within this of the view's edge mean the robot walked out."""
+    guard_tilt: float = math.inf
+    """rad: the torso tipping further ends the trajectory, the servos holding
+    where they are: a fall caught before it happens (inf: no guard)."""
 
 
 @dataclass(frozen=True)
@@ -176,12 +181,16 @@ def near_edge(x: float, y: float, limits: EpisodeLimits) -> bool:
 def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
                   tracking_error: float, executed: bool, exec_message: str = '', *,
                   limits: EpisodeLimits, tilts: np.ndarray | None = None,
-                  end_time: float | None = None) -> Score:
+                  end_time: float | None = None, caught_tilt: float = math.nan) -> Score:
     """Score one episode from its pose track (N, 4: stamp, x, y, yaw).
 
-    ``tilts`` (M, 2: stamp, rad) come from the sim's physics; None where there
-    is no tilt source (the robot: falls are then judged from the markers); ``end_time`` is when the robot was last asked to be seen
+    ``tilts`` (M, 2: stamp, rad) come from the sim's IMU, or from the markers
+    on the robot (the localizer's estimate, lost with them); None where there
+    is no tilt source. Falls are then judged from markers lost mid-view with
+    no tilt measured meanwhile. ``end_time`` is when the robot was last asked to be seen
     (the settle after the motion), so that markers lost before the end count.
+    ``caught_tilt`` (rad) is where the tilt guard stopped the trajectory: a
+    fall for learning, caught before it happened.
     Whatever goes wrong, a Score comes back with its outcome and reason.
     """
     track = np.asarray(track, float).reshape(-1, 4)
@@ -193,23 +202,33 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
         te_problem = ''
 
     # Were the markers lost, and where?
-    lost, where = '', None
+    lost, where, gap = '', None, (math.nan, math.nan)
     if len(track) > 1 and np.max(np.diff(track[:, 0])) > limits.max_pose_gap:
         i = int(np.argmax(np.diff(track[:, 0])))
-        lost, where = f'no pose for {track[i + 1, 0] - track[i, 0]:.2f} s', i
+        lost, where, gap = f'no pose for {track[i + 1, 0] - track[i, 0]:.2f} s', i, (track[i, 0], track[i + 1, 0])
     elif len(track) and end_time is not None and end_time - track[-1, 0] > limits.max_pose_gap:
         lost, where = f'no pose for the last {end_time - track[-1, 0]:.2f} s', len(track) - 1
+        gap = (track[-1, 0], end_time)
+    # A tilt measured while the markers were lost says how the robot stood (an
+    # IMU); one lost with them (the localizer's, from the markers) says nothing.
+    tilt_in_gap = bool(np.any((tilts[:, 0] > gap[0]) & (tilts[:, 0] < gap[1]))) if lost else False
     truncated = bool(lost) and near_edge(track[where, 1], track[where, 2], limits)
     seen = track[:where + 1] if truncated else track
 
+    caught = math.isfinite(caught_tilt)
     problems = []
-    if not executed:
+    if not executed and not caught:
         problems.append(f'trajectory failed: {exec_message}')
     if te_problem:
         problems.append(te_problem)
     if max_tilt > limits.fall_tilt:
         outcome, why = 'fall', f'tilted {math.degrees(max_tilt):.0f} deg (limit {math.degrees(limits.fall_tilt):.0f})'
-    elif lost and not truncated and not len(tilts) and executed:
+        if caught:
+            why += f', although caught at {math.degrees(caught_tilt):.0f} deg'
+    elif caught:
+        outcome, why = 'fall', (f'caught: tilted {math.degrees(caught_tilt):.0f} deg (guard '
+                                f'{math.degrees(limits.guard_tilt):.0f}), the trajectory stopped and the servos held')
+    elif lost and not truncated and not tilt_in_gap and executed:
         outcome, why = 'fall', f'{lost} mid-view: markers lost while moving, taken as a fall'
     else:
         outcome, why = 'valid', ''
@@ -219,7 +238,7 @@ def score_episode(profile: RewardProfile, context: str, track: np.ndarray,
             problems.append(f'robot seen in {len(seen)} poses, fewer than {limits.min_poses} (markers lost?)')
         if problems:
             outcome = 'invalid'
-    if outcome == 'fall' and not executed:
+    if outcome == 'fall' and not executed and not caught:
         outcome = 'invalid'  # a servo fault mid-fall: the fault is what is reported
         why = ''
 
@@ -251,6 +270,7 @@ class Executed:
     duration: float = 0.0                  # s
     started: float = math.nan              # s, the first command, in the poses' clock; nan: not known
     points: int = -1                       # commands sent; -1: not known
+    caught_tilt: float = math.nan          # rad: the tilt at which the guard stopped the goal; nan: not stopped
 
 
 class EpisodeIO(Protocol):
@@ -273,7 +293,10 @@ class EpisodeIO(Protocol):
     def ok(self) -> bool: ...
     def reset(self) -> None: ...
     def joints(self, timeout: float) -> np.ndarray: ...
-    def execute(self, times: np.ndarray, positions: np.ndarray, repeats: int, what: str) -> Executed: ...
+    def execute(self, times: np.ndarray, positions: np.ndarray, repeats: int, what: str,
+                guard_tilt: float = math.inf) -> Executed:
+        """Play one goal; a tilt past guard_tilt measured while it plays cancels it
+        (the player holds) and comes back as Executed.caught_tilt."""
 
 
 @dataclass(frozen=True)
@@ -296,7 +319,7 @@ def episode_settings(p: dict) -> EpisodeSettings:
     """EpisodeSettings from the reward node's parameters (RewardSettings checked them)."""
     view = tuple(float(v) for v in p['view']) if p.get('view') else None
     limits = EpisodeLimits(int(p['min_poses']), float(p['max_pose_gap']), float(p['fall_tilt']),
-                           view, float(p['view_margin']))
+                           view, float(p['view_margin']), float(p['guard_tilt']))
     return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits,
                            float(p['lead_in_hold']))
 
@@ -394,7 +417,8 @@ class EpisodeRunner:
         poses = _until_first_after(io.poses.array(since=t_start), end_time - 1e-9)
         tilts = _until_first_after(io.tilts.array(since=t_start), end_time - 1e-9) if io.has_tilt else None
         score = score_episode(profile, context, poses, executed.max_tracking_error, executed.ok,
-                              executed.message, tilts=tilts, end_time=end_time, limits=s.limits)
+                              executed.message, tilts=tilts, end_time=end_time, limits=s.limits,
+                              caught_tilt=executed.caught_tilt)
         watch.lap('score')
         return EpisodeRun(score, executed, watch.times)
 
@@ -405,9 +429,10 @@ class EpisodeRunner:
         io, s = self.io, self.s
         plan = make_plan(self.table.names, times, positions, repeats, self.table)
         goal_t, goal_q, begin = one_goal(lead_t, lead_q, s.lead_in_hold, plan)
-        executed = io.execute(goal_t, goal_q, 1, 'episode')
+        executed = io.execute(goal_t, goal_q, 1, 'episode', s.limits.guard_tilt)
         watch.lap('play')
-        if not executed.ok and 0 <= executed.points <= len(lead_t):
+        caught = math.isfinite(executed.caught_tilt)  # a first point that tips the robot over is a fall too
+        if not executed.ok and 0 <= executed.points <= len(lead_t) and not caught:
             raise EpisodeFailed(f'lead-in failed: {executed.message}')
         if not math.isfinite(executed.started):
             raise EpisodeFailed('the trajectory player did not say when the goal started (result.start)')
@@ -435,13 +460,16 @@ class EpisodeRunner:
         the episode's result came. (for executors whose start is not known in
         the poses' clock: the robot, the sim on the wall clock)"""
         io, s = self.io, self.s
-        lead = io.execute(lead_t, lead_q, 1, 'lead-in')
+        lead = io.execute(lead_t, lead_q, 1, 'lead-in', s.limits.guard_tilt)
+        if not lead.ok and math.isfinite(lead.caught_tilt):
+            t_start = (io.poses.latest() or (io.now(),))[0]
+            return lead, t_start, io.now()
         if not lead.ok:
             raise EpisodeFailed(f'lead-in failed: {lead.message}')
         watch.lap('lead_in')
         t_start = self.pose_after(io.now(), s.pose_timeout)[0]
         watch.lap('start_pose')
-        executed = io.execute(times, positions, repeats, 'episode')
+        executed = io.execute(times, positions, repeats, 'episode', s.limits.guard_tilt)
         watch.lap('play')
         io.sleep(s.settle_time)
         end_time = io.now()

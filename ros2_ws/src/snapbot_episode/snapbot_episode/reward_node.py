@@ -156,11 +156,16 @@ class GraphIO:
                 raise EpisodeFailed(f'the ROS clock stood still for {CLOCK_STALL:.0f} s (is /clock published?)')
             time.sleep(0.002 if now < deadline - 0.01 else 0.0005)
 
-    def wait(self, future, timeout: float, what: str, server: str):
+    def wait(self, future, timeout: float, what: str, server: str, watch=None):
         """A reply (goal acceptance, result, reset): a node slow to answer on a
-        loaded host is not a dead one, so the wait lasts MIN_REPLY_WALL at least."""
+        loaded host is not a dead one, so the wait lasts MIN_REPLY_WALL at least.
+        ``watch()`` is called at every look while it waits."""
+        def done() -> bool:
+            if watch is not None:
+                watch()
+            return future.done()
         try:
-            self.until(future.done, timeout, what, MIN_REPLY_WALL)
+            self.until(done, timeout, what, MIN_REPLY_WALL)
         except EpisodeFailed:
             self._answered.discard(server)
             raise
@@ -192,7 +197,7 @@ class GraphIO:
                    'fresh /joint_states (is the driver or the sim running?)')
         return self._joints[1]
 
-    def execute(self, times, positions, repeats: int, what: str) -> Executed:
+    def execute(self, times, positions, repeats: int, what: str, guard_tilt: float = math.inf) -> Executed:
         if not self.action.wait_for_server(timeout_sec=self.p['pose_timeout']):
             raise EpisodeFailed(f"action server {self.p['action']} is not available")
         self.answered('action', cancel_unknown_goal(self.action, ExecuteTrajectory),
@@ -203,11 +208,18 @@ class GraphIO:
         if not handle.accepted:
             raise EpisodeFailed(f'{what} goal not accepted')
         duration = repeats * float(times[-1])
+        since, caught = self.now(), []
+
+        def tipping() -> None:   # the guard: a tilt past guard_tilt while it plays cancels the goal
+            last = self.tilts.latest() if self.has_tilt else None
+            if not caught and last is not None and last[0] >= since and last[1] > guard_tilt:
+                caught.append(last[1])
+                handle.cancel_goal_async()
         res = self.wait(handle.get_result_async(), duration + self.p['action_timeout_margin'],
-                        f'the {what} result', 'action').result
+                        f'the {what} result', 'action', watch=tipping).result
         started = seconds(res.start) if res.start.sec or res.start.nanosec else math.nan
         return Executed(bool(res.success), res.message, float(res.max_tracking_error), float(res.duration),
-                        started, int(res.points_executed))
+                        started, int(res.points_executed), caught[0] if caught else math.nan)
 
     def reset(self) -> None:
         mode = self.p['reset']

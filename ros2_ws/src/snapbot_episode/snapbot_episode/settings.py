@@ -32,10 +32,11 @@ class RewardSettings(NodeSettings):
     RANGES = {'reset_timeout': (0.1, 3600.0), 'pose_timeout': (0.1, 600.0),
               'action_timeout_margin': (0.1, 600.0), 'lead_in_time': (0.0, 10.0),
               'settle_time': (0.0, 10.0), 'lead_in_hold': (0.0, 10.0), 'view_margin': (0.0, 1.0),
-              'min_poses': (2, 100_000), 'max_pose_gap': (0.01, 60.0), 'fall_tilt': (0.01, math.pi)}
+              'min_poses': (2, 100_000), 'max_pose_gap': (0.01, 60.0), 'fall_tilt': (0.01, math.pi),
+              'guard_tilt': (0.01, math.pi)}
 
     pose_topic: str                # geometry_msgs/PoseStamped: the localizer's or the sim's ground truth
-    tilt_topic: str                # sensor_msgs/Imu of the torso, its tilt from the vertical; '' = none (the robot)
+    tilt_topic: str                # sensor_msgs/Imu of the torso (the sim's, the markers'); '' = none
     action: str                    # ExecuteTrajectory of the driver or the sim
     reset: str                     # between episodes: 'sim' (reset_service), 'workspace' (wait), 'none'
     reset_service: str
@@ -49,6 +50,7 @@ class RewardSettings(NodeSettings):
     min_poses: int                 # fewer in an episode: invalid
     max_pose_gap: float            # s without a pose: markers lost
     fall_tilt: float               # rad: tilted further is a fall
+    guard_tilt: float              # rad: tipping further mid-trajectory stops it (a caught fall); pi: no guard
     view: tuple[float, ...]        # m, xmin xmax ymin ymax of the floor the camera sees at marker height
     view_margin: float             # m: markers lost this near the view's edge = walked out
     action_timeout_margin: float   # s on top of a trajectory's duration

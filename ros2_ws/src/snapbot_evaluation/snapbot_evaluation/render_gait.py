@@ -35,7 +35,7 @@ from snapbot_description import load_joint_table, make_plan
 from snapbot_episode.episode import lead_in, one_goal
 from snapbot_episode.rewards import load_contexts
 from snapbot_episode.settings import RewardSettings
-from snapbot_sim import gaits
+from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
 
 

@@ -7,6 +7,8 @@ Episodes are deterministic for a given sim and seed.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from snapbot_description import TrajectoryError, make_plan
@@ -59,14 +61,22 @@ class SimIO:
     def joints(self, timeout: float) -> np.ndarray:
         return self.sim.joint_state()[0]
 
-    def execute(self, times, positions, repeats: int, what: str) -> Executed:
+    def execute(self, times, positions, repeats: int, what: str, guard_tilt: float = math.inf) -> Executed:
         try:
             plan = make_plan(self.sim.table.names, times, positions, repeats, self.sim.table)
         except TrajectoryError as e:
             raise EpisodeFailed(f'{what} refused: {e}') from None
         t0 = self.now()
-        res = self.sim.execute(plan)
+        caught = []
+
+        def tipping() -> bool:   # polled each control period; the sim then holds where it is
+            tilt = self.sim.tilt()
+            if tilt > guard_tilt:
+                caught.append(tilt)
+            return bool(caught)
+        res = self.sim.execute(plan, should_cancel=tipping if math.isfinite(guard_tilt) else None)
         run = self.sim.last_run
         for t, pose, tilt, seen in zip(run.times, run.pose, run.tilt, run.visible):
             self._sample(t0 + t, (pose[0], pose[1], np.angle(np.exp(1j * pose[2]))), tilt, seen)
-        return Executed(res.success, res.message, res.max_tracking_error, res.duration, t0, res.points_executed)
+        return Executed(res.success, res.message, res.max_tracking_error, res.duration, t0, res.points_executed,
+                        caught[0] if caught else math.nan)

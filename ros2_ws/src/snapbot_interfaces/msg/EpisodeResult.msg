@@ -32,12 +32,14 @@ geometry_msgs/PoseStamped end_pose
 
 # How the episode ended: 'valid' (scored with its profile), 'invalid' (it could
 # not be run or measured: refused, a fault, markers lost while upright; not
-# learned from) or 'fall' (the robot tipped over; scored with the profile's
-# fall penalty so that the learner learns away from it).
+# learned from) or 'fall' (the robot tipped over, or tipped past the reward
+# node's guard_tilt and was stopped before it went over, "caught: ..." in the
+# message; scored with the profile's fall penalty so that the learner learns
+# away from it).
 string outcome
 # Largest tilt of the torso's up axis from the vertical seen in the episode
-# (rad), from the tilt topic (the sim's IMU); NaN without one, where falls are
-# judged from the markers.
+# (rad), from the tilt topic (the sim's IMU, or on the robot the localizer's
+# lower bound from the markers' spacing); NaN without one.
 float64 max_tilt
 # True when the robot walked out of the camera's view before the end: scored
 # on the poses seen until then.
@@ -46,5 +48,5 @@ bool truncated
 # True when the episode may be learned from (outcome 'valid' or 'fall');
 # invalid episodes are kept on disk but never used for an update.
 bool valid
-# Why it is invalid; empty when valid.
+# Why it is invalid, or how it fell; empty when valid.
 string message

@@ -12,6 +12,10 @@ an episode. A frame gives no pose when
 - the pose moved faster than the robot can since the last accepted one.
 After a real teleport (a sim reset, the operator carrying the robot)
 ``reacquire_frames`` mutually consistent frames establish the new place.
+
+With the pose comes a tilt estimate from the markers' spacing (marker_tilt):
+the least tilt of the yellow-blue line that explains the image, a lower
+bound that cannot see a roll about that line (docs/localizer.md, tilt).
 """
 
 from __future__ import annotations
@@ -138,6 +142,43 @@ class Estimate:
     #: The chosen pair's floor positions (m), when one was chosen.
     yellow_xy: tuple | None = None
     blue_xy: tuple | None = None
+    #: rad, the least tilt of the marker line that explains the image (marker_tilt).
+    tilt: float = math.nan
+
+
+def marker_tilt(calibration: Calibration, front_px, back_px, height: float, distance: float) -> float:
+    """The least tilt of the front-back marker line from the horizontal that
+    explains the two discs' pixels (rad, 0..pi/2), their midpoint taken at
+    ``height`` and their centres ``distance`` apart.
+
+    Each pixel is a ray: the point where it crosses height z is a + z b on
+    the floor (a, b from the calibration at two heights). Upright, both discs
+    sit at ``height`` and their floor points are ``distance`` apart; tipped
+    by t along their line, one rises and the other drops by e = distance
+    sin(t) / 2, and |(a1 + (h + e) b1) - (a2 + (h - e) b2)|^2 + (2 e)^2 =
+    distance^2, a quadratic in e. Its two roots are the front raised and the
+    front lowered, which the image cannot tell apart; near the view's edge,
+    where the rays slant, they differ a lot. The smaller one is returned, so
+    that a tilt guard never stops a robot the camera cannot show is tipping.
+    A roll about the marker line does not move the discs' centres apart and
+    is not seen at all. NaN for a calibration without the camera matrix
+    (its rays are not known)."""
+    try:
+        return _least_tilt(calibration, front_px, back_px, height, distance)
+    except ValueError:
+        return math.nan
+
+
+def _least_tilt(calibration, front_px, back_px, height, distance) -> float:
+    a1, a2 = (calibration.pixel_to_floor([p], 0.0)[0] for p in (front_px, back_px))
+    b1, b2 = ((calibration.pixel_to_floor([p], height)[0] - a) / height for p, a in ((front_px, a1), (back_px, a2)))
+    v, w = (a1 - a2) + height * (b1 - b2), b1 + b2
+    qa, qb, qc = float(w @ w) + 4.0, 2.0 * float(v @ w), float(v @ v) - distance ** 2
+    disc = qb * qb - 4.0 * qa * qc
+    if disc < 0.0:  # spread further than the discs can be: upright, within the noise
+        return 0.0
+    e = min(abs(-qb + r * math.sqrt(disc)) for r in (1.0, -1.0)) / (2.0 * qa)
+    return math.asin(min(1.0, 2.0 * e / distance))
 
 
 def _wrap(a: float) -> float:
@@ -183,9 +224,10 @@ class Localizer:
         c, sn = math.cos(yaw), math.sin(yaw)
         ox, oy = s.center_offset
         mid = 0.5 * (front + back)
+        tilt = marker_tilt(self.calibration, (ys[i].u, ys[i].v), (bs[j].u, bs[j].v), h, s.marker_distance)
         return Estimate(True, 'ok', stamp, float(mid[0] + c * ox - sn * oy),
                         float(mid[1] + sn * ox + c * oy), yaw, markers,
-                        tuple(map(float, front)), tuple(map(float, back)))
+                        tuple(map(float, front)), tuple(map(float, back)), tilt)
 
     def _consistent(self, a: Estimate, b: Estimate) -> tuple[bool, str]:
         s = self.settings

@@ -13,6 +13,7 @@ ROS surface (names relative but /diagnostics):
 | --- | --- | --- |
 | camera/image_raw | sensor_msgs/Image | subscribed (not with camera_device) |
 | snapbot/pose | geometry_msgs/PoseStamped | published: a trustworthy pose of a frame |
+| snapbot_localizer/tilt | sensor_msgs/Imu | published with each pose: the markers' tilt (its lower bound) |
 | /diagnostics | diagnostic_msgs/DiagnosticArray | published: why a frame has none |
 | snapbot_localizer/frame | std_msgs/Header | published: each frame processed |
 | snapbot_localizer/debug_image | sensor_msgs/Image | published with publish_debug_image |
@@ -32,7 +33,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, Imu
 from std_msgs.msg import Header
 
 from snapbot_localizer.detector import MarkerDetector, draw_markers
@@ -43,6 +44,7 @@ from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
 from snapbot_ros.stamps import seconds
+from snapbot_ros.tilt import marker_tilt_msg
 
 _ORDER = {'rgb8': ('rgb', 3), 'bgr8': ('bgr', 3), 'rgba8': ('rgb', 4), 'bgra8': ('bgr', 4)}
 
@@ -60,6 +62,7 @@ class LocalizerNode(Node):
         p = self.p.value
         self.localizer = Localizer(p.calibration(), p)
         self.pose_pub = self.create_publisher(PoseStamped, 'snapbot/pose', 10)
+        self.tilt_pub = self.create_publisher(Imu, 'snapbot_localizer/tilt', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Every frame processed, pose or not, by its image's stamp: the sim's camera
         # in sim time waits for these (snapbot_sim.frame_gate).
@@ -124,6 +127,8 @@ class LocalizerNode(Node):
         if est.ok:
             self.counts['poses'] += 1
             self.pose_pub.publish(floor_pose_msg(est.x, est.y, est.yaw, stamp=stamp))
+            if math.isfinite(est.tilt):
+                self.tilt_pub.publish(marker_tilt_msg(est.yaw, est.tilt, stamp))
         if est.reason != self.last_reason:
             self.report(est.reason, ok=est.ok)
         if self.debug_pub is not None:

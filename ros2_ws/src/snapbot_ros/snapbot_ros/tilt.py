@@ -26,6 +26,22 @@ def imu_msg(quaternion_wxyz, stamp, frame_id: str = TORSO_FRAME) -> Imu:
     return msg
 
 
+#: rad^2, an Imu's orientation variance about an axis that is not observed.
+UNOBSERVED = 1e6
+
+
+def marker_tilt_msg(yaw: float, tilt: float, stamp, frame_id: str = TORSO_FRAME) -> Imu:
+    """The localizer's tilt (snapbot_localizer.localizer.marker_tilt) as an Imu:
+    the torso turned by ``yaw``, then tipped by ``tilt`` about its lateral
+    axis, so that ``tilt(msg)`` gives it back. The markers show neither the
+    sign of that tip nor a roll about the forward axis: both are declared in
+    the covariance (roll UNOBSERVED)."""
+    cy, sy, ct, st = math.cos(yaw / 2), math.sin(yaw / 2), math.cos(tilt / 2), math.sin(tilt / 2)
+    msg = imu_msg((cy * ct, -sy * st, cy * st, sy * ct), stamp, frame_id)
+    msg.orientation_covariance[0] = UNOBSERVED
+    return msg
+
+
 class ImuWire:
     """imu_msg as the bytes a publisher sends (snapbot_ros.wire), for the sim's
     pose rate. The wire needs rclpy: imported here, so the rest of this

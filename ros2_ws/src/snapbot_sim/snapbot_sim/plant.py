@@ -356,6 +356,25 @@ class SnapbotPlant:
         with self.lock:
             return self.data.qpos[self._qadr].copy(), self.data.qvel[self._vadr].copy()
 
+    def tip(self, pitch: float, roll: float = 0.0) -> None:
+        """Turn the torso about its own origin, keeping its place and yaw: by
+        ``pitch`` about its lateral axis (positive: nose down, REP 103), then
+        ``roll`` about its forward axis (rad). No physics: a robot caught mid-
+        fall, for what the camera and the tilt see of one."""
+        with self.lock:
+            q = self.data.qpos[self._root_q + 3:self._root_q + 7]
+            yaw = math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+            turned = np.zeros(4)
+            for axis, angle in ((2, yaw), (1, pitch), (0, roll)):   # z, then y, then x, each in the body frame
+                step = np.zeros(4)
+                step[0], step[1 + axis] = math.cos(angle / 2), math.sin(angle / 2)
+                if axis == 2:
+                    turned = step
+                else:
+                    mujoco.mju_mulQuat(turned, turned.copy(), step)
+            self.data.qpos[self._root_q + 3:self._root_q + 7] = turned
+            mujoco.mj_forward(self.model, self.data)
+
     def body_pose(self) -> tuple[float, float, float]:
         """(x m, y m, yaw rad in (-pi, pi]) of the torso on the floor."""
         with self.lock:

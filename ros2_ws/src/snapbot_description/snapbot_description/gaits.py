@@ -1,4 +1,6 @@
-"""Hand-written open-loop gaits: known-good trajectories for tests, demos and benchmarks.
+"""Hand-written open-loop gaits: known-good trajectories for tests, demos,
+benchmarks and the robot's walk-back between episodes (snapbot_episode.walk_back),
+for the robot's stack and the sim alike.
 
 Each returns (times (N,) s, positions (N, 8) rad in joint-table order) for one
 cycle of `duration` s sampled at `rate` Hz, first point equal to the last, so
