@@ -55,6 +55,7 @@ def test_a_robot_thrown_on_its_back_is_a_fall_and_the_camera_sees_nothing_after(
     assert flipped and s.outcome == 'fall' and s.valid
     assert s.reward.total == PROFILE.fall_reward
     assert 'tilted' in s.message and s.max_tilt > math.radians(150)
+    io.sleep(2.5)   # the guard stopped the goal at once: lying there, the robot shows no discs
     poses = io.poses.array()
     assert poses[-1, 0] < io.now() - 2.0   # no pose once the discs face the floor
 

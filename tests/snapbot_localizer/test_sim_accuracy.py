@@ -15,8 +15,7 @@ import yaml
 
 from snapbot_localizer.calibration import Calibration
 from snapbot_localizer.localizer import Localizer, LocalizerSettings
-
-sim_mod = pytest.importorskip('snapbot_sim.simulator')
+from snapbot_sim import simulator as sim_mod
 
 PKG = Path(__file__).resolve().parents[2] / 'ros2_ws/src/snapbot_localizer'
 SETTINGS = LocalizerSettings.from_params_file(PKG / 'config/localizer.yaml')

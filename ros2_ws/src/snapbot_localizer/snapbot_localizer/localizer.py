@@ -146,17 +146,20 @@ class Estimate:
     tilt: float = math.nan
 
 
+#: m between the two heights at which a pixel's ray is taken (marker_tilt).
+RAY_STEP = 0.1
+
+
 def marker_tilt(calibration: Calibration, front_px, back_px, height: float, distance: float) -> float:
     """The least tilt of the front-back marker line from the horizontal that
     explains the two discs' pixels (rad, 0..pi/2), their midpoint taken at
     ``height`` and their centres ``distance`` apart.
 
-    Each pixel is a ray: the point where it crosses height z is a + z b on
-    the floor (a, b from the calibration at two heights). Upright, both discs
-    sit at ``height`` and their floor points are ``distance`` apart; tipped
-    by t along their line, one rises and the other drops by e = distance
-    sin(t) / 2, and |(a1 + (h + e) b1) - (a2 + (h - e) b2)|^2 + (2 e)^2 =
-    distance^2, a quadratic in e. Its two roots are the front raised and the
+    Each pixel is a ray: its point at height ``height`` + e is p + e b on the
+    floor (p, b from the calibration at two heights). Upright, both discs sit
+    at ``height`` and their floor points are ``distance`` apart; tipped by t
+    along their line, one rises and the other drops by e = distance sin(t) / 2,
+    and |(p1 + e b1) - (p2 - e b2)|^2 + (2 e)^2 = distance^2, a quadratic in e. Its two roots are the front raised and the
     front lowered, which the image cannot tell apart; near the view's edge,
     where the rays slant, they differ a lot. The smaller one is returned, so
     that a tilt guard never stops a robot the camera cannot show is tipping.
@@ -170,9 +173,9 @@ def marker_tilt(calibration: Calibration, front_px, back_px, height: float, dist
 
 
 def _least_tilt(calibration, front_px, back_px, height, distance) -> float:
-    a1, a2 = (calibration.pixel_to_floor([p], 0.0)[0] for p in (front_px, back_px))
-    b1, b2 = ((calibration.pixel_to_floor([p], height)[0] - a) / height for p, a in ((front_px, a1), (back_px, a2)))
-    v, w = (a1 - a2) + height * (b1 - b2), b1 + b2
+    # Each ray's point at height + e: p + e b (p at height, b per metre of height).
+    (p1, p2), (q1, q2) = (calibration.pixel_to_floor([front_px, back_px], z) for z in (height, height + RAY_STEP))
+    v, w = p1 - p2, (q1 - p1 + q2 - p2) / RAY_STEP   # front up by e, back down by e: v + e w apart
     qa, qb, qc = float(w @ w) + 4.0, 2.0 * float(v @ w), float(v @ v) - distance ** 2
     disc = qb * qb - 4.0 * qa * qc
     if disc < 0.0:  # spread further than the discs can be: upright, within the noise
