@@ -32,6 +32,8 @@
 #   --sim-params FILE    sim and robot-sim: a ros__parameters YAML over the graph's
 #                   (e.g. snapbot_sim config/training.yaml); repeatable
 #   --sim-param NAME:=VALUE  sim and robot-sim: one sim parameter; repeatable
+#   --params FILE   a ros__parameters YAML over the graph's for every node, the
+#                   learner's too (e.g. snapbot_bringup config/robot_reset.yaml)
 #   --real-time-factor F  the same as --sim-param real_time_factor:=F
 #   --logs DIR      node logs (default runs/logs), appended; the nodes run there
 #   --learner ARGS...   last: also learner_node with these ROS arguments
@@ -49,7 +51,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 GRAPHS="$ROOT/ros2_ws/src/snapbot_bringup/config"
 target=sim ground_truth=0 logs="$ROOT/runs/logs" wall_clock=0 workers=1
-sim_user=() localizer_user=() learner=()
+sim_user=() localizer_user=() learner=() every=()
 while (($#)); do
   case $1 in
     --learner) shift; learner=(--ros-args "$@"); break ;;
@@ -59,13 +61,15 @@ while (($#)); do
     --wall-clock) wall_clock=1 ;;
     --sim-params) sim_user+=(--params-file "$(realpath "$2")"); shift ;;
     --sim-param) sim_user+=(-p "$2"); shift ;;
+    --params) [[ -f ${2:-} ]] || { echo "--params needs a parameter file, got '${2:-}'" >&2; exit 2; }
+              every+=(--params-file "$(realpath "$2")"); shift ;;
     --workers) workers=${2:-}; shift ;;
     --logs) logs=$2; shift ;;
     --camera-device) localizer_user+=(-p "camera_device:=$2"); shift ;;
     --calibration) localizer_user+=(-p "calibration_file:=$(realpath "$2")"); shift ;;
     --network) export SNAPBOT_NETWORK=1 ;;
     *) echo "usage: $0 [sim|robot|robot-sim] [--ground-truth] [--wall-clock] [--workers N] [--sim-params FILE]" \
-            "[--sim-param NAME:=VALUE] [--real-time-factor F] [--logs DIR] [--camera-device DEV] [--calibration FILE] [--network]" >&2
+            "[--sim-param NAME:=VALUE] [--params FILE] [--real-time-factor F] [--logs DIR] [--camera-device DEV] [--calibration FILE] [--network]" >&2
        exit 2 ;;
   esac
   shift
@@ -98,6 +102,7 @@ case $target in
 esac
 graph_args=(--params-file "$GRAPHS/$graph")
 ((workers == 1)) || graph_args+=(--params-file "$GRAPHS/workers.yaml")
+graph_args+=("${every[@]}")
 mkdir -p "$logs"
 logs=$(realpath "$logs")
 source "$ROOT/scripts/env.sh"
@@ -128,7 +133,7 @@ fi
 ((workers == 1)) || echo "$workers workers: /w1 ... /w$workers (learner: -p \"workers:=[$(seq -s, -f 'w%g' 1 "$workers")]\")"
 main=()
 if ((${#learner[@]})); then
-  start learner dlpg_learner learner_node "${learner[@]:1}"
+  start learner dlpg_learner learner_node "${graph_args[@]}" "${learner[@]:1}"
   main=(--main learner --console learner)
 fi
 domain="ROS_DOMAIN_ID=$ROS_DOMAIN_ID"

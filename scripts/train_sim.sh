@@ -3,7 +3,8 @@
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
 #   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--fast] [--resume] [--sim-param NAME:=VALUE]...
-#                        [--workers N] [--variant NAME] [--fine-tune FROM] [RUN_DIR] [learner --ros-args ...]
+#                        [--workers N] [--variant NAME] [--fine-tune FROM] [--robot-reset] [RUN_DIR]
+#                        [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
 # Without RUN_DIR every run gets a new directory, runs/sim-YYYYmmdd-HHMMSS-seedN
@@ -20,6 +21,11 @@
 # of small noise on the final stage's reward (dlpg_learner config/fine_tune.yaml).
 # The path for a new robot: train here, fine-tune there. E.g.
 #   scripts/train_sim.sh --variant servos_weak --fine-tune ros2_ws/src/dlpg_learner/policies/snapbot_gaits
+# --robot-reset trains with the robot's reset instead of the sim's: the robot
+# walks itself back between episodes, the sim carries it back only as the
+# person at the robot would (a fall, out of the workspace), and each carry-back
+# is in the sim's log (snapbot_bringup config/robot_reset.yaml; docs/graph.md,
+# walk-back).
 # --fast trains on a cheaper sim, about 1.4 times as fast through the graph:
 # a 4 ms physics step and the ground-truth pose at the camera's 10 Hz
 # (snapbot_sim config/fast.yaml; other results than the default's, the
@@ -43,10 +49,11 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
-sim_set=() fast=() variant="" fine_tune=""
+sim_set=() fast=() variant="" fine_tune="" every=()
 workers=1
-while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers|variant|fine-tune)$ ]]; do
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers|variant|fine-tune|robot-reset)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
+  elif [[ $1 == --robot-reset ]]; then every=(--params "$ROOT/ros2_ws/src/snapbot_bringup/config/robot_reset.yaml")
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
   elif [[ $1 == --fast ]]; then fast=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/fast.yaml")
@@ -108,5 +115,5 @@ learner=(-p run_dir:="$run_dir" -p resume:=$resume)
 ((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
 # One supervisor owns every node, the learner too (start_graph.sh): a signal to
 # this script's pid reaches it, and a node that ends stops the training at once.
-exec bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" --workers "$workers" \
+exec bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" "${every[@]}" --workers "$workers" \
   --logs "$run_dir/logs" --learner "${learner[@]}" "${extra[@]}"

@@ -304,7 +304,7 @@ def test_robot_reset_waits_for_the_robot_inside_the_workspace(ros, procs, worksp
     resp = ros.call(client, request('go_straight', *trot(), repeats=1), timeout=60)
     assert resp.success == runs, resp.message
     if not runs:
-        assert 'not seen at rest inside the workspace' in resp.message
+        assert 'not seen upright and at rest inside the workspace' in resp.message
 
 
 def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path):

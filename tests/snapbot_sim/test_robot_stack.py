@@ -15,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from snapbot_interfaces.srv import RunEpisode
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool
 
 from harness.processes import graph_config
@@ -187,6 +187,38 @@ def test_a_hot_servo_pauses_training_and_it_resumes_once_cooled(ros, procs, tmp_
     ros.spin_until(lambda: 'resumed after a pause' in learner.output(100_000), 60.0, 'the resume')
     after = episodes()
     ros.spin_until(lambda: episodes() >= after + 1, 180.0, 'an episode after the pause')
-    events = [json.loads(line) for line in (run / 'events.jsonl').read_text().splitlines()]
+    events = [e for e in map(json.loads, (run / 'events.jsonl').read_text().splitlines())
+              if e['event'] != 'walk_back']   # the robot may walk back between episodes too
     assert [e['event'] for e in events] == ['pause', 'resume']
     assert any('servo 3' in r and 'hot' in r for r in events[0]['reasons']) and events[1]['paused'] > 5.0
+
+
+def test_the_robot_walks_itself_back_between_episodes(ros, procs, tmp_path):
+    """Started where an episode would leave the view (30 cm from the centre,
+    facing the near edge), the robot stands still through a first episode of
+    the untrained policy (no exploration), and the learner then walks it
+    back, gait cycle by gait cycle on the localizer's poses, before the next:
+    RUN/events.jsonl says so, with its steps and robot time, and neither
+    /dlpg/reward nor episodes.jsonl counts those cycles."""
+    import json
+    robot_stack(procs, tmp_path, start_pose=[0.3, 0.05, 0.0])
+    ready(ros)
+    rewards = ros.collect(Float64, '/dlpg/reward')
+    run = tmp_path / 'run'
+    learner = procs.launch('dlpg_learner', 'learner_node', args=graph_config('robot_sim.yaml'), params={
+        'run_dir': str(run), 'stage_profiles': ['curriculum_1'], 'stage_episodes': [40],
+        'stage_noise_std': [0.01], 'stage_prior_prob': [0.0]})
+
+    def lines(name):
+        path = run / name
+        return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    ros.spin_until(lambda: len(lines('episodes.jsonl')) >= 2, 300.0, 'two episodes')
+    walks = [e for e in lines('events.jsonl') if e['event'] == 'walk_back']
+    assert walks and walks[0]['episodes_done'] == 1 and walks[0]['ready'], walks
+    walk = walks[0]
+    assert walk['steps'] and set(walk['steps']) <= {'turn_left', 'turn_right', 'go_straight'}
+    assert walk['robot_time'] >= 2.0 * len(walk['steps']) - 0.1   # a 2 s cycle each
+    assert walk['start'][0] > 0.2 and abs(math.remainder(walk['end'][2] - walk['start'][2], 2 * math.pi)) > 0.35
+    ros.spin_until(lambda: len(rewards) >= 2, 10.0, 'the rewards')
+    assert len(rewards) == len(lines('episodes.jsonl'))   # a reward an episode, none a walk-back step
+    assert 'walked back' in learner.output(100_000)

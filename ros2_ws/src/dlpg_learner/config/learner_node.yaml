@@ -34,6 +34,16 @@
     # Rollout workers: namespaces of reward nodes ('' = /dlpg/run_episode,
     # 'w1' = /w1/dlpg/run_episode); episodes go to all of them at once.
     workers: ['']
+    # Walk-back (train, with the reward node's reset: workspace; docs/graph.md,
+    # walk-back): before each episode, a robot that stands where the next
+    # episode could leave the camera's view walks back, one hand-written gait
+    # cycle at a time, closed-loop on the pose each cycle ends at: turning to
+    # a heading with room ahead, or towards the workspace's middle and there.
+    # The view and the workspace are the reward node's (its parameters).
+    walk_back: false
+    walk_back_reach: 0.5       # m ahead of the robot that must lie in view before an episode
+    walk_back_heading: 0.4363  # rad (25 deg): facing the middle within this, walk; else turn
+    walk_back_max_steps: 20    # gait cycles at most before an episode (16 from the worst corner); then the reset waits
     episode_timeout: 120.0     # s for one episode, reset included
     max_failures_in_a_row: 20  # then stop: something is broken, not unlucky
     progress_period: 10.0      # s of wall time between progress lines (terminal and learner.log)

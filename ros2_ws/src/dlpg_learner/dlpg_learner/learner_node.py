@@ -18,6 +18,13 @@ the run is read-only.
 | dlpg/status | std_msgs/String | published: the run's progress (JSON), a wall second; subscribed: another learner's |
 | snapbot/command | std_msgs/String | subscribed in deploy: turn_left, go_straight, turn_right |
 | diagnostics | diagnostic_msgs/DiagnosticArray | subscribed in train: an ERROR (a servo too hot, the battery low) pauses it |
+| [workers] reward node's get_parameters | rcl_interfaces/GetParameters | client with walk_back: its view and workspace |
+
+walk_back: before each episode, a robot left standing where the next episode
+could leave the camera's view walks back, one hand-written gait cycle a
+request (RunEpisode walk_back, from where it stands), closed-loop on the
+pose each cycle ends at (snapbot_episode.walk_back); each walk-back is a line
+of RUN_DIR/events.jsonl with its steps and robot time, never an episode.
 """
 import importlib
 import json
@@ -30,9 +37,11 @@ import uuid
 import rclpy
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import parameter_value_to_python
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
@@ -41,18 +50,32 @@ from dlpg_learner.holds import Holds, advice
 from dlpg_learner.progress import Progress
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.settings import LearnerSettings
-from snapbot_description import load_joint_table
+from snapbot_description import gaits, load_joint_table
 from snapbot_episode.episode import LOG_FIELDS
 from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
+from snapbot_episode.walk_back import WalkBack
+from snapbot_ros.floor_pose import floor_pose
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
-from snapbot_ros.ready import get_parameters_of, wait_answered
+from snapbot_ros.ready import get_parameters_of, node_offering, wait_answered
 from snapbot_ros.trajectory_server import trajectory_msg
 
 
 #: s a learner listens on /dlpg/status for an earlier one before its first episode (status: 1 Hz).
 ALONE_AFTER = 2.5
+#: The reward node's parameters a walk-back needs (the robot's view may be the user's).
+WALK_BACK_GEOMETRY = ('view', 'view_margin', 'workspace')
+
+
+def standing(result) -> tuple[float, float, float] | None:
+    """Where a RunEpisode reply left the robot, if it still stands in view: the
+    end pose (x, y, yaw); None after a fall, a walk out of view, or no reply."""
+    if result is None or not result.success:
+        return None
+    r = result.result
+    seen = r.end_pose.header.stamp.sec or r.end_pose.header.stamp.nanosec
+    return floor_pose(r.end_pose) if seen and r.outcome != 'fall' and not r.truncated else None
 
 
 class LearnerNode(Node):
@@ -115,6 +138,11 @@ class LearnerNode(Node):
         else:
             self.failures, self.active = 0, len(self.clients_)
             self.holds, self.paused = Holds(), False
+            self.walks: dict[str, WalkBack] = {}   # a worker's, from its reward node's parameters
+            self.stands: dict[str, tuple | None] = {}   # a worker's robot, as its last reply left it
+            self.walk_gaits = {'go_straight': gaits.trot(rate=p['rate'], table=self.table),
+                               'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
+                               'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
             self.progress = Progress(self.run.status(), self.p['progress_period'])
             self.finished = False
@@ -159,6 +187,8 @@ class LearnerNode(Node):
         self.alone.wait()   # no episode before another learner on the graph had its say
         while rclpy.ok() and not self.exit_code:
             self.wait_for_holds()
+            if self.p['walk_back']:
+                self.walk_back(client)
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
@@ -170,6 +200,7 @@ class LearnerNode(Node):
             with self.lock:
                 self.run.flush()   # the last episode's checkpoint, while this one plays
             result = self.receive(client, sent)
+            self.stands[client.srv_name] = standing(result)
             with self.lock:
                 valid = result is not None and result.success and result.result.valid
                 reward = result.result.reward if valid else 0.0
@@ -179,7 +210,7 @@ class LearnerNode(Node):
                 info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
                     'outcome': 'invalid', 'message': message}
                 stats = self.run.record(ep, reward, valid, info, defer_checkpoint=True)
-                self.progress.add(valid, reward, info.get('outcome', ''))
+                self.progress.add(valid, reward, info.get('outcome', ''), result.result.duration if valid else 0.0)
                 if self.progress.due():
                     self.get_logger().info(self.progress.line(self.run.status()))
                 if stats is not None:
@@ -193,6 +224,70 @@ class LearnerNode(Node):
                     self.run.flush()
                 time.sleep(backoff)  # a broken graph is not hammered with requests
         self.finish()
+
+    def walk_back(self, client):
+        """Before an episode: walk the robot to where the next one stays in view,
+        a gait cycle a request, closed-loop on the pose each ends at. Stops when
+        it stands ready, after walk_back_max_steps, or once the robot is not
+        seen standing; the reward node's reset then waits as without it."""
+        name = client.srv_name
+        pose = self.stands.get(name)
+        walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
+        if pose is None or walk is None:
+            return
+        start, steps, robot_time, failed = pose, [], 0.0, ''
+        while rclpy.ok() and not self.exit_code and len(steps) < self.p['walk_back_max_steps']:
+            context = walk.step(*pose)
+            if context is None:
+                break
+            t, q = self.walk_gaits[context]
+            result = self.call(client, context, t, q, self.p['stage_profiles'][-1], skip_reset=True,
+                               walk_back=True, repeats=1)
+            steps.append(context)
+            if result is not None and result.success:
+                robot_time += result.result.duration
+            pose = standing(result)
+            if pose is None:
+                failed = 'no answer' if result is None else (result.message or f'ended {result.result.outcome}')
+                break
+        self.stands[name] = pose
+        if not steps:
+            return
+        ready = pose is not None and walk.ready(*pose)
+        self.get_logger().info(
+            f'walked back {len(steps)} gait cycles ({robot_time:.0f} s of robot time): '
+            + ('ready' if ready else f'not ready ({failed or "out of steps"}); the reset waits for it'))
+        with self.lock:
+            self.progress.walked(len(steps), robot_time)
+            self.run.event('walk_back', steps=steps, robot_time=robot_time, start=list(start),
+                           end=list(pose) if pose is not None else None, ready=ready,
+                           **({'failed': failed} if failed else {}))
+
+    def walk_geometry(self, client) -> WalkBack | None:
+        """The WalkBack of a worker: its reward node's view and workspace (the
+        robot's graph sets its own), with this node's reach; None if unanswered."""
+        node = node_offering(self, client.srv_name)
+        if node is None:
+            return None
+        getter = self.create_client(GetParameters, f'{node}/get_parameters')
+        try:
+            if not getter.wait_for_service(timeout_sec=self.p['episode_timeout']):
+                return None
+            done = threading.Event()
+            future = getter.call_async(GetParameters.Request(names=list(WALK_BACK_GEOMETRY)))
+            future.add_done_callback(lambda _f: done.set())
+            if not done.wait(self.p['episode_timeout']):
+                return None
+            values = dict(zip(WALK_BACK_GEOMETRY, (parameter_value_to_python(v) for v in future.result().values)))
+        finally:
+            self.destroy_client(getter)
+        reward = RewardSettings.from_values({k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        walk = WalkBack(tuple(reward.view), reward.view_margin, tuple(reward.workspace), self.p['walk_back_reach'],
+                        self.p['walk_back_heading'])
+        self.walks[client.srv_name] = walk
+        self.get_logger().info(f'walk-back on {node}: view {[round(v, 3) for v in walk.view]} m, '
+                               f'workspace {list(walk.workspace)} m, reach {walk.reach} m')
+        return walk
 
     def evaluate(self):
         """The evaluator on an in-process sim (sim training only): RUN_DIR/evaluations.jsonl.
@@ -263,11 +358,12 @@ class LearnerNode(Node):
                                        f'turned {math.degrees(r.heading_change):+.0f} deg')
 
     # --- helpers -----------------------------------------------------------
-    def call(self, client, context, times, positions, profile, skip_reset=False):
+    def call(self, client, context, times, positions, profile, skip_reset=False, walk_back=False, repeats=None):
         """RunEpisode, or None when no reward node answers in time."""
-        return self.receive(client, self.send(client, context, times, positions, profile, skip_reset))
+        return self.receive(client, self.send(client, context, times, positions, profile, skip_reset, walk_back,
+                                              repeats))
 
-    def send(self, client, context, times, positions, profile, skip_reset=False):
+    def send(self, client, context, times, positions, profile, skip_reset=False, walk_back=False, repeats=None):
         """Ask for an episode: (future, its done event), or None when no reward node is there."""
         try:
             ready = client.wait_for_service(timeout_sec=self.p['episode_timeout'])
@@ -285,9 +381,9 @@ class LearnerNode(Node):
                 self.get_logger().warning(f'the node of {client.srv_name} does not answer')
                 return None
             self.answered.add(client.srv_name)
-        request = RunEpisode.Request(context=context, repeats=int(self.p['repeats']), reward_profile=profile,
-                                     trajectory=trajectory_msg(self.table.names, times, positions),
-                                     skip_reset=skip_reset)
+        request = RunEpisode.Request(context=context, repeats=int(repeats or self.p['repeats']),
+                                     reward_profile=profile, skip_reset=skip_reset, walk_back=walk_back,
+                                     trajectory=trajectory_msg(self.table.names, times, positions))
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())

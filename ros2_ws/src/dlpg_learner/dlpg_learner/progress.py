@@ -28,15 +28,33 @@ class Progress:
         self.total = status['episodes_total']
         self.recorded = self.failed = self.falls = 0
         self.recent: deque[tuple[float, bool]] = deque(maxlen=RECENT)   # (reward, fell) of valid ones
+        # Robot time (s, the trajectories' own), episodes apart from walking back.
+        self.episode_time = self.walk_time = 0.0
+        self.walks = self.walk_steps = 0
 
-    def add(self, valid: bool, reward: float, outcome: str) -> None:
+    def add(self, valid: bool, reward: float, outcome: str, duration: float = 0.0) -> None:
         self.recorded += 1
+        self.episode_time += duration
         if not valid:
             self.failed += 1
             return
         fell = outcome == 'fall'
         self.falls += fell
         self.recent.append((reward, fell))
+
+    def walked(self, steps: int, duration: float) -> None:
+        """A walk-back between episodes: its gait cycles and robot time."""
+        self.walks += 1
+        self.walk_steps += steps
+        self.walk_time += duration
+
+    def robot_time(self) -> str:
+        """Where the robot's time went, once it walked back: '' before."""
+        if not self.walks:
+            return ''
+        share = 100 * self.walk_time / max(1e-9, self.walk_time + self.episode_time)
+        return (f'robot time {clock(self.episode_time)} in episodes, {clock(self.walk_time)} walking back '
+                f'({share:.0f} %, {self.walks} walk-backs, {self.walk_steps} gait cycles)')
 
     def due(self) -> bool:
         """Whether a progress line is due (and, if so, the next one only after `period`)."""
@@ -59,6 +77,8 @@ class Progress:
                      f'falls {sum(f for _, f in self.recent)}')
         if self.failed:
             text += f'; failed {self.failed}'
+        if self.walks:
+            text += '; ' + self.robot_time()
         return text
 
     def summary(self, status: dict, run_dir: str, complete: bool) -> str:
@@ -70,6 +90,9 @@ class Progress:
                 f"updates {status['updates']}; "
                 f'since this start {self.recorded} episodes ({self.failed} failed, {self.falls} falls) '
                 f'in {clock(self.now() - self.start)}. ')
+        if self.walks:
+            walked = self.robot_time()
+            text += f'{walked[0].upper()}{walked[1:]}. '
         if complete:
             return text + f'Check the gaits: scripts/run_node.sh snapbot_evaluation evaluate {run_dir}'
         return text + f'Resume: scripts/train_sim.sh --resume {run_dir} (with the same learner parameters)'

@@ -25,7 +25,8 @@ class LearnerSettings(NodeSettings):
                            'workers', 'torch_threads'})
     RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
               'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256),
-              'progress_period': (0.1, 3600.0)}
+              'progress_period': (0.1, 3600.0), 'walk_back_reach': (0.0, 10.0), 'walk_back_heading': (0.01, 3.1),
+              'walk_back_max_steps': (1, 1000)}
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -42,6 +43,10 @@ class LearnerSettings(NodeSettings):
     repeats: int                   # cycles of the trajectory per episode
     rate: float                    # Hz of trajectory points
     workers: tuple[str, ...]       # namespaces of reward nodes ('' = /dlpg/run_episode)
+    walk_back: bool                # between episodes, walk the robot to where the next one stays in view
+    walk_back_reach: float         # m ahead that must lie in view
+    walk_back_heading: float       # rad: facing the middle within this, walk; else turn
+    walk_back_max_steps: int       # gait cycles at most a walk-back
     episode_timeout: float         # s for one episode, reset included
     max_failures_in_a_row: int     # then stop: something is broken
     progress_period: float         # s between progress lines
@@ -55,6 +60,7 @@ class LearnerSettings(NodeSettings):
                 'deploy: run_dir is required (the run whose policy to play)')
         require(not (self.mode == 'deploy' and self.start_from),
                 'deploy plays run_dir\'s policy; start_from is for a new training run')
+        require(not (self.walk_back and self.mode == 'deploy'), 'walk_back is for training (mode train)')
         require(len(self.workers) >= 1, "workers must name at least one worker ('' = dlpg/run_episode)")
         require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '

@@ -9,3 +9,6 @@
   ros__parameters:
     reset: workspace          # the operator carries the robot back
     tilt_topic: snapbot_localizer/tilt   # no IMU: the markers' tilt (docs/localizer.md, tilt)
+/**/learner:
+  ros__parameters:
+    walk_back: true           # between episodes the robot walks itself back into view (docs/graph.md)

@@ -15,3 +15,6 @@
   ros__parameters:
     reset: workspace
     tilt_topic: snapbot_localizer/tilt
+/**/learner:
+  ros__parameters:
+    walk_back: true

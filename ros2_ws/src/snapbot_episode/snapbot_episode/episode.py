@@ -55,6 +55,7 @@ FIXES = (
                     '(/snapbot_driver/set_torque, data: true)'),
     ('driver in fault', 'fix what the driver names, then torque on again (/snapbot_driver/set_torque, data: true)'),
     ('behind the plan', 'the driver or its computer stalled; the next episode runs as usual'),
+    ('the robot leans', 'set the robot back on its feet'),
 )
 
 
@@ -403,6 +404,11 @@ class EpisodeRunner:
             except EpisodeFailed:
                 raise EpisodeFailed(f'no pose of the robot in the last {s.pose_timeout:.1f} s: '
                                     'nothing was played') from None
+            # A robot held where the guard caught it would be caught again at once.
+            leaning = io.tilts.latest() if io.has_tilt else None
+            if leaning is not None and leaning[1] > s.limits.guard_tilt:
+                raise EpisodeFailed(f'the robot leans {math.degrees(leaning[1]):.0f} deg (guard_tilt '
+                                    f'{math.degrees(s.limits.guard_tilt):.0f}): nothing was played')
         watch.lap('reset')
         q0 = io.joints(s.pose_timeout)
         watch.lap('joints')

@@ -12,7 +12,7 @@ parameters in brackets):
 
 | endpoint | type | role |
 | --- | --- | --- |
-| dlpg/run_episode | snapbot_interfaces/RunEpisode | service: one episode, scored |
+| dlpg/run_episode | snapbot_interfaces/RunEpisode | service: one episode, scored (or a walk-back step) |
 | dlpg/reward | std_msgs/Float64 | published: each episode's reward |
 | dlpg/episode | snapbot_interfaces/EpisodeResult | published: each episode's breakdown |
 | [action] snapbot/execute_trajectory | snapbot_interfaces/ExecuteTrajectory | action client: the driver or the sim |
@@ -43,7 +43,7 @@ from snapbot_interfaces.srv import ResetSim, RunEpisode
 from std_msgs.msg import Float64
 
 from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track, explain
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track, explain, lead_in
 from snapbot_episode.rewards import load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
@@ -234,23 +234,41 @@ class GraphIO:
                 raise EpisodeFailed(f'reset refused: {res.message}')
             self._reset_at = seconds(res.stamp)
         elif mode == 'workspace':
+            self.straighten()
             self.wait_in_workspace()
+
+    def straighten(self) -> None:
+        """A robot the tilt guard left leaning on its held legs moves them home,
+        slowly (a lead-in's speed), before anyone is asked to right it: held as
+        it was caught it would lean there, and be caught again, for ever."""
+        last = self.tilts.latest() if self.has_tilt else None
+        if last is None or last[1] <= self.p['guard_tilt']:
+            return
+        q0 = self.joints(self.p['pose_timeout'])
+        t, q = lead_in(self.table.clip(q0), self.table.home, self.table.velocity, self.p['lead_in_time'])
+        done = self.execute(t, q, 1, 'straightening')
+        self.sleep(self.p['settle_time'])
+        self.node.get_logger().info(f'leaning {math.degrees(last[1]):.0f} deg: legs home '
+                                    f'({"done" if done.ok else done.message}), now '
+                                    f'{math.degrees((self.tilts.latest() or last)[1]):.0f} deg')
 
     def wait_in_workspace(self) -> None:
         """The operator carries the robot back: wait until it is seen inside
-        the workspace and at rest (two poses 1 s apart within 5 mm)."""
+        the workspace, at rest (two poses 1 s apart within 5 mm) and upright
+        (no tilt past guard_tilt: one the guard held leaning needs righting)."""
         x0, x1, y0, y1 = self.p['workspace']
         deadline, last = self.now() + self.p['reset_timeout'], None
         while self.now() < deadline:
             self.until(lambda: (self.poses.latest() or (-math.inf,))[0] > self.now() - 0.5,
                        max(0.1, deadline - self.now()), 'the robot in view')
             _, x, y, _ = self.poses.latest()
-            inside = x0 <= x <= x1 and y0 <= y <= y1
+            tilt = (self.tilts.latest() or (0.0, 0.0))[1] if self.has_tilt else 0.0
+            inside = x0 <= x <= x1 and y0 <= y <= y1 and tilt <= self.p['guard_tilt']
             if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
                 return
             last = (x, y) if inside else None
             self.sleep(1.0)
-        raise EpisodeFailed(f"the robot was not seen at rest inside the workspace "
+        raise EpisodeFailed(f"the robot was not seen upright and at rest inside the workspace "
                             f"{self.p['workspace']} within {self.p['reset_timeout']} s")
 
 
@@ -310,8 +328,10 @@ class RewardNode(Node):
             # On /dlpg/episode too (not /dlpg/reward: nothing was scored), so that
             # whoever watches the episodes, or waits for the one they asked for,
             # sees why it failed instead of nothing.
-            self.episode_pub.publish(response.result)
-            self.get_logger().warning(f'episode failed: {response.message}')
+            if not request.walk_back:
+                self.episode_pub.publish(response.result)
+            self.get_logger().warning(f'{"walk-back step" if request.walk_back else "episode"} failed: '
+                                      f'{response.message}')
             if self.unanswered >= CUT_OFF_EPISODES:
                 self.cut_off(e)
         finally:
@@ -348,23 +368,27 @@ class RewardNode(Node):
         first = plan.repeat_index == 0  # one cycle, in joint-table order
         run = self.runner.run(profile, req.context, plan.times[first], plan.positions[first],
                               req.repeats, skip_reset=req.skip_reset)
-        self.episodes += 1
         self.last_timing = run.timing
-        msg = self.result_msg(req.context, profile_name, run)
         s = run.score
-        self.reward_pub.publish(Float64(data=float(s.reward.total)))
-        self.episode_pub.publish(msg)
+        what = f'walk-back step {req.context}'
+        if not req.walk_back:   # a walk-back step is no episode: on neither topic, and not counted
+            self.episodes += 1
+            what = f'episode {self.episodes} {req.context}'
+        msg = self.result_msg(req.context, profile_name, run, self.episodes if not req.walk_back else 0)
+        if not req.walk_back:
+            self.reward_pub.publish(Float64(data=float(s.reward.total)))
+            self.episode_pub.publish(msg)
         self.get_logger().info(
-            f'episode {self.episodes} {req.context}: {s.outcome} reward {s.reward.total:.1f} '
+            f'{what}: {s.outcome} reward {s.reward.total:.1f} '
             f'(d_fwd {1000 * s.measurement.d_fwd:.0f} mm, turn {math.degrees(s.measurement.heading_change):.0f} deg)'
             + (f': {s.message}' if s.message else ''))
         return msg
 
-    def result_msg(self, context, profile, run) -> EpisodeResult:
+    def result_msg(self, context, profile, run, episode_id: int) -> EpisodeResult:
         s = run.score
         r, m = s.reward, s.measurement
         return EpisodeResult(
-            episode_id=self.episodes, context=context, reward_profile=profile,
+            episode_id=episode_id, context=context, reward_profile=profile,
             reward=r.total, r_fwd=r.r_fwd, r_rot=r.r_rot, r_mov=r.r_mov, r_track=r.r_track,
             d_fwd=m.d_fwd, d_total=m.d_total, heading_change=m.heading_change,
             tracking_error=m.tracking_error, duration=run.executed.duration,

@@ -108,7 +108,7 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
         'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
         'servo_torque_scale', 'servo_gain_scale', 'joint_friction_scale', 'com_offset',
         'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
-        'operator_tilt', 'camera_ack_topic', 'camera_ahead'})
+        'operator_tilt', 'camera_ack_topic', 'camera_ahead', 'start_pose'})
 
     # sim_node: rates (Hz; 0 disables, except the clock's).
     camera_rate: float             # /camera/image_raw
@@ -124,6 +124,7 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
     operator: bool                 # carry a fallen or escaped robot back, as the person at it would
     operator_area: tuple[float, ...]  # m, xmin xmax ymin ymax: outside it the operator carries it back
     operator_tilt: float           # rad: tilted further, the robot has fallen
+    start_pose: tuple[float, ...]  # m, m, rad: x, y, yaw where the robot stands when the node starts
 
     def check(self) -> None:
         PlantSettings.check(self)
@@ -139,3 +140,4 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
                 and self.operator_area[2] < self.operator_area[3],
                 f'operator_area must be [xmin, xmax, ymin, ymax] with min < max, got {list(self.operator_area)}')
         require(0 < self.operator_tilt <= math.pi, f'operator_tilt must be in (0, pi] rad, got {self.operator_tilt}')
+        require(len(self.start_pose) == 3, f'start_pose must be [x, y, yaw], got {list(self.start_pose)}')

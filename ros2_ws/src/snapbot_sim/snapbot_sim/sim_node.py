@@ -88,6 +88,8 @@ class SimNode(Node):
             raise ValueError('servo_bus: driver_node plays trajectories on the wall clock; '
                              'run the sim without use_sim_time')
         self.sim = SnapbotSim(p)
+        if any(p.start_pose):
+            self.sim.reset(*p.start_pose, rest=True)
         self.cam = self.sim.camera_model()
         # Physics between goals: the world goes on (sim time, a bus), or stands still.
         self.free_running = self.sim_time or bool(bus)

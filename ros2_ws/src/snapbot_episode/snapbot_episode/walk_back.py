@@ -1,0 +1,84 @@
+"""Walking the robot back between episodes, ROS-free: where it must stand so
+that the next episode stays in the camera's view, and the step that takes it
+there.
+
+On the robot every episode that ends where the next one could walk out of
+the view costs a person carrying it back. A robot that still stands in view
+can walk back itself: ``WalkBack.step`` looks at its pose and answers with a
+context to play for one gait cycle (``turn_left``, ``turn_right``,
+``go_straight``), or None once it stands ready. Closed loop: the learner plays
+one cycle, reads the pose the reward node measured at its end, and asks
+again. Ready means inside the reward node's workspace (where its reset
+starts an episode) with the point ``reach`` ahead of the robot inside the
+view less its margin, for any context: the next one is not known yet.
+
+The steps, cheapest first: inside the workspace, turn in place to the
+nearest heading that is ready with room to spare (a turn cycle must not
+step across it); otherwise turn towards the workspace's middle
+and walk there. Each step assumes only what the hand-written gaits do on
+every robot variant (snapbot_description.gaits; the tests check it): a turn
+turns the robot by 12 degrees or more (the first after a turn the other way;
+24-30 after that) moving it 3 cm at most, a trot moves it 5 cm or more
+forward turning 8 degrees at most.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: Headings tried when looking for the nearest ready one, rad.
+_HEADINGS = [math.radians(d) for d in range(-180, 180, 5)]
+#: rad either side of a heading turned to that must be ready too: a turn
+#: cycle turns up to 30 degrees, and a narrower window it would step across for ever.
+_WINDOW = math.radians(15)
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@dataclass(frozen=True)
+class WalkBack:
+    view: tuple[float, float, float, float]
+    """xmin, xmax, ymin, ymax (m) of the floor the camera sees (the reward node's view)."""
+    view_margin: float
+    """m kept from the view's edge (the reward node's view_margin)."""
+    workspace: tuple[float, float, float, float]
+    """xmin, xmax, ymin, ymax (m) where the reward node's reset starts an episode."""
+    reach: float
+    """m ahead of the robot that must lie in view: about what the longest gait walks."""
+    heading_tolerance: float
+    """rad: facing the workspace's middle within this, walk; else turn first."""
+
+    def __post_init__(self):
+        for name in ('view', 'workspace'):
+            x0, x1, y0, y1 = getattr(self, name)
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError(f'{name} must be [xmin, xmax, ymin, ymax] with min < max')
+        if self.reach < 0 or self.view_margin < 0 or not 0 < self.heading_tolerance < math.pi:
+            raise ValueError('reach and view_margin must be >= 0, heading_tolerance in (0, pi)')
+
+    def _inside(self, x: float, y: float, box, margin: float = 0.0) -> bool:
+        x0, x1, y0, y1 = box
+        return x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin
+
+    def ready(self, x: float, y: float, yaw: float) -> bool:
+        """Whether an episode may start here: in the workspace, ``reach`` ahead in view."""
+        ahead = (x + self.reach * math.cos(yaw), y + self.reach * math.sin(yaw))
+        return self._inside(x, y, self.workspace) and self._inside(*ahead, self.view, self.view_margin)
+
+    def step(self, x: float, y: float, yaw: float) -> str | None:
+        """The context to play for one cycle from this pose; None: ready."""
+        if self.ready(x, y, yaw):
+            return None
+        if self._inside(x, y, self.workspace):
+            turns = [_wrap(h - yaw) for h in _HEADINGS
+                     if all(self.ready(x, y, h + d) for d in (-_WINDOW, 0.0, _WINDOW))]
+            if turns:
+                return 'turn_left' if min(turns, key=abs) > 0 else 'turn_right'
+        x0, x1, y0, y1 = self.workspace
+        bearing = math.atan2(0.5 * (y0 + y1) - y, 0.5 * (x0 + x1) - x)
+        error = _wrap(bearing - yaw)
+        if abs(error) > self.heading_tolerance:
+            return 'turn_left' if error > 0 else 'turn_right'
+        return 'go_straight'

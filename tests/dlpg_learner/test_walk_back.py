@@ -1,0 +1,75 @@
+"""The walk-back's geometry (ROS-free): when the robot stands ready for an
+episode, which gait cycle takes it there, and that, stepped with what the
+hand-written gaits are assumed to do, it gets there from anywhere in view."""
+import math
+
+import numpy as np
+import pytest
+
+from dlpg_learner.settings import LearnerSettings
+from snapbot_episode.walk_back import WalkBack
+
+VIEW = (-0.74, 0.74, -0.55, 0.55)        # the sim camera's floor at marker height
+WORKSPACE = (-0.4, 0.4, -0.3, 0.3)
+WALK = WalkBack(VIEW, 0.08, WORKSPACE, reach=0.5, heading_tolerance=math.radians(25))
+MAX_STEPS = LearnerSettings.from_values().walk_back_max_steps
+
+
+def test_ready_means_in_the_workspace_with_room_ahead():
+    assert WALK.ready(0.0, 0.0, 0.0) and WALK.ready(0.0, 0.0, math.pi)      # along the long side
+    assert not WALK.ready(0.0, 0.0, math.pi / 2)                             # 0.5 m ahead is past y 0.47
+    assert not WALK.ready(0.3, 0.0, 0.0)                                     # facing the near edge
+    assert WALK.ready(0.3, 0.0, math.pi)                                     # the same place, facing in
+    assert not WALK.ready(0.5, 0.0, math.pi)                                 # outside the workspace
+
+
+def test_in_the_workspace_it_turns_the_short_way_to_room_ahead():
+    assert WALK.step(0.0, 0.0, 0.0) is None
+    assert WALK.step(0.0, 0.0, math.radians(80)) == 'turn_right'   # 0 deg is nearer than 180
+    assert WALK.step(0.0, 0.0, math.radians(100)) == 'turn_left'
+    assert WALK.step(0.3, 0.0, math.radians(-20)) == 'turn_right'  # to face back in, through -90
+    # A window of ready headings narrower than a turn is not turned to (it would be stepped across).
+    assert not WALK.ready(0.27, -0.09, math.radians(-30)) and WALK.ready(0.27, -0.09, math.radians(-45))
+    assert WALK.step(0.27, -0.09, math.radians(-30)) == 'turn_left'
+
+
+def test_outside_it_turns_towards_the_middle_then_walks():
+    assert WALK.step(0.6, 0.0, 0.0) in ('turn_left', 'turn_right')
+    assert WALK.step(0.6, 0.0, math.pi) == 'go_straight'
+    assert WALK.step(0.0, -0.45, math.radians(80)) == 'go_straight'
+    assert WALK.step(0.0, -0.45, math.radians(140)) == 'turn_right'
+
+
+def kinematic(x, y, yaw, context, rng):
+    """What the walk-back assumes of one cycle (tests/snapbot_evaluation/
+    test_walk_back_sim.py checks it on every robot variant): a turn 12-30 deg,
+    moving 3 cm at most; a trot 5-8 cm forward, turning 8 deg at most."""
+    if context == 'go_straight':
+        d, yaw = rng.uniform(0.05, 0.08), yaw + math.radians(rng.uniform(-8, 8))
+        return x + d * math.cos(yaw), y + d * math.sin(yaw), yaw
+    turn = math.radians(rng.uniform(12, 30)) * (1 if context == 'turn_left' else -1)
+    return x + rng.uniform(-0.03, 0.03), y + rng.uniform(-0.03, 0.03), yaw + turn
+
+
+def test_from_anywhere_in_view_it_stands_ready_within_the_learners_step_limit():
+    rng = np.random.default_rng(0)
+    worst = 0
+    for _ in range(400):
+        pose = (rng.uniform(-0.62, 0.62), rng.uniform(-0.45, 0.45), rng.uniform(-math.pi, math.pi))
+        for steps in range(MAX_STEPS + 1):
+            context = WALK.step(*pose)
+            if context is None:
+                break
+            pose = kinematic(*pose, context, rng)
+            # Never walks itself out of view on the way.
+            assert VIEW[0] < pose[0] < VIEW[1] and VIEW[2] < pose[1] < VIEW[3]
+        assert context is None, f'not ready after {MAX_STEPS} cycles, at {pose}'
+        worst = max(worst, steps)
+    assert worst <= MAX_STEPS
+
+
+def test_a_walk_back_that_cannot_be_met_is_refused():
+    with pytest.raises(ValueError, match='workspace'):
+        WalkBack(VIEW, 0.08, (0.4, -0.4, -0.3, 0.3), 0.5, 0.4)
+    with pytest.raises(ValueError, match='heading_tolerance'):
+        WalkBack(VIEW, 0.08, WORKSPACE, 0.5, 0.0)
