@@ -40,3 +40,20 @@ def test_the_summary_says_what_to_do_next():
     assert 'evaluate runs/x' in done
     stopped = p.summary(status(3, total=6), 'runs/x', complete=False)
     assert stopped.startswith('training stopped') and 'train_sim.sh --resume runs/x' in stopped
+
+
+def test_walk_backs_and_operator_calls_are_counted_apart_from_the_episodes():
+    clock = Clock()
+    p = Progress(status(0, total=6), period=10.0, now=clock)
+    for _ in range(6):
+        p.add(True, 1.0, 'valid', duration=6.0)
+    p.walked(3, 6.0)
+    p.walked(1, 2.0)
+    p.operator(True, 0.0)
+    p.operator(False, 30.0)
+    clock.t = 100.0
+    line = p.line(status(6, total=6, stage=None, updates=1))
+    assert 'robot time 00:36 in episodes, 00:08 walking back (18 %, 2 walk-backs, 4 gait cycles)' in line
+    assert 'operator called 1 times' in line
+    done = p.summary(status(6, total=6, stage=None, updates=1), 'runs/x', complete=True)
+    assert 'Robot time 00:36 in episodes, 00:08 walking back' in done and 'called 1 times (00:30 in all)' in done

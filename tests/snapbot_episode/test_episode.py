@@ -275,5 +275,5 @@ def test_the_reward_nodes_workspace_and_view_are_the_sims_operator_area_and_came
     from snapbot_sim.settings import SimConfig
     sim, reward = SimConfig.from_values(), RewardSettings.from_values()
     assert sim.operator_area == reward.workspace
-    assert sim.operator_tilt == reward.guard_tilt   # it rights what the reward node will not start from
+    assert sim.operator_tilt == reward.start_tilt   # it rights what the reward node will not start from
     assert sim.floor_view(LocalizerSettings.from_values().marker_height) == reward.view

@@ -11,6 +11,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>snapbot_interfaces</exec_depend>
   <exec_depend>snapbot_localizer</exec_depend>

@@ -10,6 +10,7 @@ find_package(trajectory_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ExecuteTrajectory.action"
   "msg/EpisodeResult.msg"
+  "msg/OperatorCall.msg"
   "srv/ResetSim.srv"
   "srv/RunEpisode.srv"
   DEPENDENCIES builtin_interfaces geometry_msgs trajectory_msgs

@@ -24,6 +24,11 @@ def advice(reason: str) -> str:
     return next((what for words, what in WHAT_TO_DO if words in reason), 'waiting for it to clear')
 
 
+def needs_person(reason: str) -> bool:
+    """Whether a hold waits for a person (a battery, a cable), not for time (heat)."""
+    return 'hot' not in reason
+
+
 class Holds:
     def __init__(self, stale: float = 10.0, now=time.monotonic):
         self.stale, self.now = stale, now

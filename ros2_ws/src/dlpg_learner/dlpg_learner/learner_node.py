@@ -19,6 +19,7 @@ the run is read-only.
 | snapbot/command | std_msgs/String | subscribed in deploy: turn_left, go_straight, turn_right |
 | diagnostics | diagnostic_msgs/DiagnosticArray | subscribed in train: an ERROR (a servo too hot, the battery low) pauses it |
 | [workers] reward node's get_parameters | rcl_interfaces/GetParameters | client with walk_back: its view and workspace |
+| snapbot/operator | snapbot_interfaces/OperatorCall | subscribed in train (latched): logged and counted; published for a hold a person must clear |
 
 walk_back: before each episode, a robot left standing where the next episode
 could leave the camera's view walks back, one hand-written gait cycle a
@@ -42,11 +43,13 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from snapbot_interfaces.msg import OperatorCall
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
 from dlpg.trainer import load_config
-from dlpg_learner.holds import Holds, advice
+from dlpg_learner.holds import Holds, advice, needs_person
 from dlpg_learner.progress import Progress
 from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
 from dlpg_learner.settings import LearnerSettings
@@ -144,6 +147,10 @@ class LearnerNode(Node):
                                'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
                                'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.operator_pub = self.create_publisher(OperatorCall, 'snapbot/operator', latched)
+            self.create_subscription(OperatorCall, 'snapbot/operator', self.on_operator, latched, callback_group=group)
             self.progress = Progress(self.run.status(), self.p['progress_period'])
             self.finished = False
             for c in self.clients_:
@@ -161,6 +168,19 @@ class LearnerNode(Node):
         for source, reasons in by_source.items():
             self.holds.report(source, reasons)
 
+    def on_operator(self, msg: OperatorCall):
+        """A call for the person at the robot: in the terminal and RUN/events.jsonl, counted."""
+        if msg.source == 'learner':
+            return   # this node's own (wait_for_holds said it)
+        if msg.needed:
+            self.get_logger().warning(f'operator needed ({msg.reason}): {msg.what_to_do}')
+        else:
+            self.get_logger().info(f'operator call ({msg.reason}) over after {msg.waited:.0f} s: {msg.how}')
+        with self.lock:
+            self.progress.operator(msg.needed, msg.waited)
+            self.run.event('operator_call' if msg.needed else 'operator_over', reason=msg.reason, source=msg.source,
+                           **({'what_to_do': msg.what_to_do} if msg.needed else {'how': msg.how, 'waited': msg.waited}))
+
     def wait_for_holds(self):
         """Before an episode: while the robot reports an error (a servo too hot,
         the battery low), wait, saying so once, and go on by itself once clear."""
@@ -169,19 +189,31 @@ class LearnerNode(Node):
             return
         with self.lock:
             first, self.paused = not self.paused, True
+        person = [r for r in reasons if needs_person(r)]
         if first:
             self.get_logger().warning('paused before the next episode: ' + '; '.join(
                 f'{r} ({advice(r)})' for r in reasons))
             with self.lock:
                 self.run.event('pause', reasons=reasons)
+                self.progress.operator(bool(person), 0.0)
+            if person:
+                self.operator_pub.publish(OperatorCall(
+                    stamp=self.get_clock().now().to_msg(), needed=True, reason='hold', source='learner',
+                    what_to_do='; '.join(f'{r}: {advice(r)}' for r in person)))
         t0 = time.monotonic()
         while rclpy.ok() and not self.exit_code and not self.holds.wait_clear(1.0):
             pass
         with self.lock:
             if self.paused:
                 self.paused = False
-                self.get_logger().info(f'resumed after a pause of {time.monotonic() - t0:.0f} s')
-                self.run.event('resume', paused=time.monotonic() - t0)
+                waited = time.monotonic() - t0
+                self.get_logger().info(f'resumed after a pause of {waited:.0f} s')
+                self.run.event('resume', paused=waited)
+                if person:
+                    self.progress.operator(False, waited)
+                    self.operator_pub.publish(OperatorCall(stamp=self.get_clock().now().to_msg(), needed=False,
+                                                           reason='hold', source='learner', how='resumed',
+                                                           waited=waited))
 
     def worker(self, client):
         self.alone.wait()   # no episode before another learner on the graph had its say

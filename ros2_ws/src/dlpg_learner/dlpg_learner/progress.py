@@ -31,6 +31,7 @@ class Progress:
         # Robot time (s, the trajectories' own), episodes apart from walking back.
         self.episode_time = self.walk_time = 0.0
         self.walks = self.walk_steps = 0
+        self.calls, self.call_time = 0, 0.0   # the person at the robot: calls, and s they took
 
     def add(self, valid: bool, reward: float, outcome: str, duration: float = 0.0) -> None:
         self.recorded += 1
@@ -47,6 +48,11 @@ class Progress:
         self.walks += 1
         self.walk_steps += steps
         self.walk_time += duration
+
+    def operator(self, needed: bool, waited: float) -> None:
+        """A call for the person at the robot (needed), or its end after `waited` s."""
+        self.calls += needed
+        self.call_time += waited
 
     def robot_time(self) -> str:
         """Where the robot's time went, once it walked back: '' before."""
@@ -79,6 +85,8 @@ class Progress:
             text += f'; failed {self.failed}'
         if self.walks:
             text += '; ' + self.robot_time()
+        if self.calls:
+            text += f'; operator called {self.calls} times'
         return text
 
     def summary(self, status: dict, run_dir: str, complete: bool) -> str:
@@ -93,6 +101,8 @@ class Progress:
         if self.walks:
             walked = self.robot_time()
             text += f'{walked[0].upper()}{walked[1:]}. '
+        if self.calls:
+            text += f'The operator was called {self.calls} times ({clock(self.call_time)} in all). '
         if complete:
             return text + f'Check the gaits: scripts/run_node.sh snapbot_evaluation evaluate {run_dir}'
         return text + f'Resume: scripts/train_sim.sh --resume {run_dir} (with the same learner parameters)'

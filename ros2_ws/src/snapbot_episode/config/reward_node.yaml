@@ -23,6 +23,10 @@
     # (snapbot_sim config/sim.yaml, operator_area) puts the robot back inside it.
     workspace: [-0.4, 0.4, -0.3, 0.3]
     reset_timeout: 120.0                # s to wait for a reset
+    # workspace: s of ROS time the robot may stand where no episode can start
+    # (out of view, outside the workspace, leaning) before the person at it is
+    # called on snapbot/operator (OperatorCall; docs/graph.md, the operator).
+    operator_after: 1.0
     default_profile: curriculum_1       # used when a request names none
     lead_in_time: 0.5                   # s, at least, to move to the first point
     # s holding the first point after the lead-in; the episode (and its start
@@ -47,6 +51,11 @@
     # fall for learning, "caught" in its message (docs/graph.md, the tilt
     # guard). Walking gaits stay under about 25 deg; pi turns the guard off.
     guard_tilt: 0.6109                  # rad (35 deg)
+    # A robot standing is within a few degrees of upright. Leaning further at
+    # rest no episode starts from it: the reset (workspace) moves its legs home
+    # first, and if it still leans calls the operator; a gait from where it
+    # stands is refused.
+    start_tilt: 0.2618                  # rad (15 deg)
     # xmin, xmax, ymin, ymax of the floor frame, m; [] = what the sim's ceiling
     # camera sees at the localizer's marker_height (its calibration,
     # snapbot_localizer config/calibration_sim.yaml: about 1.48 m x 1.10 m).

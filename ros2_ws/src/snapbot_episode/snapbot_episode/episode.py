@@ -59,6 +59,16 @@ FIXES = (
 )
 
 
+#: What the person at the robot is asked to do, by why no episode can start
+#: where the robot is (the reward node's reset: workspace; OperatorCall).
+OPERATOR_TASKS = {
+    'out_of_view': "carry the robot back into the camera's view, inside the workspace, on its feet",
+    'outside_workspace': 'carry the robot back inside the workspace (the middle of the view)',
+    'leaning': 'set the robot back on its feet, inside the workspace',
+    'fallen': 'set the robot back on its feet, inside the workspace',
+}
+
+
 def explain(message: str) -> str:
     """A failure's message with what to do about it, where that is known."""
     fix = next((what for words, what in FIXES if words in message), None)
@@ -143,6 +153,8 @@ class EpisodeLimits:
     guard_tilt: float = math.inf
     """rad: the torso tipping further ends the trajectory, the servos holding
     where they are: a fall caught before it happens (inf: no guard)."""
+    start_tilt: float = math.inf
+    """rad: leaning further, no episode starts where the robot stands."""
 
 
 @dataclass(frozen=True)
@@ -320,7 +332,7 @@ def episode_settings(p: dict) -> EpisodeSettings:
     """EpisodeSettings from the reward node's parameters (RewardSettings checked them)."""
     view = tuple(float(v) for v in p['view']) if p.get('view') else None
     limits = EpisodeLimits(int(p['min_poses']), float(p['max_pose_gap']), float(p['fall_tilt']),
-                           view, float(p['view_margin']), float(p['guard_tilt']))
+                           view, float(p['view_margin']), float(p['guard_tilt']), float(p['start_tilt']))
     return EpisodeSettings(float(p['lead_in_time']), float(p['settle_time']), float(p['pose_timeout']), limits,
                            float(p['lead_in_hold']))
 
@@ -406,9 +418,9 @@ class EpisodeRunner:
                                     'nothing was played') from None
             # A robot held where the guard caught it would be caught again at once.
             leaning = io.tilts.latest() if io.has_tilt else None
-            if leaning is not None and leaning[1] > s.limits.guard_tilt:
-                raise EpisodeFailed(f'the robot leans {math.degrees(leaning[1]):.0f} deg (guard_tilt '
-                                    f'{math.degrees(s.limits.guard_tilt):.0f}): nothing was played')
+            if leaning is not None and leaning[1] > s.limits.start_tilt:
+                raise EpisodeFailed(f'the robot leans {math.degrees(leaning[1]):.0f} deg (start_tilt '
+                                    f'{math.degrees(s.limits.start_tilt):.0f}): nothing was played')
         watch.lap('reset')
         q0 = io.joints(s.pose_timeout)
         watch.lap('joints')

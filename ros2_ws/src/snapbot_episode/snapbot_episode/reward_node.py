@@ -17,6 +17,8 @@ parameters in brackets):
 | dlpg/episode | snapbot_interfaces/EpisodeResult | published: each episode's breakdown |
 | [action] snapbot/execute_trajectory | snapbot_interfaces/ExecuteTrajectory | action client: the driver or the sim |
 | [reset_service] snapbot_sim/reset | snapbot_interfaces/ResetSim | client: the sim's reset (reset: sim) |
+| snapbot/operator | snapbot_interfaces/OperatorCall | published, latched (reset: workspace): a person is needed, or no longer |
+| snapbot/operator_done | std_srvs/Trigger | service: the operator says the robot is back; the reset goes on |
 | [pose_topic] snapbot/pose | geometry_msgs/PoseStamped | subscribed (*) |
 | [tilt_topic] snapbot_sim/imu | sensor_msgs/Imu | subscribed (*) ('' = none) |
 | joint_states | sensor_msgs/JointState | subscribed (*) |
@@ -36,14 +38,16 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
-from snapbot_interfaces.msg import EpisodeResult
+from snapbot_interfaces.msg import EpisodeResult, OperatorCall
 from snapbot_interfaces.srv import ResetSim, RunEpisode
 from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, Executed, Track, explain, lead_in
+from snapbot_episode.episode import OPERATOR_TASKS, EpisodeFailed, EpisodeRunner, Executed, Track, explain, lead_in
 from snapbot_episode.rewards import load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
@@ -112,6 +116,7 @@ class GraphIO:
         self.action = SafeActionClient(node, ExecuteTrajectory, p['action'])
         self.reset_client = node.create_client(ResetSim, p['reset_service'])
         self._answered: set[str] = set()   # servers that have answered us (snapbot_ros.ready)
+        self.operator = Operator(node)
 
     def on_pose(self, msg: PoseStamped):
         self.poses.add(seconds(msg.header.stamp), *floor_pose(msg))
@@ -238,11 +243,11 @@ class GraphIO:
             self.wait_in_workspace()
 
     def straighten(self) -> None:
-        """A robot the tilt guard left leaning on its held legs moves them home,
+        """A robot the tilt guard left leaning (past start_tilt) on its held legs moves them home,
         slowly (a lead-in's speed), before anyone is asked to right it: held as
         it was caught it would lean there, and be caught again, for ever."""
         last = self.tilts.latest() if self.has_tilt else None
-        if last is None or last[1] <= self.p['guard_tilt']:
+        if last is None or last[1] <= self.p['start_tilt']:
             return
         q0 = self.joints(self.p['pose_timeout'])
         t, q = lead_in(self.table.clip(q0), self.table.home, self.table.velocity, self.p['lead_in_time'])
@@ -252,24 +257,80 @@ class GraphIO:
                                     f'({"done" if done.ok else done.message}), now '
                                     f'{math.degrees((self.tilts.latest() or last)[1]):.0f} deg')
 
+    def out_of_place(self) -> tuple[str | None, tuple[float, float] | None]:
+        """Why no episode can start where the robot is now (an OPERATOR_TASKS
+        key), or None and where it stands."""
+        pose = self.poses.latest()
+        if pose is None or pose[0] <= self.now() - 0.5:
+            return 'out_of_view', None
+        _, x, y, _ = pose
+        tilt = (self.tilts.latest() or (0.0, 0.0))[1] if self.has_tilt else 0.0
+        if tilt > self.p['fall_tilt']:
+            return 'fallen', None
+        if tilt > self.p['start_tilt']:
+            return 'leaning', None
+        x0, x1, y0, y1 = self.p['workspace']
+        return (None, (x, y)) if x0 <= x <= x1 and y0 <= y <= y1 else ('outside_workspace', None)
+
     def wait_in_workspace(self) -> None:
         """The operator carries the robot back: wait until it is seen inside
         the workspace, at rest (two poses 1 s apart within 5 mm) and upright
-        (no tilt past guard_tilt: one the guard held leaning needs righting)."""
-        x0, x1, y0, y1 = self.p['workspace']
-        deadline, last = self.now() + self.p['reset_timeout'], None
+        (no tilt past start_tilt: one the guard held leaning needs righting),
+        or the operator says it is done. Out of place for operator_after s,
+        the operator is called, once."""
+        start = self.now()
+        deadline, last, call = start + self.p['reset_timeout'], None, None
+        self.operator.confirmed.clear()
         while self.now() < deadline:
-            self.until(lambda: (self.poses.latest() or (-math.inf,))[0] > self.now() - 0.5,
-                       max(0.1, deadline - self.now()), 'the robot in view')
-            _, x, y, _ = self.poses.latest()
-            tilt = (self.tilts.latest() or (0.0, 0.0))[1] if self.has_tilt else 0.0
-            inside = x0 <= x <= x1 and y0 <= y <= y1 and tilt <= self.p['guard_tilt']
-            if inside and last is not None and math.hypot(x - last[0], y - last[1]) < 0.005:
-                return
-            last = (x, y) if inside else None
-            self.sleep(1.0)
+            if self.operator.confirmed.is_set():
+                return self.operator.over(call, 'confirmed', self.now() - start)
+            why, here = self.out_of_place()
+            if here is not None and last is not None and math.hypot(here[0] - last[0], here[1] - last[1]) < 0.005:
+                return self.operator.over(call, 'seen back in place', self.now() - start)
+            last = here
+            if why and call is None and self.now() - start >= self.p['operator_after']:
+                call = why
+                self.operator.call(why)
+            self.sleep(1.0 if here is not None else 0.25)
         raise EpisodeFailed(f"the robot was not seen upright and at rest inside the workspace "
                             f"{self.p['workspace']} within {self.p['reset_timeout']} s")
+
+
+class Operator:
+    """The person at the robot: called on snapbot/operator (latched, once a
+    call), answered on snapbot/operator_done."""
+
+    def __init__(self, node: Node):
+        self.node, self.confirmed, self.open = node, threading.Event(), False
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pub = node.create_publisher(OperatorCall, 'snapbot/operator', latched)
+        # Its own group: answered while an episode's coroutine waits on its thread.
+        node.create_service(Trigger, 'snapbot/operator_done', self.on_done, callback_group=ReentrantCallbackGroup())
+
+    def call(self, reason: str) -> None:
+        self.open = True
+        task = OPERATOR_TASKS[reason]
+        self.node.get_logger().warning(f'operator needed ({reason}): {task}; then wait, or confirm: '
+                                       'ros2 service call /snapbot/operator_done std_srvs/srv/Trigger')
+        self.pub.publish(OperatorCall(stamp=self.node.get_clock().now().to_msg(), needed=True, reason=reason,
+                                      source='reward', what_to_do=task))
+
+    def over(self, reason: str | None, how: str, waited: float) -> None:
+        self.open = False
+        if reason is None:
+            return
+        self.node.get_logger().info(f'operator call ({reason}) over after {waited:.0f} s: {how}')
+        self.pub.publish(OperatorCall(stamp=self.node.get_clock().now().to_msg(), needed=False, reason=reason,
+                                      source='reward', how=how, waited=float(waited)))
+
+    def on_done(self, _request, response):
+        response.success = self.open
+        response.message = ('going on' if self.open else
+                            'no call is open: the reward node is not waiting for the robot')
+        if self.open:
+            self.confirmed.set()
+        return response
 
 
 class RewardNode(Node):

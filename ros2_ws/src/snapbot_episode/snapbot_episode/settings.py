@@ -29,11 +29,11 @@ class RewardSettings(NodeSettings):
     CONFIG = ('snapbot_episode', 'reward_node.yaml')
     # Subscriptions and clients are made at start-up.
     READ_ONLY = frozenset({'pose_topic', 'tilt_topic', 'action', 'reset_service'})
-    RANGES = {'reset_timeout': (0.1, 3600.0), 'pose_timeout': (0.1, 600.0),
+    RANGES = {'reset_timeout': (0.1, 3600.0), 'operator_after': (0.0, 3600.0), 'pose_timeout': (0.1, 600.0),
               'action_timeout_margin': (0.1, 600.0), 'lead_in_time': (0.0, 10.0),
               'settle_time': (0.0, 10.0), 'lead_in_hold': (0.0, 10.0), 'view_margin': (0.0, 1.0),
               'min_poses': (2, 100_000), 'max_pose_gap': (0.01, 60.0), 'fall_tilt': (0.01, math.pi),
-              'guard_tilt': (0.01, math.pi)}
+              'guard_tilt': (0.01, math.pi), 'start_tilt': (0.01, math.pi)}
 
     pose_topic: str                # geometry_msgs/PoseStamped: the localizer's or the sim's ground truth
     tilt_topic: str                # sensor_msgs/Imu of the torso (the sim's, the markers'); '' = none
@@ -42,6 +42,7 @@ class RewardSettings(NodeSettings):
     reset_service: str
     workspace: tuple[float, ...]   # m, xmin xmax ymin ymax where a reset waits for the robot at rest
     reset_timeout: float           # s
+    operator_after: float          # s out of place before the operator is called
     default_profile: str           # reward profile of a request that names none
     lead_in_time: float            # s at least, to move to the first point
     settle_time: float             # s after the motion before the end pose
@@ -51,6 +52,7 @@ class RewardSettings(NodeSettings):
     max_pose_gap: float            # s without a pose: markers lost
     fall_tilt: float               # rad: tilted further is a fall
     guard_tilt: float              # rad: tipping further mid-trajectory stops it (a caught fall); pi: no guard
+    start_tilt: float              # rad: leaning further at rest, no episode starts from it
     view: tuple[float, ...]        # m, xmin xmax ymin ymax of the floor the camera sees at marker height
     view_margin: float             # m: markers lost this near the view's edge = walked out
     action_timeout_margin: float   # s on top of a trajectory's duration

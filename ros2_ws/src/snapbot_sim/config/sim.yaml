@@ -95,9 +95,9 @@
     # config/reward_node.yaml; a test holds them equal), so that the operator
     # only picks up a robot the reward node will not start from
     operator_area: [-0.4, 0.4, -0.3, 0.3]
-    # rad (35 deg): tilted further, the robot needs righting: the reward node's
-    # guard_tilt (a test holds them equal), past which it starts no episode
-    operator_tilt: 0.6109
+    # rad (15 deg): tilted further, the robot needs righting: the reward node's
+    # start_tilt (a test holds them equal), past which it starts no episode
+    operator_tilt: 0.2618
     # m, m, rad: where the robot stands when the node starts (a test of the
     # walk-back starts it near the edge); the reset service and the operator
     # put it at the origin.
