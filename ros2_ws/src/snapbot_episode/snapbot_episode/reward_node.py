@@ -260,15 +260,18 @@ class GraphIO:
     def out_of_place(self) -> tuple[str | None, tuple[float, float] | None]:
         """Why no episode can start where the robot is now (an OPERATOR_TASKS
         key), or None and where it stands."""
-        pose = self.poses.latest()
-        if pose is None or pose[0] <= self.now() - 0.5:
-            return 'out_of_view', None
-        _, x, y, _ = pose
-        tilt = (self.tilts.latest() or (0.0, 0.0))[1] if self.has_tilt else 0.0
+        # A tilt first: a robot on its back shows the camera no discs (the
+        # sim's IMU still says why; the markers' tilt is lost with them).
+        now, pose = self.now(), self.poses.latest()
+        tilt = self.tilts.latest() if self.has_tilt else None
+        tilt = tilt[1] if tilt is not None and tilt[0] > now - 0.5 else 0.0
         if tilt > self.p['fall_tilt']:
             return 'fallen', None
         if tilt > self.p['start_tilt']:
             return 'leaning', None
+        if pose is None or pose[0] <= now - 0.5:
+            return 'out_of_view', None
+        _, x, y, _ = pose
         x0, x1, y0, y1 = self.p['workspace']
         return (None, (x, y)) if x0 <= x <= x1 and y0 <= y <= y1 else ('outside_workspace', None)
 
