@@ -219,7 +219,7 @@ class LearnerNode(Node):
         self.alone.wait()   # no episode before another learner on the graph had its say
         while rclpy.ok() and not self.exit_code:
             self.wait_for_holds()
-            if self.p['walk_back']:
+            if self.p['walk_back'] and not self.run.done():
                 self.walk_back(client)
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
