@@ -134,3 +134,18 @@ def test_the_battery_running_down_weakens_the_sims_servos(rig):
     assert volts < 0.9 * rated                                   # resting voltage, less the sag
     assert sim.supply == pytest.approx(volts / rated)
     np.testing.assert_allclose(sim.model.actuator_forcerange[sim._act, 1], sim.supply * sim.table.effort)
+
+
+def test_an_operator_on_call_comes_only_while_called():
+    """sim_node's operator waits for the reward node's call, as a person does:
+    a robot walking itself back between requests is not snatched away."""
+    sim = SnapbotSim()
+    carry = CarryBack([-0.3, 0.3, -0.2, 0.2], math.radians(60), on_call=True)
+    sim.reset(0.5, 0.0, 1.0)
+    sim.add_observer(0.25, carry)
+    sim.idle(3.0)
+    assert carry.carried == 0
+    carry.called = True
+    sim.idle(2.0)
+    assert carry.carried == 1
+    np.testing.assert_allclose(sim.body_pose()[:2], [0.0, 0.0], atol=0.02)

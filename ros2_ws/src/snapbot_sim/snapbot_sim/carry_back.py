@@ -8,6 +8,11 @@ at `home`, its joints where its servos hold them (what a person carrying a
 powered robot does). At rest means the torso still and no new servo goal
 for `rest_time`: a robot whose driver plays a lead-in or an episode is never
 picked up, so an episode's start and end poses are never a put-back.
+With ``on_call`` it comes only while ``called`` (sim_node: while the reward
+node's OperatorCall is open), as a person does: between the learner's
+walk-back steps, sim time runs on for as long as a reply takes on the wall
+clock, and an operator that came by itself took a robot that was walking
+itself back (144 carry-backs in 1046 episodes).
 Register it as an observer: sim.add_observer(0.25, carry).
 """
 from __future__ import annotations
@@ -22,7 +27,7 @@ from snapbot_sim.simulator import SnapbotSim
 
 class CarryBack:
     def __init__(self, area: Sequence[float], tilt: float, rest_time: float = 1.0,
-                 rest_speed: float = 0.01, home: Sequence[float] = (0.0, 0.0, 0.0)):
+                 rest_speed: float = 0.01, home: Sequence[float] = (0.0, 0.0, 0.0), on_call: bool = False):
         x0, x1, y0, y1 = (float(v) for v in area)
         if not (x0 < x1 and y0 < y1 and all(map(math.isfinite, (x0, x1, y0, y1)))):
             raise ValueError(f'operator_area must be [xmin, xmax, ymin, ymax] with min < max, got {list(area)}')
@@ -33,6 +38,7 @@ class CarryBack:
         self.area, self.tilt, self.rest_time, self.rest_speed = (x0, x1, y0, y1), float(tilt), rest_time, rest_speed
         self.home = tuple(float(v) for v in home)
         self.carried = 0          # how many times the robot was put back
+        self.on_call, self.called = on_call, False
         self._resting_since: float | None = None
         self._goal: np.ndarray | None = None
 
@@ -42,7 +48,7 @@ class CarryBack:
         return sim.tilt() > self.tilt or not (x0 <= x <= x1 and y0 <= y <= y1)
 
     def __call__(self, sim: SnapbotSim) -> None:
-        if sim.running:  # never under a goal the sim itself plays
+        if sim.running or (self.on_call and not self.called):  # never under a goal the sim itself plays
             return
         speed, turn = sim.body_speed()
         goal, self._goal = self._goal, sim.goal

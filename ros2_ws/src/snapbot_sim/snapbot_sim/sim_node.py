@@ -28,7 +28,8 @@ instead of its driver: the eight servos answer as a Dynamixel Protocol 2.0
 bus on a pty linked at that path (servo_bus.SimServoBus), driver_node runs
 on it unchanged and offers the action and /joint_states, and the physics
 runs in real time on the wall clock. ``operator`` puts a fallen or escaped
-robot back (carry_back.CarryBack), as the person at the robot would.
+robot back (carry_back.CarryBack), as the person at the robot would, when the
+reward node calls for one.
 Frames are rendered in one thread of their own: the GL context is bound to
 the thread that made it.
 
@@ -45,6 +46,7 @@ ROS surface (names relative):
 | clock | rosgraph_msgs/Clock | published under use_sim_time |
 | [camera_ack_topic] | std_msgs/Header | subscribed: the localizer's frames (frame gate) |
 | snapbot_sim/servo_fault | std_msgs/String | subscribed with servo_bus: a servo to silence (tests) |
+| snapbot/operator | snapbot_interfaces/OperatorCall | subscribed with operator (latched): the reward node's call |
 """
 import math
 import queue
@@ -55,10 +57,12 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time as RosTime
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState
+from snapbot_interfaces.msg import OperatorCall
 from snapbot_interfaces.srv import ResetSim
 from std_msgs.msg import Header, String
 
@@ -103,8 +107,11 @@ class SimNode(Node):
         self.carry = None
         if p.operator:
             from snapbot_sim.carry_back import CarryBack
-            self.carry = CarryBack(p.operator_area, p.operator_tilt)
+            self.carry = CarryBack(p.operator_area, p.operator_tilt, on_call=True)
             self.sim.add_observer(0.25, self.carry_back)
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            self.create_subscription(OperatorCall, 'snapbot/operator', self.on_operator_call, latched)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
         # The high-rate messages go out as bytes written in place (snapbot_ros.wire):
         # a message object's conversion cost twice its publishing.
@@ -209,6 +216,11 @@ class SimNode(Node):
         if not self.sim_time:
             return self.get_clock().now().to_msg()
         return time_msg(self.sim.clock)
+
+    def on_operator_call(self, msg: OperatorCall):
+        """The reward node asks for the person at the robot: the operator comes."""
+        if msg.source == 'reward':
+            self.carry.called = msg.needed
 
     def carry_back(self, sim):
         carried = self.carry.carried
