@@ -25,7 +25,12 @@ dlpg: &dlpg
   rollouts_per_update: 50
   prior_prob: 0.5
   prior_decay: 2.0
-  prior_std: 0.5
+  # p0's std at its free anchors (normalised joint units). 0.3, not 0.5: on
+  # the simulated Snapbot, seeds 0-2, 1200 episodes, the robot fell in 0-3 of
+  # the first 200 episodes instead of 17-18, 5-10 of 1200 instead of 42-46,
+  # and all three runs passed the evaluator (at 0.5, two of three): wide
+  # random anchors throw a 1 kg robot over (docs/dlpg.md, choices).
+  prior_std: 0.3
   # Exploration: the leveraged-GRP band around the decoded anchors: smooth
   # noise of std 0.2 (normalised) at the anchors, x0.9 per update, floor 0.05.
   noise_std: 0.2
