@@ -7,7 +7,6 @@ the wait, and so does the camera seeing the robot back in place."""
 import math
 
 import pytest
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from snapbot_interfaces.msg import OperatorCall
 from snapbot_interfaces.srv import ResetSim, RunEpisode
 from std_srvs.srv import Trigger
@@ -15,11 +14,11 @@ from std_srvs.srv import Trigger
 from harness.processes import graph_config
 from snapbot_description import load_joint_table
 from snapbot_description.gaits import trot
+from snapbot_ros.operator import OPERATOR_QOS
 from snapbot_ros.trajectory_server import trajectory_msg
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def test_a_robot_out_of_place_calls_the_operator_once_and_the_answer_lets_it_go_on(ros, procs):
@@ -28,7 +27,7 @@ def test_a_robot_out_of_place_calls_the_operator_once_and_the_answer_lets_it_go_
         'start_pose': [0.55, 0.0, math.pi], 'real_time_factor': 20.0})   # in view, outside the workspace
     procs.launch('snapbot_episode', 'reward_node', args=config, params={'reset': 'workspace'})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
-    calls = ros.collect(OperatorCall, '/snapbot/operator', LATCHED)
+    calls = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)
     t, q = trot(table=TABLE)
     request = RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(TABLE.names, t, q), repeats=1,
                                  reward_profile='curriculum_1')
@@ -37,7 +36,7 @@ def test_a_robot_out_of_place_calls_the_operator_once_and_the_answer_lets_it_go_
     call = calls[0]
     assert call.needed and call.reason == 'outside_workspace' and call.source == 'reward'
     assert 'inside the workspace' in call.what_to_do
-    late = ros.collect(OperatorCall, '/snapbot/operator', LATCHED)    # latched: the call is there for it
+    late = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)    # latched: the call is there for it
     ros.spin_until(lambda: late, 10.0, 'the latched call')
     assert late[0].needed and late[0].reason == 'outside_workspace'
     assert not pending.done()                                          # the episode waits for the robot

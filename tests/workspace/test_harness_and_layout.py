@@ -13,7 +13,8 @@ from harness.processes import ProcessGroup, pid_alive
 
 SRC = Path(__file__).resolve().parents[2] / 'ros2_ws' / 'src'
 # Modules of snapbot_ros that are the thin ROS layer by design.
-ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'node_parameters', 'intake', 'ready', 'wire', 'topic_echo'}
+ROS_MODULES = {'trajectory_server', 'node_main', 'floor_pose', 'node_parameters', 'intake', 'ready', 'wire', 'topic_echo',
+               'operator'}
 
 
 def test_stop_all_kills_a_node_and_the_children_it_spawned(tmp_path):

@@ -10,7 +10,6 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>dlpg</exec_depend>
   <exec_depend>snapbot_description</exec_depend>
   <exec_depend>snapbot_episode</exec_depend>

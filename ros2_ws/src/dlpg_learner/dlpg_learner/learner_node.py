@@ -38,12 +38,10 @@ import uuid
 import rclpy
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from snapbot_interfaces.msg import OperatorCall
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
@@ -61,7 +59,8 @@ from snapbot_episode.walk_back import WalkBack
 from snapbot_ros.floor_pose import floor_pose
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
-from snapbot_ros.ready import get_parameters_of, node_offering, wait_answered
+from snapbot_ros.operator import OPERATOR_QOS, OPERATOR_TOPIC
+from snapbot_ros.ready import get_parameters_of, wait_answered
 from snapbot_ros.trajectory_server import trajectory_msg
 
 
@@ -147,10 +146,9 @@ class LearnerNode(Node):
                                'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
                                'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self.operator_pub = self.create_publisher(OperatorCall, 'snapbot/operator', latched)
-            self.create_subscription(OperatorCall, 'snapbot/operator', self.on_operator, latched, callback_group=group)
+            self.operator_pub = self.create_publisher(OperatorCall, OPERATOR_TOPIC, OPERATOR_QOS)
+            self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator, OPERATOR_QOS,
+                                     callback_group=group)
             self.progress = Progress(self.run.status(), self.p['progress_period'])
             self.finished = False
             for c in self.clients_:
@@ -298,26 +296,16 @@ class LearnerNode(Node):
     def walk_geometry(self, client) -> WalkBack | None:
         """The WalkBack of a worker: its reward node's view and workspace (the
         robot's graph sets its own), with this node's reach; None if unanswered."""
-        node = node_offering(self, client.srv_name)
-        if node is None:
+        reply = wait_answered(get_parameters_of(self, client.srv_name, WALK_BACK_GEOMETRY),
+                              self.p['episode_timeout'], self.context.ok)
+        if reply is None:
             return None
-        getter = self.create_client(GetParameters, f'{node}/get_parameters')
-        try:
-            if not getter.wait_for_service(timeout_sec=self.p['episode_timeout']):
-                return None
-            done = threading.Event()
-            future = getter.call_async(GetParameters.Request(names=list(WALK_BACK_GEOMETRY)))
-            future.add_done_callback(lambda _f: done.set())
-            if not done.wait(self.p['episode_timeout']):
-                return None
-            values = dict(zip(WALK_BACK_GEOMETRY, (parameter_value_to_python(v) for v in future.result().values)))
-        finally:
-            self.destroy_client(getter)
+        values = dict(zip(WALK_BACK_GEOMETRY, (parameter_value_to_python(v) for v in reply.values)))
         reward = RewardSettings.from_values({k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
         walk = WalkBack(tuple(reward.view), reward.view_margin, tuple(reward.workspace), self.p['walk_back_reach'],
                         self.p['walk_back_heading'])
         self.walks[client.srv_name] = walk
-        self.get_logger().info(f'walk-back on {node}: view {[round(v, 3) for v in walk.view]} m, '
+        self.get_logger().info(f'walk-back on {client.srv_name}: view {[round(v, 3) for v in walk.view]} m, '
                                f'workspace {list(walk.workspace)} m, reach {walk.reach} m')
         return walk
 

@@ -38,7 +38,6 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from snapbot_interfaces.action import ExecuteTrajectory
 from snapbot_interfaces.msg import EpisodeResult, OperatorCall
@@ -54,6 +53,7 @@ from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
 from snapbot_ros.intake import Intake
 from snapbot_ros.node_main import in_thread, run_node
 from snapbot_ros.node_parameters import ParameterSettings
+from snapbot_ros.operator import OPERATOR_QOS, OPERATOR_TOPIC
 from snapbot_ros.ready import Answered, cancel_unknown_goal, get_parameters_of
 from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import tilt
@@ -305,9 +305,7 @@ class Operator:
 
     def __init__(self, node: Node):
         self.node, self.confirmed, self.open = node, threading.Event(), False
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub = node.create_publisher(OperatorCall, 'snapbot/operator', latched)
+        self.pub = node.create_publisher(OperatorCall, OPERATOR_TOPIC, OPERATOR_QOS)
         # Its own group: answered while an episode's coroutine waits on its thread.
         node.create_service(Trigger, 'snapbot/operator_done', self.on_done, callback_group=ReentrantCallbackGroup())
 

@@ -45,6 +45,10 @@ class Answered:
                 self._next = time.monotonic() + PROBE_EVERY
         return False
 
+    def answer(self):
+        """The reply of the first probe answered (None before any is)."""
+        return next((f.result() for f in self._probes if f.done()), None)
+
 
 def cancel_unknown_goal(client: ActionClient, action_type) -> Callable[[], Future]:
     """Probes of an action server (of ``action_type``, the client's): cancel
@@ -57,9 +61,10 @@ def cancel_unknown_goal(client: ActionClient, action_type) -> Callable[[], Futur
     return send
 
 
-def get_parameters_of(node: Node, service: str) -> Callable[[], Future | None]:
+def get_parameters_of(node: Node, service: str, names: tuple[str, ...] = ()) -> Callable[[], Future | None]:
     """Probes of a service: get_parameters of the node that offers it (every
-    rclpy node does), once the graph names that node."""
+    rclpy node does), once the graph names that node; of ``names`` (none: a
+    probe that only asks to be answered)."""
     clients: list = []
 
     def send() -> Future | None:
@@ -68,7 +73,7 @@ def get_parameters_of(node: Node, service: str) -> Callable[[], Future | None]:
             if offering is None:
                 return None
             clients.append(node.create_client(GetParameters, f'{offering}/get_parameters'))
-        return clients[0].call_async(GetParameters.Request())
+        return clients[0].call_async(GetParameters.Request(names=list(names)))
     return send
 
 
@@ -81,12 +86,13 @@ def node_offering(node: Node, service: str) -> str | None:
     return None
 
 
-def wait_answered(send: Callable[[], Future | None], timeout: float, ok: Callable[[], bool]) -> bool:
+def wait_answered(send: Callable[[], Future | None], timeout: float, ok: Callable[[], bool]):
     """From a thread that no executor runs (another completes the futures):
-    True once the server answered, False after `timeout` s or once not ok()."""
+    the first answer once the server answered, None after `timeout` s or once
+    not ok()."""
     answered, deadline = Answered(send), time.monotonic() + timeout
     while ok() and time.monotonic() < deadline:
         if answered():
-            return True
+            return answered.answer()
         time.sleep(0.01)
-    return False
+    return None

@@ -57,7 +57,6 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time as RosTime
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock
@@ -71,6 +70,7 @@ from snapbot_ros.frames import CAMERA_FRAME
 from snapbot_ros.intake import drop_clock_subscription
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
+from snapbot_ros.operator import OPERATOR_QOS, OPERATOR_TOPIC
 from snapbot_ros.settings import require
 from snapbot_ros.stamps import seconds, time_msg
 from snapbot_ros.tilt import ImuWire
@@ -109,9 +109,7 @@ class SimNode(Node):
             from snapbot_sim.carry_back import CarryBack
             self.carry = CarryBack(p.operator_area, p.operator_tilt, on_call=True)
             self.sim.add_observer(0.25, self.carry_back)
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self.create_subscription(OperatorCall, 'snapbot/operator', self.on_operator_call, latched)
+            self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator_call, OPERATOR_QOS)
         self.joint_pub = self.create_publisher(JointState, 'joint_states', 10) if not bus else None
         # The high-rate messages go out as bytes written in place (snapbot_ros.wire):
         # a message object's conversion cost twice its publishing.
