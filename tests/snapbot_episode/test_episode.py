@@ -250,6 +250,25 @@ class FallIO(BacklogIO):
         return executed
 
 
+@pytest.mark.parametrize('tilt_age', [0.0, 2 * SETTINGS.pose_timeout])
+def test_a_gait_from_where_the_robot_stands_is_refused_only_for_a_lean_measured_now(tilt_age):
+    """Deploy's pre-check: a robot leaning past start_tilt plays nothing, but a
+    lean measured before the markers were last lost (the markers' tilt goes
+    with them) is not the robot's tilt now."""
+    io = BacklogIO()
+    io.has_tilt, io.t = True, 10.0
+    io.tilts.add(io.t - tilt_age, LIMITS.start_tilt + 0.1)
+    io.poses.add(io.t, 0.0, 0.0, 0.0)
+    t, q = trot()
+    runner = EpisodeRunner(io, TABLE, SETTINGS)
+    if tilt_age < SETTINGS.pose_timeout:
+        with pytest.raises(EpisodeFailed, match='leans .* nothing was played'):
+            runner.run(PROFILE, 'go_straight', t, q, 3, skip_reset=True)
+        assert not io.queue
+    else:
+        assert runner.run(PROFILE, 'go_straight', t, q, 3, skip_reset=True).executed.ok
+
+
 def test_a_robot_lying_fallen_ends_its_episode_without_waiting_out_the_pose_gap():
     t, q = trot()
     limits = replace(LIMITS, max_pose_gap=1.0)

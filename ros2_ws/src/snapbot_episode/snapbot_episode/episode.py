@@ -119,9 +119,11 @@ class Track:
         with self._lock:
             self._rows.clear()
 
-    def latest(self) -> tuple[float, ...] | None:
+    def latest(self, since: float = -math.inf) -> tuple[float, ...] | None:
+        """The newest row, or None when there is none stamped at or after
+        ``since``: a tilt from before the markers were lost says nothing of now."""
         with self._lock:
-            return self._rows[-1] if self._rows else None
+            return self._rows[-1] if self._rows and self._rows[-1][0] >= since else None
 
     def __len__(self) -> int:
         with self._lock:
@@ -417,7 +419,7 @@ class EpisodeRunner:
                 raise EpisodeFailed(f'no pose of the robot in the last {s.pose_timeout:.1f} s: '
                                     'nothing was played') from None
             # A robot held where the guard caught it would be caught again at once.
-            leaning = io.tilts.latest() if io.has_tilt else None
+            leaning = io.tilts.latest(since=io.now() - s.pose_timeout) if io.has_tilt else None
             if leaning is not None and leaning[1] > s.limits.start_tilt:
                 raise EpisodeFailed(f'the robot leans {math.degrees(leaning[1]):.0f} deg (start_tilt '
                                     f'{math.degrees(s.limits.start_tilt):.0f}): nothing was played')

@@ -263,8 +263,8 @@ class GraphIO:
         # A tilt first: a robot on its back shows the camera no discs (the
         # sim's IMU still says why; the markers' tilt is lost with them).
         now, pose = self.now(), self.poses.latest()
-        tilt = self.tilts.latest() if self.has_tilt else None
-        tilt = tilt[1] if tilt is not None and tilt[0] > now - 0.5 else 0.0
+        tilt = self.tilts.latest(since=now - 0.5) if self.has_tilt else None
+        tilt = tilt[1] if tilt is not None else 0.0
         if tilt > self.p['fall_tilt']:
             return 'fallen', None
         if tilt > self.p['start_tilt']:
