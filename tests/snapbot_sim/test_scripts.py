@@ -40,3 +40,21 @@ def test_render_gait_leads_in_to_a_first_point_far_from_home(tmp_path):
     error = float(re.search(r'max tracking error ([0-9.]+) rad', out.stdout).group(1))
     turned = float(re.search(r'turned ([-+0-9.]+) deg', out.stdout).group(1))
     assert error < 0.2 and abs(turned) < 5, out.stdout
+
+
+def test_render_gait_plays_on_a_variant_and_names_the_known_ones_for_a_typo(tmp_path):
+    """The weak-servo robot (30 % less torque) follows the same trot worse than the model."""
+    def trot(*extra):
+        return subprocess.run(
+            [sys.executable, '-m', 'snapbot_evaluation.render_gait', '--gait', 'trot', '--repeats', '1',
+             '--snapshots', '1', '--out', str(tmp_path), *extra], capture_output=True, text=True, timeout=120)
+
+    def error(out):
+        assert out.returncode == 0, out.stderr
+        return float(re.search(r'max tracking error ([0-9.]+) rad', out.stdout).group(1))
+
+    weak = trot('--variant', 'servos_weak')
+    assert 'on servos_weak' in weak.stdout
+    assert error(weak) > 1.5 * error(trot())
+    typo = trot('--variant', 'servos_wek')
+    assert typo.returncode != 0 and 'known: ' in typo.stderr and 'servos_weak' in typo.stderr

@@ -7,6 +7,7 @@ the ceiling camera (bird's eye).
     scripts/run_node.sh snapbot_evaluation render_gait --gait trot --out runs/gait          # built-in gaits
     scripts/run_node.sh snapbot_evaluation render_gait --trajectory traj.npz --repeats 3   # arrays t (N,), q (N, 8)
     scripts/run_node.sh snapbot_evaluation render_gait --run runs/sim --context go_straight  # a trained policy (what deploy plays)
+    scripts/run_node.sh snapbot_evaluation render_gait --run runs/sim --variant servos_weak  # on a robot that is not the model
 
 Writes OUT/strip_chase.png, OUT/strip_ceiling.png, OUT/anim.gif and prints
 the pose change. It plays what an episode plays: from the home pose the
@@ -37,6 +38,7 @@ from snapbot_episode.rewards import load_contexts
 from snapbot_episode.settings import RewardSettings
 from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim
+from snapbot_sim.variants import variant
 
 
 def load_trajectory(args, table):
@@ -84,11 +86,13 @@ def main() -> None:
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--snapshots', type=int, default=6, help='images in each strip')
     ap.add_argument('--fps', type=float, default=10.0, help='animation frames per sim second')
+    ap.add_argument('--variant', help='play on a robot that is not the model (snapbot_sim config/variants.yaml)')
     ap.add_argument('--out', default='runs/render_gait')
     args = ap.parse_args()
 
     table = load_joint_table()
     try:
+        robot = variant(args.variant) if args.variant else {}
         t, q = load_trajectory(args, table)
     except ValueError as e:   # RunRefused too: a missing or damaged run, in one line
         raise SystemExit(f'render_gait: {e}') from None
@@ -97,7 +101,7 @@ def main() -> None:
     lead_t, lead_q = lead_in(table.home, plan.positions[0], table.velocity, s.lead_in_time)
     goal_t, goal_q, begin = one_goal(lead_t, lead_q, s.lead_in_hold, plan)
     goal = make_plan(table.names, goal_t, goal_q, 1, table)
-    sim = SnapbotSim(image_width=480, image_height=360, camera_height=1.0)
+    sim = SnapbotSim(image_width=480, image_height=360, camera_height=1.0, **robot)
     chase = mujoco.Renderer(sim.model, 360, 480)
     view = mujoco.MjvCamera()
     view.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -136,7 +140,7 @@ def main() -> None:
     chase.close()
     sim.close()
     dx, dy = end[:2] - start[:2]
-    print(f'{len(plan)} commands, {plan.duration:.2f} s, success={result.success}, '
+    print(f'{len(plan)} commands, {plan.duration:.2f} s on {args.variant or "the model"}, success={result.success}, '
           f'max tracking error {result.max_tracking_error:.3f} rad')
     print(f'moved dx {dx * 100:+.1f} cm, dy {dy * 100:+.1f} cm, turned {math.degrees(end[2] - start[2]):+.1f} deg, '
           f'largest tilt {math.degrees(max(tilts)):.0f} deg')
