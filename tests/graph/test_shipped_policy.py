@@ -57,3 +57,26 @@ def test_the_shipped_policy_turns_left_then_walks_forward_upright_on_command(ros
     ahead = max((m.pose.position.x - x0) * math.cos(h) + (m.pose.position.y - y0) * math.sin(h) for m in walk)
     assert ahead > 0.3
     assert episodes[1].d_fwd > 0.3 and abs(episodes[1].heading_change) < math.radians(15)
+
+
+def test_in_deploy_the_robot_walks_back_before_a_gait_that_would_leave_the_view(ros, procs):
+    """go_straight from the middle ends 70 cm on, facing the near edge: a second
+    go_straight from there would walk out of view. With walk_back the learner
+    first walks the robot back (hand-written cycles, no /dlpg/episode of
+    theirs), and the second gait is seen to its end."""
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'start_pose': [0.0, 0.0, 0.0]})
+    procs.launch('snapbot_episode', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
+    learner = procs.launch('dlpg_learner', 'learner_node', name='learner',
+                           params={'mode': 'deploy', 'run_dir': str(POLICY), 'walk_back': True})
+    episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
+    ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    pub = ros.publisher(String, '/snapbot/command')
+    ros.wait_for_subscribers(pub)
+    for i in range(2):
+        pub.publish(String(data='go_straight'))
+        ros.spin_until(lambda: len(episodes) > i, 180, f'go_straight {i + 1}')
+    assert [e.outcome for e in episodes] == ['valid', 'valid'], [e.message for e in episodes]
+    assert not episodes[0].truncated and episodes[0].d_fwd > 0.3
+    log = learner.output(100_000)
+    assert log.count('walked back') == 1 and 'ready' in log.split('walked back')[1].splitlines()[0], log
+    assert not episodes[1].truncated and episodes[1].d_fwd > 0.3

@@ -40,6 +40,7 @@
     # cycle at a time, closed-loop on the pose each cycle ends at: turning to
     # a heading with room ahead, or towards the workspace's middle and there.
     # The view and the workspace are the reward node's (its parameters).
+    # Deploy: the same before each gait but the first, from where the last left it.
     walk_back: false
     walk_back_reach: 0.5       # m ahead of the robot that must lie in view before an episode
     walk_back_heading: 0.4363  # rad (25 deg): facing the middle within this, walk; else turn

@@ -26,6 +26,8 @@ could leave the camera's view walks back, one hand-written gait cycle a
 request (RunEpisode walk_back, from where it stands), closed-loop on the
 pose each cycle ends at (snapbot_episode.walk_back); each walk-back is a line
 of RUN_DIR/events.jsonl with its steps and robot time, never an episode.
+In deploy the same before each gait but the first (it knows where the robot
+stands from the last reply), in the log only.
 """
 import importlib
 import json
@@ -129,6 +131,11 @@ class LearnerNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"{p['mode']} in {run_dir}, {torch.get_num_threads()} torch thread(s)"
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
+        self.walks: dict[str, WalkBack] = {}   # a worker's, from its reward node's parameters
+        self.stands: dict[str, tuple | None] = {}   # a worker's robot, as its last reply left it
+        self.walk_gaits = {'go_straight': gaits.trot(rate=p['rate'], table=self.table),
+                           'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
+                           'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
         if p['mode'] == 'deploy':
             self.commands = threading.Condition()
             self.pending: tuple | None = None   # (command, times, positions): the queue of one
@@ -140,11 +147,6 @@ class LearnerNode(Node):
         else:
             self.failures, self.active = 0, len(self.clients_)
             self.holds, self.paused = Holds(), False
-            self.walks: dict[str, WalkBack] = {}   # a worker's, from its reward node's parameters
-            self.stands: dict[str, tuple | None] = {}   # a worker's robot, as its last reply left it
-            self.walk_gaits = {'go_straight': gaits.trot(rate=p['rate'], table=self.table),
-                               'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
-                               'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
             self.operator_pub = self.create_publisher(OperatorCall, OPERATOR_TOPIC, OPERATOR_QOS)
             self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator, OPERATOR_QOS,
@@ -259,7 +261,9 @@ class LearnerNode(Node):
         """Before an episode: walk the robot to where the next one stays in view,
         a gait cycle a request, closed-loop on the pose each ends at. Stops when
         it stands ready, after walk_back_max_steps, or once the robot is not
-        seen standing; the reward node's reset then waits as without it."""
+        seen standing; the reward node's reset then waits as without it.
+        Deploy: before each gait but the first (no pose yet), logged only
+        (the run directory is read-only)."""
         name = client.srv_name
         pose = self.stands.get(name)
         walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
@@ -287,6 +291,8 @@ class LearnerNode(Node):
         self.get_logger().info(
             f'walked back {len(steps)} gait cycles ({robot_time:.0f} s of robot time): '
             + ('ready' if ready else f'not ready ({failed or "out of steps"}); the reset waits for it'))
+        if self.p['mode'] == 'deploy':
+            return
         with self.lock:
             self.progress.walked(len(steps), robot_time)
             self.run.event('walk_back', steps=steps, robot_time=robot_time, start=list(start),
@@ -364,7 +370,10 @@ class LearnerNode(Node):
                 self.get_logger().warning(
                     f"no reward node on {self.clients_[0].srv_name} yet: waiting up to {self.p['episode_timeout']:g} s. "
                     'Is the graph running on this ROS_DOMAIN_ID (scripts/start_graph.sh)?')
+            if self.p['walk_back']:
+                self.walk_back(self.clients_[0])
             result = self.call(self.clients_[0], command, t, q, self.p['stage_profiles'][-1], skip_reset=True)
+            self.stands[self.clients_[0].srv_name] = standing(result)
             if result is None:
                 self.get_logger().warning(
                     f"{command}: not played: no reward node answered on {self.clients_[0].srv_name} within "

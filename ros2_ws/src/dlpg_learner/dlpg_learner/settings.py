@@ -60,7 +60,6 @@ class LearnerSettings(NodeSettings):
                 'deploy: run_dir is required (the run whose policy to play)')
         require(not (self.mode == 'deploy' and self.start_from),
                 'deploy plays run_dir\'s policy; start_from is for a new training run')
-        require(not (self.walk_back and self.mode == 'deploy'), 'walk_back is for training (mode train)')
         require(len(self.workers) >= 1, "workers must name at least one worker ('' = dlpg/run_episode)")
         require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '
