@@ -58,3 +58,32 @@ def test_a_robot_out_of_place_calls_the_operator_once_and_the_answer_lets_it_go_
     assert ros.call(reset, ResetSim.Request()).success
     assert ros.wait_future(pending, 120.0, 'the episode after the carry-back').success
     assert calls[-1].how == 'seen back in place' and not calls[-1].needed
+
+
+def test_the_learner_waits_for_the_operator_past_its_episode_timeout(ros, procs, tmp_path):
+    """A person on their way is no failed episode: with the call open for longer
+    than the learner's episode_timeout (and the reward node's reset_timeout),
+    the first episode is played once the operator confirms, and is valid;
+    no episode is logged as unanswered meanwhile."""
+    import json
+    import time
+    config = graph_config('sim.yaml')
+    procs.launch('snapbot_sim', 'sim_node', args=config, params={
+        'start_pose': [0.55, 0.0, math.pi], 'real_time_factor': 20.0})   # in view, outside the workspace
+    procs.launch('snapbot_episode', 'reward_node', args=config, params={'reset': 'workspace', 'reset_timeout': 2.0})
+    calls = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)
+    run = tmp_path / 'run'
+    learner = procs.launch('dlpg_learner', 'learner_node', args=config, params={
+        'run_dir': str(run), 'stage_profiles': ['curriculum_1'], 'stage_episodes': [3], 'episode_timeout': 4.0})
+    ros.spin_until(lambda: calls, 60.0, 'the operator call')
+    called = time.monotonic()
+    ros.spin_for(8.0)                                      # twice the learner's episode_timeout
+    episodes = run / 'episodes.jsonl'
+    assert not episodes.exists() or not episodes.read_text().strip()
+    done = ros.wait_for_service(Trigger, '/snapbot/operator_done')
+    assert ros.call(done, Trigger.Request()).success
+    ros.spin_until(lambda: episodes.exists() and episodes.read_text().strip(), 60.0, 'the first episode')
+    first = json.loads(episodes.read_text().splitlines()[0])
+    assert first['valid'], first
+    assert time.monotonic() - called > 8.0
+    assert 'no answer' not in learner.output(100_000)

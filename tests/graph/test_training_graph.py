@@ -12,7 +12,7 @@ import pytest
 import torch
 from geometry_msgs.msg import PoseStamped
 from snapbot_interfaces.action import ExecuteTrajectory
-from snapbot_interfaces.msg import EpisodeResult
+from snapbot_interfaces.msg import EpisodeResult, OperatorCall
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import Float64, String
 
@@ -21,6 +21,7 @@ from dlpg_learner.run import Stage, TrainingRun, read_episodes
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts
+from snapbot_ros.operator import OPERATOR_QOS
 from snapbot_ros.trajectory_server import trajectory_msg
 from snapbot_description.gaits import trot, turn
 
@@ -296,15 +297,23 @@ def test_deploy_refuses_an_unknown_on_busy(procs, tmp_path):
 @pytest.mark.parametrize('workspace, runs', [([-0.4, 0.4, -0.3, 0.3], True), ([1.0, 2.0, 1.0, 2.0], False)])
 def test_robot_reset_waits_for_the_robot_inside_the_workspace(ros, procs, workspace, runs):
     """The robot's reset hook (no sim service): an episode starts only once the
-    robot is seen at rest inside the camera's workspace."""
+    robot is seen at rest inside the camera's workspace; outside it the
+    operator is called and waited for, past reset_timeout."""
     procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
     reward_node(procs, params={
         'reset': 'workspace', 'workspace': workspace, 'reset_timeout': 4.0, 'pose_topic': GROUND_TRUTH})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
-    resp = ros.call(client, request('go_straight', *trot(), repeats=1), timeout=60)
-    assert resp.success == runs, resp.message
-    if not runs:
-        assert 'not seen upright and at rest inside the workspace' in resp.message
+    calls = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)
+    pending = client.call_async(request('go_straight', *trot(), repeats=1))
+    if runs:
+        resp = ros.wait_future(pending, 60.0, 'the episode')
+        assert resp.success, resp.message
+        assert not calls
+        return
+    ros.spin_until(lambda: calls, 30.0, 'the operator call')
+    assert calls[0].needed and calls[0].reason == 'outside_workspace'
+    ros.spin_for(3 * 4.0)   # three reset_timeouts (the sim runs at real time here)
+    assert not pending.done()
 
 
 def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path):

@@ -45,7 +45,7 @@
     walk_back_reach: 0.5       # m ahead of the robot that must lie in view before an episode
     walk_back_heading: 0.4363  # rad (25 deg): facing the middle within this, walk; else turn
     walk_back_max_steps: 20    # gait cycles at most before an episode (16 from the worst corner); then the reset waits
-    episode_timeout: 120.0     # s for one episode, reset included
+    episode_timeout: 120.0     # s for one episode, reset included; not counted while the operator is called
     max_failures_in_a_row: 20  # then stop: something is broken, not unlucky
     progress_period: 10.0      # s of wall time between progress lines (terminal and learner.log)
     # After every update, play the policy for each context in perturbed

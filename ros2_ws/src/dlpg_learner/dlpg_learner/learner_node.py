@@ -123,6 +123,7 @@ class LearnerNode(Node):
         self.clients_ = [self.create_client(RunEpisode, f'/{w.strip("/")}/dlpg/run_episode' if w else 'dlpg/run_episode',
                                             callback_group=group) for w in p['workers']]
         self.answered: set[str] = set()   # reward nodes that have answered a probe (snapbot_ros.ready)
+        self.called = False   # an operator call is open (snapbot/operator)
         self.probes: dict = {}
         # A heartbeat for whoever watches: once a wall second, also under sim
         # time (in ROS time at 50x it was 50 a second). The learner keeps no
@@ -172,6 +173,7 @@ class LearnerNode(Node):
         """A call for the person at the robot: in the terminal and RUN/events.jsonl, counted."""
         if msg.source == 'learner':
             return   # this node's own (wait_for_holds said it)
+        self.called = msg.needed   # the reward node waits for the person: so does its reply
         if msg.needed:
             self.get_logger().warning(f'operator needed ({msg.reason}): {msg.what_to_do}')
         else:
@@ -419,11 +421,19 @@ class LearnerNode(Node):
         return future, done
 
     def receive(self, client, sent):
-        """The reply to send(), or None when none comes in time."""
+        """The reply to send(), or None when none comes within episode_timeout
+        s, counted from the request or from the end of an operator call (the
+        reward node's reset waits for the person however long they take)."""
         if sent is None:
             return None
         future, done = sent
-        if not done.wait(self.p['episode_timeout']):
+        since = time.monotonic()
+        while not done.wait(0.5):
+            if self.called:
+                since = time.monotonic()
+            elif time.monotonic() - since > self.p['episode_timeout']:
+                break
+        if not done.is_set():
             client.remove_pending_request(future)
             self.answered.discard(client.srv_name)
             self.get_logger().warning(f'{client.srv_name}: no answer in {self.p["episode_timeout"]} s')

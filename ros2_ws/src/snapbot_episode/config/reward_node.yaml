@@ -22,7 +22,9 @@
     # xmin, xmax, ymin, ymax of the floor frame, m. The sim's operator
     # (snapbot_sim config/sim.yaml, operator_area) puts the robot back inside it.
     workspace: [-0.4, 0.4, -0.3, 0.3]
-    reset_timeout: 120.0                # s to wait for a reset
+    # s to wait for a reset; workspace: once the operator is called the reset
+    # waits for them without a limit (a call is answered, not timed out).
+    reset_timeout: 120.0
     # workspace: s of ROS time the robot may stand where no episode can start
     # (out of view, outside the workspace, leaning) before the person at it is
     # called on snapbot/operator (OperatorCall; docs/graph.md, the operator).

@@ -280,11 +280,13 @@ class GraphIO:
         the workspace, at rest (two poses 1 s apart within 5 mm) and upright
         (no tilt past start_tilt: one the guard held leaning needs righting),
         or the operator says it is done. Out of place for operator_after s,
-        the operator is called, once."""
+        the operator is called, once, and then waited for however long they
+        take: a person on their way is no failed episode. reset_timeout ends
+        only a wait without a call (a robot in place never seen at rest)."""
         start = self.now()
         deadline, last, call = start + self.p['reset_timeout'], None, None
         self.operator.confirmed.clear()
-        while self.now() < deadline:
+        while call is not None or self.now() < deadline:
             if self.operator.confirmed.is_set():
                 return self.operator.over(call, 'confirmed', self.now() - start)
             why, here = self.out_of_place()
