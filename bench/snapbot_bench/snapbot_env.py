@@ -195,7 +195,8 @@ def evaluate_policy(act, context: str = 'go_straight', cfg: dict | None = None, 
     """A closed-loop policy ``act(obs) -> action`` over the evaluator's perturbed sims
     (``evaluate.perturbed_sim``: trial 0 nominal, then scaled friction and mass and
     reset noise), judged by the evaluator's criteria (``evaluate.meets``, no fall)."""
-    from snapbot_evaluation.evaluate import load_evaluation, meets, perturbed_sim
+    from snapbot_episode.rewards import meets
+    from snapbot_evaluation.evaluate import load_evaluation, perturbed_sim
     cfg = cfg or load_evaluation()
     out = []
     for k in range(int(cfg['trials'] if trials is None else trials)):

@@ -2,12 +2,13 @@
 episode, which gait cycle takes it there, and that, stepped with what the
 hand-written gaits are assumed to do, it gets there from anywhere in view."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from dlpg_learner.settings import LearnerSettings
-from snapbot_episode.walk_back import WalkBack
+from snapbot_episode.walk_back import TURN_STEP, OwnGaits, WalkBack
 
 VIEW = (-0.74, 0.74, -0.55, 0.55)        # the sim camera's floor at marker height
 WORKSPACE = (-0.4, 0.4, -0.3, 0.3)
@@ -40,27 +41,30 @@ def test_outside_it_turns_towards_the_middle_then_walks():
     assert WALK.step(0.0, -0.45, math.radians(140)) == 'turn_right'
 
 
-def kinematic(x, y, yaw, context, rng):
+def kinematic(x, y, yaw, context, rng, turns=(12, 30), walk=(0.05, 0.08)):
     """What the walk-back assumes of one cycle (tests/snapbot_evaluation/
     test_walk_back_sim.py checks it on every robot variant): a turn 12-30 deg,
     moving 3 cm at most; a trot 5-8 cm forward, turning 8 deg at most."""
     if context == 'go_straight':
-        d, yaw = rng.uniform(0.05, 0.08), yaw + math.radians(rng.uniform(-8, 8))
+        d, yaw = rng.uniform(*walk), yaw + math.radians(rng.uniform(-8, 8))
         return x + d * math.cos(yaw), y + d * math.sin(yaw), yaw
-    turn = math.radians(rng.uniform(12, 30)) * (1 if context == 'turn_left' else -1)
+    turn = math.radians(rng.uniform(*turns)) * (1 if context == 'turn_left' else -1)
     return x + rng.uniform(-0.03, 0.03), y + rng.uniform(-0.03, 0.03), yaw + turn
 
 
-def test_from_anywhere_in_view_it_stands_ready_within_the_learners_step_limit():
+@pytest.mark.parametrize('turns, walk', [((12, 30), (0.05, 0.08)),    # the hand-written gaits
+                                         ((40, 70), (0.10, 0.20))])   # a run's own, faster ones
+def test_from_anywhere_in_view_it_stands_ready_within_the_learners_step_limit(turns, walk):
     rng = np.random.default_rng(0)
+    walker = replace(WALK, turn_step=math.radians(turns[1]))
     worst = 0
     for _ in range(400):
         pose = (rng.uniform(-0.62, 0.62), rng.uniform(-0.45, 0.45), rng.uniform(-math.pi, math.pi))
         for steps in range(MAX_STEPS + 1):
-            context = WALK.step(*pose)
+            context = walker.step(*pose)
             if context is None:
                 break
-            pose = kinematic(*pose, context, rng)
+            pose = kinematic(*pose, context, rng, turns, walk)
             # Never walks itself out of view on the way.
             assert VIEW[0] < pose[0] < VIEW[1] and VIEW[2] < pose[1] < VIEW[3]
         assert context is None, f'not ready after {MAX_STEPS} cycles, at {pose}'
@@ -73,3 +77,24 @@ def test_a_walk_back_that_cannot_be_met_is_refused():
         WalkBack(VIEW, 0.08, (0.4, -0.4, -0.3, 0.3), 0.5, 0.4)
     with pytest.raises(ValueError, match='heading_tolerance'):
         WalkBack(VIEW, 0.08, WORKSPACE, 0.5, 0.0)
+
+
+def test_own_gaits_walk_back_once_their_last_episodes_from_the_policy_all_pass():
+    from snapbot_episode.rewards import load_criteria
+    own = OwnGaits(load_criteria(), last=3, repeats=3)
+    for _ in range(2):
+        own.add('go_straight', 'policy', 'valid', 0.40, 0.05)
+    own.add('go_straight', 'prior', 'valid', 0.40, 0.05)          # p0's random paths say nothing of the policy
+    assert not own.passing('go_straight')
+    own.add('go_straight', 'policy', 'valid', 0.40, 0.05)
+    assert own.passing('go_straight')
+    own.add('go_straight', 'policy', 'valid', 0.40, math.radians(30))   # veered past 15 deg: short again
+    assert not own.passing('go_straight')
+    for h in (2.0, 2.4, 2.2):
+        own.add('turn_left', 'policy', 'valid', 0.0, h)
+    assert own.passing('turn_left') and not own.passing('turn_right')
+    assert own.turn_step(['turn_left']) == pytest.approx(1.2 * 2.4 / 3)   # the widest cycle, 20 % to spare
+    assert own.turn_step([]) == TURN_STEP
+    own.add('turn_left', 'policy', 'fall', 0.0, 2.5)
+    assert not own.passing('turn_left')
+    assert not OwnGaits(load_criteria(), last=0, repeats=3).passing('turn_left')   # 0: hand-written only

@@ -11,9 +11,9 @@ import pytest
 from dlpg.trainer import Trainer, load_config
 from snapbot_description import load_joint_table
 from snapbot_episode.episode import EpisodeRunner
-from snapbot_episode.rewards import load_mirror_contexts, reward_profile
+from snapbot_episode.rewards import load_mirror_contexts, meets, reward_profile
 from snapbot_episode.settings import RewardSettings
-from snapbot_evaluation.evaluate import evaluate, load_evaluation, meets, summary
+from snapbot_evaluation.evaluate import evaluate, load_evaluation, summary
 from snapbot_evaluation.sim_io import SimIO
 from snapbot_description import gaits
 from snapbot_sim.simulator import SnapbotSim

@@ -45,6 +45,11 @@
     walk_back_reach: 0.5       # m ahead of the robot that must lie in view before an episode
     walk_back_heading: 0.4363  # rad (25 deg): facing the middle within this, walk; else turn
     walk_back_max_steps: 20    # gait cycles at most before an episode (16 from the worst corner); then the reset waits
+    # The run's own gait walks back instead of the hand-written one once each
+    # of its context's last N episodes from the policy met the gait criteria
+    # (snapbot_episode config/reward_profiles.yaml) upright; until then, and
+    # after one falls short again, the hand-written one. 0 = hand-written only.
+    walk_back_own_after: 5
     episode_timeout: 120.0     # s for one episode, reset included; not counted while the operator is called
     max_failures_in_a_row: 20  # then stop: something is broken, not unlucky
     progress_period: 10.0      # s of wall time between progress lines (terminal and learner.log)

@@ -36,6 +36,7 @@ import os
 import threading
 import time
 import uuid
+from dataclasses import replace
 
 import rclpy
 import torch
@@ -51,13 +52,13 @@ from std_msgs.msg import String
 from dlpg.trainer import load_config
 from dlpg_learner.holds import Holds, advice, needs_person
 from dlpg_learner.progress import Progress
-from dlpg_learner.run import TrainingRun, fresh_run_dir, stages_from_params
+from dlpg_learner.run import TrainingRun, fresh_run_dir, policy_cycle, read_episodes, stages_from_params
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import gaits, load_joint_table
 from snapbot_episode.episode import LOG_FIELDS
-from snapbot_episode.rewards import load_contexts, load_reward_profiles
+from snapbot_episode.rewards import load_contexts, load_criteria, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
-from snapbot_episode.walk_back import WalkBack
+from snapbot_episode.walk_back import TURN_STEP, OwnGaits, WalkBack
 from snapbot_ros.floor_pose import floor_pose
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
@@ -148,6 +149,10 @@ class LearnerNode(Node):
         else:
             self.failures, self.active = 0, len(self.clients_)
             self.holds, self.paused = Holds(), False
+            self.own = OwnGaits(load_criteria(), p['walk_back_own_after'], p['repeats'])
+            for e in read_episodes(run_dir)[-50:] if self.run.resumed else []:
+                self.own.add(e['context'], e['source'], e.get('outcome', ''), e.get('d_fwd', 0.0),
+                             e.get('heading_change', 0.0))
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
             self.operator_pub = self.create_publisher(OperatorCall, OPERATOR_TOPIC, OPERATOR_QOS)
             self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator, OPERATOR_QOS,
@@ -244,6 +249,9 @@ class LearnerNode(Node):
                 info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
                     'outcome': 'invalid', 'message': message}
                 stats = self.run.record(ep, reward, valid, info, defer_checkpoint=True)
+                if valid:
+                    self.own.add(ep.context, ep.proposal.source, info['outcome'], info['d_fwd'],
+                                 info['heading_change'])
                 self.progress.add(valid, reward, info.get('outcome', ''), result.result.duration if valid else 0.0)
                 if self.progress.due():
                     self.get_logger().info(self.progress.line(self.run.status()))
@@ -271,12 +279,15 @@ class LearnerNode(Node):
         walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
         if pose is None or walk is None:
             return
+        cycles, own = self.walk_cycles()
+        walk = replace(walk, turn_step=self.own.turn_step([c for c in own if c != 'go_straight'])
+                       if own else TURN_STEP)
         start, steps, robot_time, failed = pose, [], 0.0, ''
         while rclpy.ok() and not self.exit_code and len(steps) < self.p['walk_back_max_steps']:
             context = walk.step(*pose)
             if context is None:
                 break
-            t, q = self.walk_gaits[context]
+            t, q = cycles[context]
             result = self.call(client, context, t, q, self.p['stage_profiles'][-1], skip_reset=True,
                                walk_back=True, repeats=1)
             steps.append(context)
@@ -291,15 +302,26 @@ class LearnerNode(Node):
             return
         ready = pose is not None and walk.ready(*pose)
         self.get_logger().info(
-            f'walked back {len(steps)} gait cycles ({robot_time:.0f} s of robot time): '
+            f'walked back {len(steps)} gait cycles ({robot_time:.0f} s of robot time'
+            + (f"; the run's own {', '.join(own)}" if own else '') + '): '
             + ('ready' if ready else f'not ready ({failed or "out of steps"}); the reset waits for it'))
         if self.p['mode'] == 'deploy':
             return
         with self.lock:
             self.progress.walked(len(steps), robot_time)
             self.run.event('walk_back', steps=steps, robot_time=robot_time, start=list(start),
-                           end=list(pose) if pose is not None else None, ready=ready,
+                           end=list(pose) if pose is not None else None, ready=ready, own=own,
                            **({'failed': failed} if failed else {}))
+
+    def walk_cycles(self) -> tuple[dict, list[str]]:
+        """A cycle a context to walk back with: the policy's (no exploration) for
+        each context whose own gait passes (OwnGaits), else the hand-written
+        one; and which are the policy's. Deploy: hand-written only."""
+        own = [c for c in self.walk_gaits if self.p['mode'] == 'train' and self.own.passing(c)]
+        with self.lock:
+            mine = {c: policy_cycle(self.run.trainer, self.run.contexts.index(c), self.table, self.p['rate'])
+                    for c in own}
+        return {**self.walk_gaits, **mine}, own
 
     def walk_geometry(self, client) -> WalkBack | None:
         """The WalkBack of a worker: its reward node's view and workspace (the

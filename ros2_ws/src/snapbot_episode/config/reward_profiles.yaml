@@ -10,6 +10,14 @@ contexts: [turn_left, go_straight, turn_right]
 # turn right and earns what it earned (beta_R = -beta_L, alpha_R = alpha_L in
 # every profile); going straight stays going straight (|dtheta|).
 mirror_contexts: {turn_left: turn_right, go_straight: go_straight, turn_right: turn_left}
+# What counts as a learned gait (the paper's Fig. 7 skills) over its 3 cycles
+# (6 s), and no fall: the evaluator's verdict on the policy
+# (snapbot_evaluation), and the learner's on its own recent episodes before
+# it walks the robot back with them (docs/graph.md, walk-back). SI: m, rad.
+criteria:
+  go_straight: {min_d_fwd: 0.30, max_abs_heading: 0.2618}   # >= 300 mm, within 15 deg
+  turn_left: {min_heading: 1.5708}                          # >= +90 deg
+  turn_right: {max_heading: -1.5708}                        # <= -90 deg
 
 # dq: tracking errors arrive in rad and are counted in ticks of the paper's
 # servo, snapbot_description's servo_resolution (config/joints.yaml).

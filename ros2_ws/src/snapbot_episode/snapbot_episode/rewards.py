@@ -100,6 +100,25 @@ def load_mirror_contexts(path: str | Path | None = None) -> list[int]:
     return [contexts.index(mirror[c]) for c in contexts]
 
 
+def load_criteria(path: str | Path | None = None) -> dict[str, dict[str, float]]:
+    """{context: {min_d_fwd, max_abs_heading, min_heading, max_heading}} (any of them; m, rad)."""
+    with open(_profiles_path(path)) as f:
+        cfg = yaml.safe_load(f)
+    if sorted(cfg['criteria']) != sorted(cfg['contexts']):
+        raise ValueError(f"criteria must give one entry for each of {cfg['contexts']}")
+    return {c: {k: float(v) for k, v in entry.items()} for c, entry in cfg['criteria'].items()}
+
+
+def meets(context: str, criteria: dict, d_fwd: float, heading: float) -> bool:
+    """Whether one play of a gait (its d_fwd m, heading change rad) meets its
+    context's criteria; a fall is checked apart."""
+    c = criteria[context]
+    return (d_fwd >= c.get('min_d_fwd', -math.inf)
+            and abs(heading) <= c.get('max_abs_heading', math.inf)
+            and heading >= c.get('min_heading', -math.inf)
+            and heading <= c.get('max_heading', math.inf))
+
+
 def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProfile]:
     """All profiles of config/reward_profiles.yaml, by name."""
     with open(_profiles_path(path)) as f:

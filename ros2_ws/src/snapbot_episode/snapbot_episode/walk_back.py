@@ -19,18 +19,21 @@ and walk there. Each step assumes only what the hand-written gaits do on
 every robot variant (snapbot_description.gaits; the tests check it): a turn
 turns the robot by 12 degrees or more (the first after a turn the other way;
 24-30 after that) moving it 3 cm at most, a trot moves it 5 cm or more
-forward turning 8 degrees at most.
+forward turning 8 degrees at most. A run's own turn may turn further a
+cycle (``turn_step``): the headings turned to and the heading tolerance
+then widen with it, so that no step can cross them.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+from snapbot_episode.rewards import meets
+
 #: Headings tried when looking for the nearest ready one, rad.
 _HEADINGS = [math.radians(d) for d in range(-180, 180, 5)]
-#: rad either side of a heading turned to that must be ready too: a turn
-#: cycle turns up to 30 degrees, and a narrower window it would step across for ever.
-_WINDOW = math.radians(15)
+#: rad a hand-written turn cycle turns at most (tests/snapbot_evaluation/test_walk_back_sim.py).
+TURN_STEP = math.radians(30)
 
 
 def _wrap(a: float) -> float:
@@ -49,6 +52,10 @@ class WalkBack:
     """m ahead of the robot that must lie in view: about what the longest gait walks."""
     heading_tolerance: float
     """rad: facing the workspace's middle within this, walk; else turn first."""
+    turn_step: float = TURN_STEP
+    """rad a turn cycle turns at most. Half of it either side of a heading turned
+    to must be ready too, and the heading tolerance is at least half of it:
+    a narrower window a turn would step across for ever."""
 
     def __post_init__(self):
         for name in ('view', 'workspace'):
@@ -57,6 +64,8 @@ class WalkBack:
                 raise ValueError(f'{name} must be [xmin, xmax, ymin, ymax] with min < max')
         if self.reach < 0 or self.view_margin < 0 or not 0 < self.heading_tolerance < math.pi:
             raise ValueError('reach and view_margin must be >= 0, heading_tolerance in (0, pi)')
+        if not 0 < self.turn_step < math.pi:
+            raise ValueError('turn_step must be in (0, pi)')
 
     def _inside(self, x: float, y: float, box, margin: float = 0.0) -> bool:
         x0, x1, y0, y1 = box
@@ -72,13 +81,46 @@ class WalkBack:
         if self.ready(x, y, yaw):
             return None
         if self._inside(x, y, self.workspace):
+            half = 0.5 * self.turn_step
             turns = [_wrap(h - yaw) for h in _HEADINGS
-                     if all(self.ready(x, y, h + d) for d in (-_WINDOW, 0.0, _WINDOW))]
+                     if all(self.ready(x, y, h + d) for d in (-half, 0.0, half))]
             if turns:
                 return 'turn_left' if min(turns, key=abs) > 0 else 'turn_right'
         x0, x1, y0, y1 = self.workspace
         bearing = math.atan2(0.5 * (y0 + y1) - y, 0.5 * (x0 + x1) - x)
         error = _wrap(bearing - yaw)
-        if abs(error) > self.heading_tolerance:
+        if abs(error) > max(self.heading_tolerance, 0.5 * self.turn_step + math.radians(5)):
             return 'turn_left' if error > 0 else 'turn_right'
         return 'go_straight'
+
+
+class OwnGaits:
+    """Which of a run's own gaits may walk the robot back: a context's once
+    each of its last ``last`` episodes played from the policy (the band's
+    noise around it, no p0) met the context's criteria upright (``criteria``:
+    rewards.load_criteria(); they judge 3 cycles, ``repeats``). Before that,
+    and after any of them falls short again, the hand-written gait walks.
+    ``turn_step``: how far the own turns turn a cycle, at most, from the same
+    episodes (their heading over ``repeats`` cycles, 20 % to spare)."""
+
+    def __init__(self, criteria: dict, last: int, repeats: int):
+        self.criteria, self.last, self.repeats = criteria, int(last), int(repeats)
+        self._recent: dict[str, list[tuple[bool, float]]] = {c: [] for c in criteria}
+
+    def add(self, context: str, source: str, outcome: str, d_fwd: float, heading: float) -> None:
+        """One recorded episode (an episodes.jsonl line's fields; m, rad)."""
+        if source != 'policy' or context not in self._recent or outcome not in ('valid', 'fall'):
+            return
+        ok = outcome == 'valid' and meets(context, self.criteria, d_fwd, heading)
+        recent = self._recent[context]
+        recent.append((ok, heading))
+        del recent[:-self.last]
+
+    def passing(self, context: str) -> bool:
+        recent = self._recent.get(context, [])
+        return self.last > 0 and len(recent) == self.last and all(ok for ok, _ in recent)
+
+    def turn_step(self, contexts) -> float:
+        """rad a cycle of these own turns turns at most (TURN_STEP if none)."""
+        steps = [1.2 * abs(h) / self.repeats for c in contexts for _, h in self._recent.get(c, [])]
+        return min(max(steps + [TURN_STEP]), math.radians(80))

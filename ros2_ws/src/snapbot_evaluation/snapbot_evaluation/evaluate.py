@@ -3,7 +3,8 @@
 The trajectory is the one deploy plays (``run.policy_cycle``: z = 0, no
 exploration), run by the reward node's EpisodeRunner on the simulator
 in-process (``SimIO``), so a trial is scored, and a fall caught, exactly as
-in training. Criteria and perturbations: config/evaluation.yaml.
+in training. Perturbations: config/evaluation.yaml; criteria: snapbot_episode's
+config/reward_profiles.yaml (the learner judges its own walk-back gaits by them).
 """
 from __future__ import annotations
 
@@ -17,22 +18,15 @@ import yaml
 from dlpg_learner.run import policy_cycle
 from snapbot_description import share_dir
 from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, EpisodeSettings
+from snapbot_episode.rewards import load_criteria, meets
 from snapbot_evaluation.sim_io import SimIO
 
 
 def load_evaluation(path: str | Path | None = None) -> dict:
+    """evaluation.yaml, with the gaits' criteria (snapbot_episode's) under 'criteria'."""
     path = Path(path) if path else share_dir('snapbot_evaluation') / 'config' / 'evaluation.yaml'
     with open(path) as f:
-        return yaml.safe_load(f)
-
-
-def meets(context: str, criteria: dict, d_fwd: float, heading: float) -> bool:
-    """Whether one trial meets its context's criteria (the fall is checked apart)."""
-    c = criteria[context]
-    return (d_fwd >= c.get('min_d_fwd', -math.inf)
-            and abs(heading) <= c.get('max_abs_heading', math.inf)
-            and heading >= c.get('min_heading', -math.inf)
-            and heading <= c.get('max_heading', math.inf))
+        return {**yaml.safe_load(f), 'criteria': load_criteria()}
 
 
 @dataclass(frozen=True)

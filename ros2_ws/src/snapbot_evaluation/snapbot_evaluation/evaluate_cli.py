@@ -6,8 +6,9 @@
     scripts/run_node.sh snapbot_evaluation evaluate ros2_ws/src/dlpg_learner/policies/snapbot_gaits --out /tmp/e.json
 
 Prints a table (d_fwd, heading change, path length, tilt, outcome, pass) per
-trial and context and writes it as JSON. Criteria and perturbations are in
-snapbot_evaluation/config/evaluation.yaml; trials are scored like training episodes
+trial and context and writes it as JSON. Perturbations are in
+snapbot_evaluation/config/evaluation.yaml, criteria in snapbot_episode's
+config/reward_profiles.yaml; trials are scored like training episodes
 (reward_node.yaml's fall and view settings, the last stage's profile).
 Exit status 0 when every context passes, 1 otherwise.
 """
