@@ -113,6 +113,7 @@ learner=(-p run_dir:="$run_dir" -p resume:=$resume)
 [[ -z $fine_tune ]] || learner=(--params-file "$ROOT/ros2_ws/src/dlpg_learner/config/fine_tune.yaml"
                                -p start_from:="$fine_tune" "${learner[@]}")
 ((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
+[[ -z $variant ]] || learner+=(-p evaluate_variant:="$variant")   # evaluate_every_update plays on it too
 # One supervisor owns every node, the learner too (start_graph.sh): a signal to
 # this script's pid reaches it, and a node that ends stops the training at once.
 exec bash "$ROOT/scripts/start_graph.sh" sim $pose "${graph_args[@]}" "${sim_params[@]}" "${every[@]}" --workers "$workers" \

@@ -113,3 +113,9 @@ def test_the_first_stages_exploration_is_the_stages_not_the_configs(tmp_path):
         assert run.trainer.noise_std == 0.25 and run.trainer.prior_probability == 0.3
     finally:
         run.close()
+
+
+def test_an_unknown_variant_to_evaluate_on_is_refused_with_the_known_ones():
+    with pytest.raises(ValueError, match='evaluate_variant: unknown robot variant .*known: '):
+        LearnerSettings.from_values(evaluate_every_update=True, evaluate_variant='servos_wek')
+    assert LearnerSettings.from_values(evaluate_every_update=True, evaluate_variant='servos_weak').evaluate_variant

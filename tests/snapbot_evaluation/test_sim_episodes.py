@@ -144,3 +144,26 @@ def test_a_gait_asked_for_a_robot_out_of_view_moves_nothing_and_says_what_to_do(
     message = explain(str(failed.value))
     assert message.startswith(f'no pose of the robot in the last {SETTINGS.pose_timeout:.1f} s: nothing was played')
     assert 'What to do: the camera does not see the robot' in message and 'put it back in view' in message
+
+
+def test_the_per_update_evaluation_plays_on_the_variant_trained_on(tmp_path, monkeypatch):
+    """evaluate_every_update on a run trained with --variant plays on that robot
+    (its sim parameters reach every trial) and says so in evaluations.jsonl."""
+    from types import SimpleNamespace
+
+    import snapbot_evaluation.evaluate as ev
+    from dlpg_learner.run import Stage
+    from snapbot_episode.rewards import load_contexts, load_reward_profiles
+    from snapbot_sim.variants import variant
+    played = []
+    real = ev.perturbed_sim
+    monkeypatch.setattr(ev, 'perturbed_sim', lambda k, cfg, seed, robot=None: played.append(robot) or real(
+        k, cfg, seed, robot))
+    trainer = Trainer.from_joint_table(load_config(), TABLE, mirror_contexts=load_mirror_contexts())
+    run = SimpleNamespace(trainer=trainer, contexts=load_contexts(), table=TABLE, stages=[Stage('curriculum_2', 10)],
+                          repeats=1, rate=20.0, dir=tmp_path, episodes_done=0)
+    line = ev.evaluate_run(run, load_reward_profiles(), SETTINGS, trials=1, variant_name='servos_weak')
+    assert line['variant'] == 'servos_weak' and played and all(r == variant('servos_weak') for r in played)
+    assert '"variant": "servos_weak"' in (tmp_path / 'evaluations.jsonl').read_text()
+    with pytest.raises(ValueError, match='known: '):
+        ev.evaluate_run(run, load_reward_profiles(), SETTINGS, trials=1, variant_name='servos_wek')

@@ -57,6 +57,9 @@
     # in-process sims (config/evaluation.yaml) and append the verdict to
     # RUN_DIR/evaluations.jsonl. Sim training only; about 2 s an update.
     evaluate_every_update: false
+    # The robot those sims are: a variant of snapbot_sim config/variants.yaml
+    # (train_sim.sh --variant NAME sets it to the one trained on); '' = the model.
+    evaluate_variant: ''
     # Threads of torch's update (set once at start). One: on 2 cores the
     # update shares the machine with the sims, and two threads beside a busy
     # CPU took 3.5-3.9 times as long as one (scripts/bench.sh bench_update

@@ -344,7 +344,7 @@ class LearnerNode(Node):
         snapbot_evaluation is the sim computer's package, not a dependency of the
         learner's: LearnerSettings refuses evaluate_every_update without it."""
         evaluate_run = importlib.import_module('snapbot_evaluation.evaluate').evaluate_run
-        line = evaluate_run(self.run, self.profiles, self.episode_settings)
+        line = evaluate_run(self.run, self.profiles, self.episode_settings, variant_name=self.p['evaluate_variant'])
         self.get_logger().info('evaluation: ' + ', '.join(
             f"{c} {v['passed']}/{v['trials']}" for c, v in line['summary'].items()))
 

@@ -52,6 +52,7 @@ class LearnerSettings(NodeSettings):
     max_failures_in_a_row: int     # then stop: something is broken
     progress_period: float         # s between progress lines
     evaluate_every_update: bool    # play the policy in perturbed in-process sims after each update
+    evaluate_variant: str          # ... of this robot variant (snapbot_sim config/variants.yaml); '' = the model
     torch_threads: int             # torch's intra-op threads, set at start
 
     def check(self) -> None:
@@ -65,6 +66,12 @@ class LearnerSettings(NodeSettings):
         require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '
                 'which is not installed here')
+        if self.evaluate_every_update and self.evaluate_variant:
+            from snapbot_sim.variants import variant   # with snapbot_evaluation, on the sim computer
+            try:
+                variant(self.evaluate_variant)
+            except ValueError as e:
+                require(False, f'evaluate_variant: {e}')
         from dlpg_learner.run import stages_from_params  # torch: not for the reward node
         stages = stages_from_params(self.as_dict(), load_reward_profiles())
         require(all(s.episodes > 0 for s in stages), f'stage_episodes must be positive, got {list(self.stage_episodes)}')

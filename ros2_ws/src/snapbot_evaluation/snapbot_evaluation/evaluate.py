@@ -123,14 +123,19 @@ def table_text(trials: list[Trial]) -> str:
 
 
 def evaluate_run(run, profiles: dict, settings: EpisodeSettings,
-                 cfg: dict | None = None, trials: int | None = None) -> dict:
+                 cfg: dict | None = None, trials: int | None = None, variant_name: str = '') -> dict:
     """Evaluate a TrainingRun's current policy (its rate, repeats and last stage's profile) and append
     the summary to RUN_DIR/evaluations.jsonl, so the episode at which each
-    criterion first held is on record."""
+    criterion first held is on record. ``variant_name``: played on that robot
+    (snapbot_sim config/variants.yaml; '' = the model), as a run trained on it."""
     import json
+    from snapbot_sim.variants import variant
     profile = profiles[run.stages[-1].profile]
-    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, run.repeats, run.rate, cfg, trials)
-    line = {'episodes': run.episodes_done, 'updates': run.trainer.step, 'summary': summary(result)}
+    robot = variant(variant_name) if variant_name else None
+    result = evaluate(run.trainer, run.contexts, run.table, profile, settings, run.repeats, run.rate, cfg, trials,
+                      robot=robot)
+    line = {'episodes': run.episodes_done, 'updates': run.trainer.step, 'summary': summary(result),
+            **({'variant': variant_name} if variant_name else {})}
     with open(run.dir / 'evaluations.jsonl', 'a') as f:
         f.write(json.dumps(line) + '\n')
     return line
