@@ -43,3 +43,22 @@ def test_the_same_seed_gives_the_same_episode_log_in_process(tmp_path):
     for name, w in ckpt['policy'].items():
         assert torch.equal(w, b[2]['policy'][name]), name
     assert [e['reward'] for e in c[0]] != [e['reward'] for e in episodes]   # the seed matters
+
+
+def test_in_process_fine_tuning_on_a_variant_starts_from_the_policy_and_is_judged_there(tmp_path):
+    """train_inproc --fine-tune FROM --variant NAME, as train_sim.sh: the run
+    records where it started, learns without p0, and each update's
+    evaluation is played on that variant."""
+    from pathlib import Path
+    shipped = Path(__file__).resolve().parents[2] / 'ros2_ws/src/dlpg_learner/policies/snapbot_gaits'
+    run = tmp_path / 'ft'
+    subprocess.run([sys.executable, '-m', 'snapbot_evaluation.train_inproc', str(run), '--fine-tune', str(shipped),
+                    '--variant', 'servos_weak', '--stages', 'curriculum_2:4', '--set', 'rollouts_per_update=2',
+                    '--set', 'n_iters=5', '--evaluate'], check=True, capture_output=True, timeout=300,
+                   env={'OMP_NUM_THREADS': '1', **__import__('os').environ})
+    episodes = [json.loads(line) for line in (run / 'episodes.jsonl').read_text().splitlines()]
+    evaluations = [json.loads(line) for line in (run / 'evaluations.jsonl').read_text().splitlines()]
+    assert len(episodes) == 4 and {e['source'] for e in episodes} == {'policy'}
+    assert len(evaluations) == 2 and all(e['variant'] == 'servos_weak' for e in evaluations)
+    origin = torch.load(run / 'checkpoint.pt', weights_only=False)['run']['start_from']
+    assert origin['path'] == str(shipped.resolve())

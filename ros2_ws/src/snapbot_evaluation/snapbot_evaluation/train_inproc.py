@@ -10,6 +10,7 @@ times faster than the graph. The graph stays the main job.
     scripts/run_node.sh snapbot_evaluation train_inproc runs/fast-s0 --seed 0
     scripts/run_node.sh snapbot_evaluation train_inproc runs/x --set noise_std=0.3 --stages curriculum_1:300,curriculum_2:300
     scripts/run_node.sh snapbot_evaluation train_inproc runs/nominal --seed 0 --nominal
+    scripts/run_node.sh snapbot_evaluation train_inproc runs/ft --variant servos_weak --fine-tune ros2_ws/src/dlpg_learner/policies/snapbot_gaits --evaluate
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ from snapbot_evaluation.evaluate import evaluate_run
 from snapbot_evaluation.sim_io import SimIO
 from snapbot_ros.settings import node_defaults, parse_overrides
 from snapbot_sim.simulator import SnapbotSim
+from snapbot_sim.variants import variant
 
 
 def stage_overrides(spec: str | None) -> dict:
@@ -55,19 +57,30 @@ def main() -> None:
     ap.add_argument('--stages', help='profile:episodes,... (default: learner_node.yaml)')
     ap.add_argument('--evaluate', action='store_true',
                     help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
+    ap.add_argument('--variant', help='train on this robot (snapbot_sim config/variants.yaml) as it is, as '
+                                      'train_sim.sh --variant; --evaluate plays on it too')
+    ap.add_argument('--fine-tune', metavar='FROM', help="start from this run's or policy.pt's weights with "
+                                                         "fine_tune.yaml's schedule, as train_sim.sh --fine-tune")
     args = ap.parse_args()
 
     learner = LearnerSettings.from_values().as_dict()
+    if args.fine_tune:
+        learner.update(node_defaults('dlpg_learner', 'fine_tune.yaml'), start_from=args.fine_tune)
     torch.set_num_threads(learner['torch_threads'])  # as the learner node does
     overrides = parse_overrides(args.set, '--set')
-    config = load_config(None, seed=args.seed, **overrides)
+    config = load_config(None, learner['dlpg_section'], seed=args.seed, **overrides)
     table = load_joint_table()
     profiles = load_reward_profiles()
     stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
-    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'], learner['repeats'])
+    run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'], learner['repeats'],
+                      start_from=learner['start_from'])
     settings = RewardSettings.from_values().episode_settings()
-    # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed.
-    sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
+    # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed;
+    # a variant as it is (the model and the variant's parameters, nothing drawn).
+    if args.variant:
+        sim_overrides = dict(variant(args.variant))
+    else:
+        sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
     sim_overrides.update(parse_overrides(args.sim, '--sim'))
     runner = EpisodeRunner(SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides})), table, settings)
     t0, outcomes = time.time(), []
@@ -81,7 +94,7 @@ def main() -> None:
             stats = run.record(ep, 0.0, False, {'outcome': 'invalid', 'message': str(e)})
             outcomes.append('invalid')
         if stats is not None and args.evaluate:
-            ev = evaluate_run(run, profiles, settings)
+            ev = evaluate_run(run, profiles, settings, variant_name=args.variant or '')
             print(json.dumps({'evaluation': {c: f"{v['passed']}/{v['trials']}" for c, v in ev['summary'].items()}}))
         if stats is not None:
             falls = outcomes[-config.rollouts_per_update:].count('fall')
