@@ -22,9 +22,10 @@ the run is read-only.
 | snapbot/operator | snapbot_interfaces/OperatorCall | subscribed in train (latched): logged and counted; published for a hold a person must clear |
 
 walk_back: before each episode, a robot left standing where the next episode
-could leave the camera's view walks back, one hand-written gait cycle a
-request (RunEpisode walk_back, from where it stands), closed-loop on the
-pose each cycle ends at (snapbot_episode.walk_back); each walk-back is a line
+could leave the camera's view walks back, one gait cycle a request
+(RunEpisode walk_back, from where it stands: hand-written, or the run's own
+once its recent episodes pass the gait criteria), closed-loop on the pose
+each cycle ends at (snapbot_episode.walk_back); each walk-back is a line
 of RUN_DIR/events.jsonl with its steps and robot time, never an episode.
 In deploy the same before each gait but the first (it knows where the robot
 stands from the last reply), in the log only.
