@@ -12,6 +12,7 @@ from snapbot_interfaces.msg import EpisodeResult
 from snapbot_interfaces.srv import RunEpisode
 from std_msgs.msg import String
 
+from harness.processes import graph_config
 from snapbot_ros.tilt import tilt
 
 pytestmark = pytest.mark.integration
@@ -64,9 +65,10 @@ def test_in_deploy_the_robot_walks_back_before_a_gait_that_would_leave_the_view(
     go_straight from there would walk out of view. With walk_back the learner
     first walks the robot back (hand-written cycles, no /dlpg/episode of
     theirs), and the second gait is seen to its end."""
-    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0, 'start_pose': [0.0, 0.0, 0.0]})
-    procs.launch('snapbot_episode', 'reward_node', params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
-    learner = procs.launch('dlpg_learner', 'learner_node', name='learner',
+    config = graph_config('sim.yaml')   # sim time: a pose gap is a walk out of view, not a burst of poses
+    procs.launch('snapbot_sim', 'sim_node', args=config, params={'start_pose': [0.0, 0.0, 0.0]})
+    procs.launch('snapbot_episode', 'reward_node', args=config)
+    learner = procs.launch('dlpg_learner', 'learner_node', args=config, name='learner',
                            params={'mode': 'deploy', 'run_dir': str(POLICY), 'walk_back': True})
     episodes = ros.collect(EpisodeResult, '/dlpg/episode', publishers=1)
     ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
