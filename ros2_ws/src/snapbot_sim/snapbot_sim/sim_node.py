@@ -91,6 +91,12 @@ class SimNode(Node):
         if bus and self.sim_time:
             raise ValueError('servo_bus: driver_node plays trajectories on the wall clock; '
                              'run the sim without use_sim_time')
+        if not self.sim_time and p.real_time_factor != 1.0:
+            self.get_logger().warning(
+                f'real_time_factor {p.real_time_factor:g} on the wall clock: poses are stamped '
+                'in wall time while the physics runs at another pace, so pose gaps (markers lost, '
+                'a walk out of view) are not what they seem. Score episodes under use_sim_time '
+                '(scripts/start_graph.sh sim) or at real_time_factor 1.')
         self.sim = SnapbotSim(p)
         if any(p.start_pose):
             self.sim.reset(*p.start_pose, rest=True)
