@@ -124,3 +124,28 @@ def test_camera_frames_in_sim_time_wait_for_the_localizer_to_answer(ros, procs):
     assert silent <= 6, f'{silent} frames in 2 s without an answer'
     assert answered >= 12, f'only {answered} frames in 2 s, each answered'
     assert np.all(np.diff(frames) > 0)   # in order, none twice
+
+
+def test_a_gait_from_where_a_leaning_robot_stands_straightens_it_first(ros, procs):
+    """A walk-back step or a deploy gait (skip_reset) from a robot that the last
+    gait's end posture leaves leaning past start_tilt (here 20 deg on its legs):
+    the reward node moves its legs home first and the gait plays. Refused for
+    the lean, walk-backs stopped and the operator was called for robots a
+    learned turn had left leaning 16-22 degrees."""
+    procs.launch('snapbot_sim', 'sim_node', params={**SIM_TIME, 'real_time_factor': 8.0, 'camera_rate': 0.0})
+    reward = procs.launch('snapbot_episode', 'reward_node', params={
+        **SIM_TIME, 'reset': 'sim', 'pose_topic': '/snapbot_sim/ground_truth_pose'})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+
+    def play(gait, repeats, skip_reset):
+        t, q = gait()
+        return ros.call(client, RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(TABLE.names, t, q),
+                                                   repeats=repeats, reward_profile='curriculum_1',
+                                                   skip_reset=skip_reset), timeout=180)
+    lean = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
+    leaning = play(lambda: (np.array([0.0, 1.0, 2.5]), np.stack([TABLE.home, lean, lean])), 1, False)
+    assert leaning.success and leaning.result.outcome == 'valid', leaning.message
+    assert math.radians(16) < leaning.result.max_tilt < math.radians(30)
+    step = play(trot, 1, True)
+    assert step.success and step.result.outcome == 'valid', step.message
+    assert 'legs home' in reward.output(20_000)

@@ -243,10 +243,11 @@ class GraphIO:
             self.wait_in_workspace()
 
     def straighten(self) -> None:
-        """A robot the tilt guard left leaning (past start_tilt) on its held legs moves them home,
-        slowly (a lead-in's speed), before anyone is asked to right it: held as
-        it was caught it would lean there, and be caught again, for ever."""
-        last = self.tilts.latest() if self.has_tilt else None
+        """A robot leaning past start_tilt on its legs (held where the tilt guard
+        caught it, or left so by a gait's last posture) moves them home, slowly
+        (a lead-in's speed), before anyone is asked to right it: held as it
+        is it would lean there, and be caught again, for ever."""
+        last = self.tilts.latest(since=self.now() - 0.5) if self.has_tilt else None
         if last is None or last[1] <= self.p['start_tilt']:
             return
         q0 = self.joints(self.p['pose_timeout'])
@@ -430,6 +431,12 @@ class RewardNode(Node):
         except TrajectoryError as e:
             raise EpisodeFailed(f'refused: {e}') from None
         first = plan.repeat_index == 0  # one cycle, in joint-table order
+        if req.skip_reset:
+            # From where it stands (a walk-back step, deploy): a robot a gait left
+            # leaning on its legs' last posture stands up first; still leaning, the
+            # runner refuses. Without it, walk-backs were refused for a 16-22 deg
+            # lean and the operator called for a robot that was standing.
+            self.io.straighten()
         run = self.runner.run(profile, req.context, plan.times[first], plan.positions[first],
                               req.repeats, skip_reset=req.skip_reset)
         self.last_timing = run.timing
