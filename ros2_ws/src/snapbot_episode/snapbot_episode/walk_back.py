@@ -109,8 +109,8 @@ class OwnGaits:
 
     def add(self, context: str, source: str, outcome: str, d_fwd: float, heading: float) -> None:
         """One recorded episode (an episodes.jsonl line's fields; m, rad)."""
-        if source != 'policy' or context not in self._recent or outcome not in ('valid', 'fall'):
-            return
+        if self.last < 1 or source != 'policy' or context not in self._recent or outcome not in ('valid', 'fall'):
+            return   # last 0: hand-written only, nothing to keep
         ok = outcome == 'valid' and meets(context, self.criteria, d_fwd, heading)
         recent = self._recent[context]
         recent.append((ok, heading))
