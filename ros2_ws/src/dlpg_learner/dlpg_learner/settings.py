@@ -67,9 +67,10 @@ class LearnerSettings(NodeSettings):
                 'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '
                 'which is not installed here')
         if self.evaluate_every_update and self.evaluate_variant:
-            from snapbot_sim.variants import variant   # with snapbot_evaluation, on the sim computer
+            # The sim computer's, as snapbot_evaluation (which depends on it): not a learner dependency.
+            variants = importlib.import_module('snapbot_sim.variants')
             try:
-                variant(self.evaluate_variant)
+                variants.variant(self.evaluate_variant)
             except ValueError as e:
                 require(False, f'evaluate_variant: {e}')
         from dlpg_learner.run import stages_from_params  # torch: not for the reward node
