@@ -59,7 +59,7 @@ from snapbot_description import gaits, load_joint_table
 from snapbot_episode.episode import LOG_FIELDS
 from snapbot_episode.rewards import load_contexts, load_criteria, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
-from snapbot_episode.walk_back import TURN_STEP, OwnGaits, WalkBack
+from snapbot_episode.walk_back import OwnGaits, WalkBack
 from snapbot_ros.floor_pose import floor_pose
 from snapbot_ros.node_main import run_node
 from snapbot_ros.node_parameters import ParameterSettings
@@ -139,6 +139,8 @@ class LearnerNode(Node):
         self.walk_gaits = {'go_straight': gaits.trot(rate=p['rate'], table=self.table),
                            'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
                            'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
+        # Deploy walks back with the hand-written gaits only (no episodes to judge its own by).
+        self.own = OwnGaits(load_criteria(), 0 if deploy else p['walk_back_own_after'], p['repeats'])
         if p['mode'] == 'deploy':
             self.commands = threading.Condition()
             self.pending: tuple | None = None   # (command, times, positions): the queue of one
@@ -150,7 +152,6 @@ class LearnerNode(Node):
         else:
             self.failures, self.active = 0, len(self.clients_)
             self.holds, self.paused = Holds(), False
-            self.own = OwnGaits(load_criteria(), p['walk_back_own_after'], p['repeats'])
             for e in read_episodes(run_dir)[-50:] if self.run.resumed else []:
                 self.own.add(e['context'], e['source'], e.get('outcome', ''), e.get('d_fwd', 0.0),
                              e.get('heading_change', 0.0))
@@ -278,11 +279,10 @@ class LearnerNode(Node):
         name = client.srv_name
         pose = self.stands.get(name)
         walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
-        if pose is None or walk is None:
+        if pose is None or walk is None or walk.ready(*pose):
             return
         cycles, own = self.walk_cycles()
-        walk = replace(walk, turn_step=self.own.turn_step([c for c in own if c != 'go_straight'])
-                       if own else TURN_STEP)
+        walk = replace(walk, turn_step=self.own.turn_step([c for c in own if c != 'go_straight']))
         start, steps, robot_time, failed = pose, [], 0.0, ''
         while rclpy.ok() and not self.exit_code and len(steps) < self.p['walk_back_max_steps']:
             context = walk.step(*pose)
@@ -317,8 +317,8 @@ class LearnerNode(Node):
     def walk_cycles(self) -> tuple[dict, list[str]]:
         """A cycle a context to walk back with: the policy's (no exploration) for
         each context whose own gait passes (OwnGaits), else the hand-written
-        one; and which are the policy's. Deploy: hand-written only."""
-        own = [c for c in self.walk_gaits if self.p['mode'] == 'train' and self.own.passing(c)]
+        one; and which are the policy's."""
+        own = [c for c in self.walk_gaits if self.own.passing(c)]
         with self.lock:
             mine = {c: policy_cycle(self.run.trainer, self.run.contexts.index(c), self.table, self.p['rate'])
                     for c in own}
