@@ -66,6 +66,8 @@ CLOCK_STALL = 10.0
 #: milliseconds, less than a pose takes to arrive on a loaded machine; without
 #: this floor poses still on their way were taken as markers lost.
 MIN_WAIT_WALL = 0.5
+#: s of ROS time a pose or a tilt stays the robot's now (a markers' tilt stops with the markers).
+FRESH = 0.5
 #: s of wall time a wait for another node's reply lasts at least: at factor 50
 #: the 5 s of ROS time to accept a goal were 0.1 s of wall time, and on a host at
 #: load 16 a goal accepted later than that was abandoned while the sim played it.
@@ -247,7 +249,7 @@ class GraphIO:
         caught it, or left so by a gait's last posture) moves them home, slowly
         (a lead-in's speed), before anyone is asked to right it: held as it
         is it would lean there, and be caught again, for ever."""
-        last = self.tilts.latest(since=self.now() - 0.5) if self.has_tilt else None
+        last = self.tilts.latest(since=self.now() - FRESH) if self.has_tilt else None
         if last is None or last[1] <= self.p['start_tilt']:
             return
         q0 = self.joints(self.p['pose_timeout'])
@@ -263,16 +265,20 @@ class GraphIO:
         key), or None and where it stands."""
         # A tilt first: a robot on its back shows the camera no discs (the
         # sim's IMU still says why; the markers' tilt is lost with them).
-        now, pose = self.now(), self.poses.latest()
-        tilt = self.tilts.latest(since=now - 0.5) if self.has_tilt else None
+        tilt = self.tilts.latest(since=self.now() - FRESH) if self.has_tilt else None
         tilt = tilt[1] if tilt is not None else 0.0
         if tilt > self.p['fall_tilt']:
             return 'fallen', None
         if tilt > self.p['start_tilt']:
             return 'leaning', None
-        if pose is None or pose[0] <= now - 0.5:
+        # No pose of the last FRESH s may be one on its way: at 100x those are
+        # 5 ms of wall time, and a robot in view was called out of view. Wait
+        # for one as every wait does (MIN_WAIT_WALL of wall time at least).
+        try:
+            self.until(lambda: self.poses.latest(since=self.now() - FRESH) is not None, FRESH, 'a pose')
+        except EpisodeFailed:
             return 'out_of_view', None
-        _, x, y, _ = pose
+        _, x, y, _ = self.poses.latest()
         x0, x1, y0, y1 = self.p['workspace']
         return (None, (x, y)) if x0 <= x <= x1 and y0 <= y <= y1 else ('outside_workspace', None)
 
