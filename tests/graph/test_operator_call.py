@@ -65,8 +65,9 @@ def test_the_learner_waits_for_the_operator_past_its_episode_timeout(ros, procs,
     than the learner's episode_timeout (and the reward node's reset_timeout),
     the first episode is played once the operator confirms, and is valid;
     no episode is logged as unanswered meanwhile."""
-    import json
     import time
+
+    from dlpg_learner.run import read_episodes
     config = graph_config('sim.yaml')
     procs.launch('snapbot_sim', 'sim_node', args=config, params={
         'start_pose': [0.55, 0.0, math.pi], 'real_time_factor': 20.0})   # in view, outside the workspace
@@ -78,12 +79,11 @@ def test_the_learner_waits_for_the_operator_past_its_episode_timeout(ros, procs,
     ros.spin_until(lambda: calls, 60.0, 'the operator call')
     called = time.monotonic()
     ros.spin_for(8.0)                                      # twice the learner's episode_timeout
-    episodes = run / 'episodes.jsonl'
-    assert not episodes.exists() or not episodes.read_text().strip()
+    assert not read_episodes(run)
     done = ros.wait_for_service(Trigger, '/snapbot/operator_done')
     assert ros.call(done, Trigger.Request()).success
-    ros.spin_until(lambda: episodes.exists() and episodes.read_text().strip(), 60.0, 'the first episode')
-    first = json.loads(episodes.read_text().splitlines()[0])
+    ros.spin_until(lambda: read_episodes(run), 60.0, 'the first episode')
+    first = read_episodes(run)[0]
     assert first['valid'], first
     assert time.monotonic() - called > 8.0
     assert 'no answer' not in learner.output(100_000)

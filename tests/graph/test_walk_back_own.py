@@ -3,11 +3,11 @@ processes on the sim with the robot's reset (snapbot_bringup robot_reset.yaml,
 in sim time): a run fine-tuned from the shipped policy, whose episodes from the
 policy pass the gait criteria, walks the robot back with its own gaits once
 they have passed; before that with the hand-written ones."""
-import json
 from pathlib import Path
 
 import pytest
 
+from dlpg_learner.run import read_episodes
 from harness.processes import graph_config
 
 pytestmark = pytest.mark.integration
@@ -24,12 +24,10 @@ def test_a_run_walks_the_robot_back_with_its_own_gaits_once_they_pass(ros, procs
                            params={'run_dir': str(run), 'start_from': str(POLICY), 'stage_episodes': [60],
                                    'walk_back_own_after': 3})
 
-    def walks():
-        path = run / 'events.jsonl'
-        lines = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
-        return [e for e in lines if e['event'] == 'walk_back']
+    def walks():   # read as it is written: a line cut mid-write is skipped, not an error
+        return [e for e in read_episodes(run, 'events.jsonl') if e['event'] == 'walk_back']
     ros.spin_until(lambda: any(w['own'] for w in walks()), 600.0, "a walk-back with the run's own gaits")
-    episodes = [json.loads(line) for line in (run / 'episodes.jsonl').read_text().splitlines()]
+    episodes = read_episodes(run)
     first = next(w for w in walks() if w['own'])
     # Own only once 3 of its episodes from the policy had passed: not from the start.
     assert walks()[0]['own'] == [] or walks()[0]['episodes_done'] >= 3
