@@ -81,6 +81,18 @@ def test_update_every_n_rollouts_on_previous_and_current_batch():
     assert seen == [(0, 5), (5, 5), (5, 5)] and trainer.step == 3 and len(trainer.d_step) == 2
 
 
+def test_a_batch_owes_each_context_its_share_of_episodes():
+    trainer = Trainer(small_config(n_contexts=3, rollouts_per_update=8, n_iters=5, batch_size=8))
+    assert sorted(trainer.owed_contexts()) == [0, 0, 0, 1, 1, 1, 2, 2]    # 8 = 3 + 3 + 2
+    trainer.record(trainer.propose(0), -1.0)
+    assert sorted(trainer.owed_contexts(in_flight=[0, 2])) == [0, 1, 1, 1, 2]
+    assert sorted(trainer.owed_contexts(in_flight=[0] * 5)) == [1, 1, 1, 2, 2]
+    assert sorted(trainer.owed_contexts(in_flight=[0, 0, 1, 1, 1, 2, 2])) == [0, 1, 2]  # all in flight: any
+    for c in [0, 0, 1, 1, 1, 2, 2]:
+        trainer.record(trainer.propose(c), -1.0)
+    assert trainer.step == 1 and sorted(trainer.owed_contexts()) == [0, 0, 1, 1, 1, 2, 2, 2]  # the extra moves on
+
+
 def test_invalid_episodes_are_not_learned_from_and_paths_respect_limits():
     lower, upper = np.array([-0.3, 0.2]), np.array([0.5, 1.2])
     trainer = Trainer(small_config(prior_std=3.0, seed=2), lambda p, c: 0.0, lower=lower, upper=upper)

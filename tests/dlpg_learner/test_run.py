@@ -130,6 +130,24 @@ def test_episodes_in_flight_count_towards_the_budget(tmp_path):
     assert run.done() and run.episodes_done == 2
 
 
+def test_contexts_from_where_the_robot_stands_keep_their_share_of_every_batch(tmp_path):
+    """Given whether the robot could start each context where it stands, the
+    run prefers a ready context but never lets one take another's share."""
+    run = TrainingRun(tmp_path, small_config(rollouts_per_update=6), [Stage('curriculum_1', 30)],
+                      CONTEXTS, TABLE, *PLAYED)
+    for _ in range(4):
+        batch = []
+        for _ in range(6):
+            ep = run.next_episode(lambda context: context != 'go_straight')   # no room ahead
+            batch.append(ep.context)
+            run.record(ep, fake_reward(ep), True)
+        assert sorted(batch) == sorted(CONTEXTS * 2)             # 2 + 2 + 2, whatever was ready
+        assert set(batch[:4]) == {'turn_left', 'turn_right'}     # the ready ones first
+    left = lambda context: context == 'turn_left'
+    flying = [run.next_episode(left).context for _ in range(3)]  # three workers, none recorded yet
+    assert flying[:2] == ['turn_left', 'turn_left'] and flying[2] != 'turn_left'
+
+
 def test_stage_exploration_settings_repeat_their_last_value_and_refuse_extra_entries():
     from dlpg_learner.run import Stage, stages_from_params
     p = {'stage_profiles': ['curriculum_1', 'curriculum_2'], 'stage_episodes': [10, 20],

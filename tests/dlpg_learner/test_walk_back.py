@@ -24,6 +24,17 @@ def test_ready_means_in_the_workspace_with_room_ahead():
     assert not WALK.ready(0.5, 0.0, math.pi)                                 # outside the workspace
 
 
+def test_a_turn_needs_room_around_the_robot_whichever_way_it_faces():
+    assert not WALK.ready(0.3, 0.0, 0.0) and WALK.ready(0.3, 0.0, 0.0, 'turn_left')   # facing the edge
+    assert WALK.ready(0.0, 0.0, math.pi / 2, 'turn_right')
+    assert not WALK.ready(0.0, 0.25, math.pi, 'turn_left')      # 0.25 m from the view's edge at 0.47
+    assert not WALK.ready(0.5, 0.0, math.pi, 'turn_left')       # outside the workspace
+    # Not ready for a turn: never turned in place (no heading helps), walked to the middle.
+    assert WALK.step(0.0, 0.25, math.pi / 2, 'turn_left') in ('turn_left', 'turn_right')
+    assert WALK.step(0.0, 0.25, -math.pi / 2, 'turn_left') == 'go_straight'
+    assert WALK.step(0.3, 0.0, 0.0, 'turn_left') is None and WALK.step(0.3, 0.0, 0.0) == 'turn_right'
+
+
 def test_in_the_workspace_it_turns_the_short_way_to_room_ahead():
     assert WALK.step(0.0, 0.0, 0.0) is None
     assert WALK.step(0.0, 0.0, math.radians(80)) == 'turn_right'   # 0 deg is nearer than 180

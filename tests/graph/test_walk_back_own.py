@@ -35,3 +35,10 @@ def test_a_run_walks_the_robot_back_with_its_own_gaits_once_they_pass(ros, procs
     assert first['ready'], first
     assert len(episodes) >= first['episodes_done']
     assert "the run's own" in learner.output(100_000)
+    # Contexts chosen from where the robot stood (context_from_place) kept their
+    # share of the batch: 20 = 7 + 7 + 6 (random draws would rarely split so).
+    def valid():
+        return [e['context'] for e in read_episodes(run) if e['valid']]
+    ros.spin_until(lambda: len(valid()) >= 20, 600.0, 'a whole batch')
+    batch = valid()[:20]
+    assert sorted(batch.count(c) for c in set(batch)) == [6, 7, 7], batch

@@ -340,6 +340,19 @@ class Trainer:
         self._next_id += 1
         return Proposal(self._next_id, c, u, self.to_path(u), source)
 
+    def owed_contexts(self, in_flight=()) -> list[int]:
+        """The contexts the current batch still owes, one entry an episode: its
+        rollouts_per_update split evenly among the contexts (the remainder
+        going to the next contexts in turn, update by update), less the
+        episodes in D_step and ``in_flight`` (contexts proposed, not recorded).
+        With the batch filled by episodes in flight, any context."""
+        B, C = self.cfg.rollouts_per_update, self.cfg.n_contexts
+        share = [B // C + int((c - self.step) % C < B % C) for c in range(C)]
+        for c in [d['context'] for d in self.d_step] + [int(c) for c in in_flight]:
+            share[c] -= 1
+        owed = [c for c in range(C) for _ in range(max(0, share[c]))]
+        return owed or list(range(C))
+
     def to_path(self, tau: np.ndarray) -> GRPath:
         """The mean path, in joint units, through normalised anchors tau (J, n_free)."""
         return self.space.path(tau, self.home, self.scale)

@@ -22,7 +22,9 @@ the run is read-only.
 | snapbot/operator | snapbot_interfaces/OperatorCall | subscribed in train (latched): logged and counted; published for a hold a person must clear |
 
 walk_back: before each episode, a robot left standing where the next episode
-could leave the camera's view walks back, one gait cycle a request
+could leave the camera's view walks back (context_from_place: the episode's
+context is first chosen among those the batch still owes, one with room
+where the robot stands if any), one gait cycle a request
 (RunEpisode walk_back, from where it stands: hand-written, or the run's own
 once its recent episodes pass the gait criteria), closed-loop on the pose
 each cycle ends at (snapbot_episode.walk_back); each walk-back is a line
@@ -228,15 +230,18 @@ class LearnerNode(Node):
         self.alone.wait()   # no episode before another learner on the graph had its say
         while rclpy.ok() and not self.exit_code:
             self.wait_for_holds()
-            if self.p['walk_back'] and not self.run.done():
-                self.walk_back(client)
+            ready = self.ready_here(client)
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
-                ep = self.run.next_episode() if self.run.can_propose() else None
+                ep = self.run.next_episode(ready) if self.run.can_propose() else None
             if ep is None:  # the last episodes are in flight elsewhere; one may still fail
                 time.sleep(0.1)
                 continue
+            if self.p['walk_back']:
+                self.walk_back(client, ep.context)
+                if self.exit_code or not rclpy.ok():
+                    break
             sent = self.send(client, ep.context, ep.times, ep.positions, ep.profile)
             with self.lock:
                 self.run.flush()   # the last episode's checkpoint, while this one plays
@@ -269,8 +274,17 @@ class LearnerNode(Node):
                 time.sleep(backoff)  # a broken graph is not hammered with requests
         self.finish()
 
-    def walk_back(self, client):
-        """Before an episode: walk the robot to where the next one stays in view,
+    def ready_here(self, client):
+        """context_from_place: whether the robot, where it stands, is ready for a
+        context (any, before its pose or the view is known); else None: a context at random."""
+        if not (self.p['walk_back'] and self.p['context_from_place']):
+            return None
+        pose = self.stands.get(client.srv_name)
+        walk = self.walks.get(client.srv_name) or (self.walk_geometry(client) if pose is not None else None)
+        return (lambda context: True) if pose is None or walk is None else (lambda context: walk.ready(*pose, context))
+
+    def walk_back(self, client, context):
+        """Before an episode of ``context``: walk the robot to where it stays in view,
         a gait cycle a request, closed-loop on the pose each ends at. Stops when
         it stands ready, after walk_back_max_steps, or once the robot is not
         seen standing; the reward node's reset then waits as without it.
@@ -279,19 +293,19 @@ class LearnerNode(Node):
         name = client.srv_name
         pose = self.stands.get(name)
         walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
-        if pose is None or walk is None or walk.ready(*pose):
+        if pose is None or walk is None or walk.ready(*pose, context):
             return
         cycles, own = self.walk_cycles()
-        walk = replace(walk, turn_step=self.own.turn_step([c for c in own if c != 'go_straight']))
+        walk = replace(walk, turn_step=self.own.turn_step([c for c in own if c in walk.turns]))
         start, steps, robot_time, failed = pose, [], 0.0, ''
         while rclpy.ok() and not self.exit_code and len(steps) < self.p['walk_back_max_steps']:
-            context = walk.step(*pose)
-            if context is None:
+            gait = walk.step(*pose, context)
+            if gait is None:
                 break
-            t, q = cycles[context]
-            result = self.call(client, context, t, q, self.p['stage_profiles'][-1], skip_reset=True,
+            t, q = cycles[gait]
+            result = self.call(client, gait, t, q, self.p['stage_profiles'][-1], skip_reset=True,
                                walk_back=True, repeats=1)
-            steps.append(context)
+            steps.append(gait)
             if result is not None and result.success:
                 robot_time += result.result.duration
             pose = standing(result)
@@ -301,7 +315,7 @@ class LearnerNode(Node):
         self.stands[name] = pose
         if not steps:
             return
-        ready = pose is not None and walk.ready(*pose)
+        ready = pose is not None and walk.ready(*pose, context)
         self.get_logger().info(
             f'walked back {len(steps)} gait cycles ({robot_time:.0f} s of robot time'
             + (f"; the run's own {', '.join(own)}" if own else '') + '): '
@@ -310,7 +324,7 @@ class LearnerNode(Node):
             return
         with self.lock:
             self.progress.walked(len(steps), robot_time)
-            self.run.event('walk_back', steps=steps, robot_time=robot_time, start=list(start),
+            self.run.event('walk_back', context=context, steps=steps, robot_time=robot_time, start=list(start),
                            end=list(pose) if pose is not None else None, ready=ready, own=own,
                            **({'failed': failed} if failed else {}))
 
@@ -334,10 +348,10 @@ class LearnerNode(Node):
         values = dict(zip(WALK_BACK_GEOMETRY, (parameter_value_to_python(v) for v in reply.values)))
         reward = RewardSettings.from_values({k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
         walk = WalkBack(tuple(reward.view), reward.view_margin, tuple(reward.workspace), self.p['walk_back_reach'],
-                        self.p['walk_back_heading'])
+                        self.p['walk_back_heading'], turn_reach=self.p['walk_back_turn_reach'])
         self.walks[client.srv_name] = walk
         self.get_logger().info(f'walk-back on {client.srv_name}: view {[round(v, 3) for v in walk.view]} m, '
-                               f'workspace {list(walk.workspace)} m, reach {walk.reach} m')
+                               f'workspace {list(walk.workspace)} m, reach {walk.reach} m, turns {walk.turn_reach} m')
         return walk
 
     def evaluate(self):
@@ -396,7 +410,7 @@ class LearnerNode(Node):
                     f"no reward node on {self.clients_[0].srv_name} yet: waiting up to {self.p['episode_timeout']:g} s. "
                     'Is the graph running on this ROS_DOMAIN_ID (scripts/start_graph.sh)?')
             if self.p['walk_back']:
-                self.walk_back(self.clients_[0])
+                self.walk_back(self.clients_[0], command)
             result = self.call(self.clients_[0], command, t, q, self.p['stage_profiles'][-1], skip_reset=True)
             self.stands[self.clients_[0].srv_name] = standing(result)
             if result is None:

@@ -31,6 +31,7 @@ import json
 import os
 import time
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -395,7 +396,7 @@ class TrainingRun:
         self.origin: dict | None = None   # the policy a fine-tuning started from: path, sha256, episodes
         self.checkpoint = self.dir / 'checkpoint.pt'
         self.read_only = read_only
-        self.in_flight = 0   # proposed, not yet recorded
+        self.flying: dict[int, int] = {}   # proposal id: context index, proposed, not yet recorded
         self.falls = 0       # episodes of the run that ended in a fall
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
@@ -509,20 +510,33 @@ class TrainingRun:
     def done(self) -> bool:
         return self.stage_index() is None
 
+    @property
+    def in_flight(self) -> int:
+        return len(self.flying)
+
     def can_propose(self) -> bool:
         """Room for another episode, counting those in flight (several workers):
         a run ends at its budget, not one episode per worker past it."""
         return self.stage_index(self.in_flight) is not None
 
-    def next_episode(self) -> Episode:
+    def next_episode(self, ready: Callable[[str], bool] | None = None) -> Episode:
+        """The next episode to play. Its context is drawn at random, or, given
+        ``ready`` (whether the robot could start a context where it stands),
+        from those the batch still owes (Trainer.owed_contexts), a ready one
+        if any: each context keeps its share of every batch either way."""
         i = self.stage_index(self.in_flight)
         if i is None:
             raise RuntimeError('the run is complete')
-        self.in_flight += 1
         if i != self.trainer.stage['index']:
             st = self.stages[i]
             self.trainer.begin_stage(i, st.noise_std, st.prior_prob)
-        p = self.trainer.propose()
+        context = None
+        if ready is not None:
+            owed = self.trainer.owed_contexts(self.flying.values())
+            here = [c for c in owed if ready(self.contexts[c])]
+            context = int(self.trainer.rng.choice(here or owed))
+        p = self.trainer.propose(context)
+        self.flying[p.id] = p.context
         t, q = cycle(p.path, self.table, self.rate)
         return Episode(p, self.contexts[p.context], self.stages[i].profile, t, q)
 
@@ -547,7 +561,7 @@ class TrainingRun:
         if self.read_only or self.lock is None:
             raise RuntimeError(f'{self.dir} is not open for training')
         self.flush()
-        self.in_flight = max(0, self.in_flight - 1)
+        self.flying.pop(episode.proposal.id, None)
         t0 = time.perf_counter()
         stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
                                                                     group=episode.profile))

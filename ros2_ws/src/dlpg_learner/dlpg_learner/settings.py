@@ -25,8 +25,8 @@ class LearnerSettings(NodeSettings):
                            'workers', 'torch_threads'})
     RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
               'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256),
-              'progress_period': (0.1, 3600.0), 'walk_back_reach': (0.0, 10.0), 'walk_back_heading': (0.01, 3.1),
-              'walk_back_max_steps': (1, 1000), 'walk_back_own_after': (0, 1000)}
+              'progress_period': (0.1, 3600.0), 'walk_back_reach': (0.0, 10.0), 'walk_back_turn_reach': (0.0, 10.0),
+              'walk_back_heading': (0.01, 3.1), 'walk_back_max_steps': (1, 1000), 'walk_back_own_after': (0, 1000)}
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -45,6 +45,8 @@ class LearnerSettings(NodeSettings):
     workers: tuple[str, ...]       # namespaces of reward nodes ('' = /dlpg/run_episode)
     walk_back: bool                # between episodes, walk the robot to where the next one stays in view
     walk_back_reach: float         # m ahead that must lie in view
+    walk_back_turn_reach: float    # m around that must lie in view before a turn
+    context_from_place: bool       # walk_back: each context's share of a batch, a ready one first
     walk_back_heading: float       # rad: facing the middle within this, walk; else turn
     walk_back_max_steps: int       # gait cycles at most a walk-back
     walk_back_own_after: int       # a context's last N policy episodes meet its criteria: walk back with it; 0 = never

@@ -9,8 +9,12 @@ context to play for one gait cycle (``turn_left``, ``turn_right``,
 ``go_straight``), or None once it stands ready. Closed loop: the learner plays
 one cycle, reads the pose the reward node measured at its end, and asks
 again. Ready means inside the reward node's workspace (where its reset
-starts an episode) with the point ``reach`` ahead of the robot inside the
-view less its margin, for any context: the next one is not known yet.
+starts an episode) with room in view (less its margin) for the next
+episode: the point ``reach`` ahead for a gait that walks, or for a context
+not known yet; a disc of ``turn_reach`` around the robot for a turn, which
+turns about where it stands whichever way it faces. With the room a context
+needs known, the learner can choose the next context from where the robot
+stands instead of walking it back (dlpg_learner.run.TrainingRun.next_episode).
 
 The steps, cheapest first: inside the workspace, turn in place to the
 nearest heading that is ready with room to spare (a turn cycle must not
@@ -52,6 +56,10 @@ class WalkBack:
     """m ahead of the robot that must lie in view: about what the longest gait walks."""
     heading_tolerance: float
     """rad: facing the workspace's middle within this, walk; else turn first."""
+    turn_reach: float = 0.25
+    """m around the robot that must lie in view before a turn (``turns``)."""
+    turns: frozenset = frozenset({'turn_left', 'turn_right'})
+    """Contexts that turn about where they stand."""
     turn_step: float = TURN_STEP
     """rad a turn cycle turns at most. Half of it either side of a heading turned
     to must be ready too, and the heading tolerance is at least half of it:
@@ -62,8 +70,8 @@ class WalkBack:
             x0, x1, y0, y1 = getattr(self, name)
             if not (x0 < x1 and y0 < y1):
                 raise ValueError(f'{name} must be [xmin, xmax, ymin, ymax] with min < max')
-        if self.reach < 0 or self.view_margin < 0 or not 0 < self.heading_tolerance < math.pi:
-            raise ValueError('reach and view_margin must be >= 0, heading_tolerance in (0, pi)')
+        if self.reach < 0 or self.turn_reach < 0 or self.view_margin < 0 or not 0 < self.heading_tolerance < math.pi:
+            raise ValueError('reach, turn_reach and view_margin must be >= 0, heading_tolerance in (0, pi)')
         if not 0 < self.turn_step < math.pi:
             raise ValueError('turn_step must be in (0, pi)')
 
@@ -71,16 +79,23 @@ class WalkBack:
         x0, x1, y0, y1 = box
         return x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin
 
-    def ready(self, x: float, y: float, yaw: float) -> bool:
-        """Whether an episode may start here: in the workspace, ``reach`` ahead in view."""
+    def ready(self, x: float, y: float, yaw: float, context: str | None = None) -> bool:
+        """Whether an episode of this context (None: any) may start here: in the
+        workspace, with ``reach`` ahead in view, or ``turn_reach`` around for a turn."""
+        if not self._inside(x, y, self.workspace):
+            return False
+        if context in self.turns:
+            return self._inside(x, y, self.view, self.view_margin + self.turn_reach)
         ahead = (x + self.reach * math.cos(yaw), y + self.reach * math.sin(yaw))
-        return self._inside(x, y, self.workspace) and self._inside(*ahead, self.view, self.view_margin)
+        return self._inside(*ahead, self.view, self.view_margin)
 
-    def step(self, x: float, y: float, yaw: float) -> str | None:
-        """The context to play for one cycle from this pose; None: ready."""
-        if self.ready(x, y, yaw):
+    def step(self, x: float, y: float, yaw: float, context: str | None = None) -> str | None:
+        """The context to play for one cycle from this pose towards ready for
+        ``context`` (None: any); None: ready. A turn's room does not depend on
+        the heading: it only walks towards the middle."""
+        if self.ready(x, y, yaw, context):
             return None
-        if self._inside(x, y, self.workspace):
+        if self._inside(x, y, self.workspace) and context not in self.turns:
             half = 0.5 * self.turn_step
             turns = [_wrap(h - yaw) for h in _HEADINGS
                      if all(self.ready(x, y, h + d) for d in (-half, 0.0, half))]
