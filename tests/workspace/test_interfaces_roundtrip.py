@@ -78,8 +78,10 @@ def test_execute_trajectory_goal_feedback_and_result_round_trip(ros, trajectory_
     assert result.duration == pytest.approx(2.0)
     assert list(result.joint_names) == list(TABLE.names)
     assert len(result.joint_tracking_errors) == len(TABLE)
+    # Feedback and result travel apart (a topic, a service): the last feedback may come second.
+    ros.spin_until(lambda: feedback and feedback[-1].progress == pytest.approx(1.0), 5.0, 'the last feedback')
     progress = [f.progress for f in feedback]
-    assert progress and progress == sorted(progress) and progress[-1] == pytest.approx(1.0)
+    assert progress == sorted(progress)
     assert {f.repeat_index for f in feedback} == {0, 1}
 
 
