@@ -133,7 +133,7 @@ def test_episodes_in_flight_count_towards_the_budget(tmp_path):
 def test_contexts_from_where_the_robot_stands_keep_their_share_of_every_batch(tmp_path):
     """Given whether the robot could start each context where it stands, the
     run prefers a ready context but never lets one take another's share."""
-    run = TrainingRun(tmp_path, small_config(rollouts_per_update=6), [Stage('curriculum_1', 30)],
+    run = TrainingRun(tmp_path, small_config(rollouts_per_update=6), [Stage('curriculum_1', 40)],
                       CONTEXTS, TABLE, *PLAYED)
     for _ in range(4):
         batch = []
@@ -143,6 +143,10 @@ def test_contexts_from_where_the_robot_stands_keep_their_share_of_every_batch(tm
             run.record(ep, fake_reward(ep), True)
         assert sorted(batch) == sorted(CONTEXTS * 2)             # 2 + 2 + 2, whatever was ready
         assert set(batch[:4]) == {'turn_left', 'turn_right'}     # the ready ones first
+    batch = [run.next_episode(lambda context: True) for _ in range(6)]   # room for all: owed most first
+    assert sorted(e.context for e in batch[:3]) == sorted(CONTEXTS)
+    for ep in batch:
+        run.record(ep, fake_reward(ep), True)
     left = lambda context: context == 'turn_left'
     flying = [run.next_episode(left).context for _ in range(3)]  # three workers, none recorded yet
     assert flying[:2] == ['turn_left', 'turn_left'] and flying[2] != 'turn_left'

@@ -24,14 +24,14 @@ def test_ready_means_in_the_workspace_with_room_ahead():
     assert not WALK.ready(0.5, 0.0, math.pi)                                 # outside the workspace
 
 
-def test_a_turn_needs_room_around_the_robot_whichever_way_it_faces():
+def test_a_turn_needs_room_around_the_robot_or_ahead_of_it():
     assert not WALK.ready(0.3, 0.0, 0.0) and WALK.ready(0.3, 0.0, 0.0, 'turn_left')   # facing the edge
     assert WALK.ready(0.0, 0.0, math.pi / 2, 'turn_right')
-    assert not WALK.ready(0.0, 0.25, math.pi, 'turn_left')      # 0.25 m from the view's edge at 0.47
+    assert WALK.ready(0.0, 0.25, math.pi, 'turn_left')          # near the edge, room ahead
+    assert not WALK.ready(0.0, 0.25, math.pi / 2, 'turn_left')  # and facing it: neither
     assert not WALK.ready(0.5, 0.0, math.pi, 'turn_left')       # outside the workspace
-    # Not ready for a turn: never turned in place (no heading helps), walked to the middle.
-    assert WALK.step(0.0, 0.25, math.pi / 2, 'turn_left') in ('turn_left', 'turn_right')
-    assert WALK.step(0.0, 0.25, -math.pi / 2, 'turn_left') == 'go_straight'
+    # Not ready for a turn: turned in place to room ahead, as for any context.
+    assert WALK.step(0.0, 0.25, math.radians(80), 'turn_left') == WALK.step(0.0, 0.25, math.radians(80)) == 'turn_right'
     assert WALK.step(0.3, 0.0, 0.0, 'turn_left') is None and WALK.step(0.3, 0.0, 0.0) == 'turn_right'
 
 

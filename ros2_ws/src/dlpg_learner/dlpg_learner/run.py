@@ -522,8 +522,10 @@ class TrainingRun:
     def next_episode(self, ready: Callable[[str], bool] | None = None) -> Episode:
         """The next episode to play. Its context is drawn at random, or, given
         ``ready`` (whether the robot could start a context where it stands),
-        from those the batch still owes (Trainer.owed_contexts), a ready one
-        if any: each context keeps its share of every batch either way."""
+        from those the batch still owes (Trainer.owed_contexts): of the ready
+        ones the one owed most, so that a context the robot is seldom ready
+        for is not left to the batch's end; if none is ready, at random.
+        Each context keeps its share of every batch either way."""
         i = self.stage_index(self.in_flight)
         if i is None:
             raise RuntimeError('the run is complete')
@@ -534,7 +536,8 @@ class TrainingRun:
         if ready is not None:
             owed = self.trainer.owed_contexts(self.flying.values())
             here = [c for c in owed if ready(self.contexts[c])]
-            context = int(self.trainer.rng.choice(here or owed))
+            most = max(map(here.count, here), default=0)
+            context = int(self.trainer.rng.choice([c for c in here if here.count(c) == most] or owed))
         p = self.trainer.propose(context)
         self.flying[p.id] = p.context
         t, q = cycle(p.path, self.table, self.rate)

@@ -10,9 +10,9 @@ context to play for one gait cycle (``turn_left``, ``turn_right``,
 one cycle, reads the pose the reward node measured at its end, and asks
 again. Ready means inside the reward node's workspace (where its reset
 starts an episode) with room in view (less its margin) for the next
-episode: the point ``reach`` ahead for a gait that walks, or for a context
-not known yet; a disc of ``turn_reach`` around the robot for a turn, which
-turns about where it stands whichever way it faces. With the room a context
+episode: the point ``reach`` ahead, which any gait may walk to; for a turn,
+which turns about where it stands, a disc of ``turn_reach`` around the
+robot will also do, whichever way it faces. With the room a context
 needs known, the learner can choose the next context from where the robot
 stands instead of walking it back (dlpg_learner.run.TrainingRun.next_episode).
 
@@ -81,21 +81,20 @@ class WalkBack:
 
     def ready(self, x: float, y: float, yaw: float, context: str | None = None) -> bool:
         """Whether an episode of this context (None: any) may start here: in the
-        workspace, with ``reach`` ahead in view, or ``turn_reach`` around for a turn."""
+        workspace, with ``reach`` ahead in view, or for a turn ``turn_reach`` around."""
         if not self._inside(x, y, self.workspace):
             return False
-        if context in self.turns:
-            return self._inside(x, y, self.view, self.view_margin + self.turn_reach)
+        if context in self.turns and self._inside(x, y, self.view, self.view_margin + self.turn_reach):
+            return True
         ahead = (x + self.reach * math.cos(yaw), y + self.reach * math.sin(yaw))
         return self._inside(*ahead, self.view, self.view_margin)
 
     def step(self, x: float, y: float, yaw: float, context: str | None = None) -> str | None:
         """The context to play for one cycle from this pose towards ready for
-        ``context`` (None: any); None: ready. A turn's room does not depend on
-        the heading: it only walks towards the middle."""
+        ``context`` (None: any); None: ready."""
         if self.ready(x, y, yaw, context):
             return None
-        if self._inside(x, y, self.workspace) and context not in self.turns:
+        if self._inside(x, y, self.workspace):
             half = 0.5 * self.turn_step
             turns = [_wrap(h - yaw) for h in _HEADINGS
                      if all(self.ready(x, y, h + d) for d in (-half, 0.0, half))]
