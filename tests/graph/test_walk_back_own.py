@@ -22,7 +22,7 @@ def test_a_run_walks_the_robot_back_with_its_own_gaits_once_they_pass(ros, procs
     run = tmp_path / 'run'
     learner = procs.launch('dlpg_learner', 'learner_node', args=[*config, '--params-file', str(FINE_TUNE)],
                            params={'run_dir': str(run), 'start_from': str(POLICY), 'stage_episodes': [60],
-                                   'walk_back_own_after': 3})
+                                   'walk_back_own_after': 3, 'context_from_place': True})
 
     def walks():   # read as it is written: a line cut mid-write is skipped, not an error
         return [e for e in read_episodes(run, 'events.jsonl') if e['event'] == 'walk_back']

@@ -194,21 +194,20 @@ def test_a_hot_servo_pauses_training_and_it_resumes_once_cooled(ros, procs, tmp_
 
 
 def test_the_robot_walks_itself_back_between_episodes(ros, procs, tmp_path):
-    """Started where any episode could leave the view (29 cm from the centre,
-    facing the near edge: no room ahead, nor the 30 cm around a turn that
-    this learner asks for, after the first episode's few cm of drift), the robot stands still through a first episode of
+    """Started where an episode would leave the view (30 cm from the centre,
+    facing the near edge), the robot stands still through a first episode of
     the untrained policy (no exploration), and the learner then walks it
     back, gait cycle by gait cycle on the localizer's poses, before the next:
     RUN/events.jsonl says so, with its steps and robot time, and neither
     /dlpg/reward nor episodes.jsonl counts those cycles."""
     import json
-    robot_stack(procs, tmp_path, start_pose=[0.0, 0.29, math.pi / 2])
+    robot_stack(procs, tmp_path, start_pose=[0.3, 0.05, 0.0])
     ready(ros)
     rewards = ros.collect(Float64, '/dlpg/reward')
     run = tmp_path / 'run'
     learner = procs.launch('dlpg_learner', 'learner_node', args=graph_config('robot_sim.yaml'), params={
         'run_dir': str(run), 'stage_profiles': ['curriculum_1'], 'stage_episodes': [40],
-        'stage_noise_std': [0.01], 'stage_prior_prob': [0.0], 'walk_back_turn_reach': 0.3})
+        'stage_noise_std': [0.01], 'stage_prior_prob': [0.0]})
 
     def lines(name):
         path = run / name
@@ -219,7 +218,7 @@ def test_the_robot_walks_itself_back_between_episodes(ros, procs, tmp_path):
     walk = walks[0]
     assert walk['steps'] and set(walk['steps']) <= {'turn_left', 'turn_right', 'go_straight'}
     assert walk['robot_time'] >= 2.0 * len(walk['steps']) - 0.1   # a 2 s cycle each
-    assert walk['start'][1] > 0.15 and abs(math.remainder(walk['end'][2] - walk['start'][2], 2 * math.pi)) > 0.35
+    assert walk['start'][0] > 0.2 and abs(math.remainder(walk['end'][2] - walk['start'][2], 2 * math.pi)) > 0.35
     ros.spin_until(lambda: len(rewards) >= 2, 10.0, 'the rewards')
     assert len(rewards) == len(lines('episodes.jsonl'))   # a reward an episode, none a walk-back step
     assert 'walked back' in learner.output(100_000)

@@ -45,9 +45,11 @@
     walk_back_reach: 0.5       # m ahead of the robot that must lie in view before a walking episode
     walk_back_turn_reach: 0.25 # m around the robot that must lie in view before a turn
     # Choose each episode's context from those the batch still owes (an even
-    # share of each context in every batch), one the robot can start where
-    # it stands if any (a turn where there is no room ahead): fewer walk-backs.
-    context_from_place: true
+    # share of each context in every batch), the ready one owed most where
+    # the robot stands, and walk back only for it (a turn also with room
+    # around it). Off: measured on 3 seeds, no less walking back, and turns
+    # that learned worse (docs/graph.md, walk-back).
+    context_from_place: false
     walk_back_heading: 0.4363  # rad (25 deg): facing the middle within this, walk; else turn
     walk_back_max_steps: 20    # gait cycles at most before an episode (16 from the worst corner); then the reset waits
     # The run's own gait walks back instead of the hand-written one once each

@@ -238,8 +238,8 @@ class LearnerNode(Node):
             if ep is None:  # the last episodes are in flight elsewhere; one may still fail
                 time.sleep(0.1)
                 continue
-            if self.p['walk_back']:
-                self.walk_back(client, ep.context)
+            if self.p['walk_back']:   # context_from_place off: room for any context (the draw did not look)
+                self.walk_back(client, ep.context if self.p['context_from_place'] else None)
                 if self.exit_code or not rclpy.ok():
                     break
             sent = self.send(client, ep.context, ep.times, ep.positions, ep.profile)
@@ -284,7 +284,7 @@ class LearnerNode(Node):
         return (lambda context: True) if pose is None or walk is None else (lambda context: walk.ready(*pose, context))
 
     def walk_back(self, client, context):
-        """Before an episode of ``context``: walk the robot to where it stays in view,
+        """Before an episode of ``context`` (None: any): walk the robot to where it stays in view,
         a gait cycle a request, closed-loop on the pose each ends at. Stops when
         it stands ready, after walk_back_max_steps, or once the robot is not
         seen standing; the reward node's reset then waits as without it.
