@@ -11,6 +11,13 @@ times faster than the graph. The graph stays the main job.
     scripts/run_node.sh snapbot_evaluation train_inproc runs/x --set noise_std=0.3 --stages curriculum_1:300,curriculum_2:300
     scripts/run_node.sh snapbot_evaluation train_inproc runs/nominal --seed 0 --nominal
     scripts/run_node.sh snapbot_evaluation train_inproc runs/ft --variant servos_weak --fine-tune ros2_ws/src/dlpg_learner/policies/snapbot_gaits --evaluate
+    scripts/run_node.sh snapbot_evaluation train_inproc runs/carry --carry stance
+
+--carry: each episode starts where the last one left the robot, as with the
+robot's reset (no walk-back: a robot that fell, leans past start_tilt or
+stands outside the workspace is put back by the sim's reset, as a person
+would); `stance` keeps the legs as the last gait left them (the reward
+node's `reset: workspace`), `home` moves them home first, slowly.
 """
 from __future__ import annotations
 
@@ -25,7 +32,7 @@ from dlpg.trainer import load_config
 from dlpg_learner.run import TrainingRun, stages_from_params
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
-from snapbot_episode.episode import EpisodeFailed, EpisodeRunner
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, lead_in
 from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate_run
@@ -44,6 +51,14 @@ def stage_overrides(spec: str | None) -> dict:
             'stage_noise_std': [], 'stage_prior_prob': []}
 
 
+def in_place(io: SimIO, reward: RewardSettings) -> bool:
+    """Whether an episode may start where the robot stands (the reward node's
+    reset: workspace): upright within start_tilt, inside the workspace."""
+    x, y, _ = io.sim.body_pose()
+    x0, x1, y0, y1 = reward.workspace
+    return io.sim.tilt() <= reward.start_tilt and x0 <= x <= x1 and y0 <= y <= y1
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('run_dir')
@@ -59,6 +74,8 @@ def main() -> None:
                     help='run the evaluator after every update (RUN_DIR/evaluations.jsonl)')
     ap.add_argument('--variant', help='train on this robot (snapbot_sim config/variants.yaml) as it is, as '
                                       'train_sim.sh --variant; --evaluate plays on it too')
+    ap.add_argument('--carry', choices=('stance', 'home'),
+                    help="start each episode where the last left the robot (the module's docstring)")
     ap.add_argument('--fine-tune', metavar='FROM', help="start from this run's or policy.pt's weights with "
                                                          "fine_tune.yaml's schedule, as train_sim.sh --fine-tune")
     args = ap.parse_args()
@@ -82,12 +99,21 @@ def main() -> None:
     else:
         sim_overrides = {} if args.nominal else node_defaults('snapbot_sim', 'training.yaml')
     sim_overrides.update(parse_overrides(args.sim, '--sim'))
-    runner = EpisodeRunner(SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides})), table, settings)
-    t0, outcomes = time.time(), []
+    io = SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides}))
+    runner = EpisodeRunner(io, table, settings)
+    reward = RewardSettings.from_values()
+    t0, outcomes, carries = time.time(), [], 0
     while not run.done():
         ep = run.next_episode()
         try:
-            r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'])
+            carried = bool(args.carry) and bool(outcomes) and in_place(io, reward)
+            carries += carried
+            if carried and args.carry == 'home':
+                t, q = lead_in(table.clip(io.joints(1.0)), table.home, table.velocity, reward.lead_in_time)
+                io.execute(t, q, 1, 'legs home')
+                io.sleep(reward.settle_time)
+            r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'],
+                           skip_reset=carried)
             stats = run.record(ep, r.score.reward.total, r.score.valid, r.score.log())
             outcomes.append(r.score.outcome)
         except EpisodeFailed as e:
@@ -101,7 +127,8 @@ def main() -> None:
             print(json.dumps({'step': stats['step'], 'episodes': stats['episodes'],
                               'reward_mean': round(stats['reward_mean'], 1), 'falls': falls,
                               'noise': round(stats['noise_std'], 3), 'kl': round(stats.get('kl', math.nan), 3),
-                              'wall_s': round(time.time() - t0, 1)}), flush=True)
+                              'wall_s': round(time.time() - t0, 1),
+                              **({'carried': carries} if args.carry else {})}), flush=True)
 
 
 if __name__ == '__main__':
