@@ -279,9 +279,14 @@ class LearnerNode(Node):
         context (any, before its pose or the view is known); else None: a context at random."""
         if not (self.p['walk_back'] and self.p['context_from_place']):
             return None
-        pose = self.stands.get(client.srv_name)
-        walk = self.walks.get(client.srv_name) or (self.walk_geometry(client) if pose is not None else None)
+        pose, walk = self.standing_in(client)
         return (lambda context: True) if pose is None or walk is None else (lambda context: walk.ready(*pose, context))
+
+    def standing_in(self, client) -> tuple[tuple | None, WalkBack | None]:
+        """Where the robot of a worker stands (its last reply's end pose) and
+        the worker's WalkBack, asked for once the robot has been seen."""
+        pose = self.stands.get(client.srv_name)
+        return pose, self.walks.get(client.srv_name) or (self.walk_geometry(client) if pose is not None else None)
 
     def walk_back(self, client, context):
         """Before an episode of ``context`` (None: any): walk the robot to where it stays in view,
@@ -291,8 +296,7 @@ class LearnerNode(Node):
         Deploy: before each gait but the first (no pose yet), logged only
         (the run directory is read-only)."""
         name = client.srv_name
-        pose = self.stands.get(name)
-        walk = self.walks.get(name) or (self.walk_geometry(client) if pose is not None else None)
+        pose, walk = self.standing_in(client)
         if pose is None or walk is None or walk.ready(*pose, context):
             return
         cycles, own = self.walk_cycles()

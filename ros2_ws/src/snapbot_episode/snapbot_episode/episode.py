@@ -314,6 +314,17 @@ class EpisodeIO(Protocol):
         (the player holds) and comes back as Executed.caught_tilt."""
 
 
+def legs_home(io: EpisodeIO, table, lead_in_time: float, settle_time: float, joints_timeout: float,
+              what: str = 'legs home') -> Executed:
+    """The legs home from where they are, at a lead-in's speed, then
+    settle_time of rest: a robot left leaning, or an episode that starts
+    where the last one ended with the legs where a reset puts them."""
+    t, q = lead_in(table.clip(io.joints(joints_timeout)), table.home, table.velocity, lead_in_time)
+    done = io.execute(t, q, 1, what)
+    io.sleep(settle_time)
+    return done
+
+
 @dataclass(frozen=True)
 class EpisodeSettings:
     """The reward node's timing, s (reward_node.yaml holds the values;

@@ -46,7 +46,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from snapbot_description import TrajectoryError, load_joint_table
-from snapbot_episode.episode import OPERATOR_TASKS, EpisodeFailed, EpisodeRunner, Executed, Track, explain, lead_in
+from snapbot_episode.episode import OPERATOR_TASKS, EpisodeFailed, EpisodeRunner, Executed, Track, explain, legs_home
 from snapbot_episode.rewards import load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_ros.floor_pose import floor_pose, floor_pose_msg
@@ -252,10 +252,8 @@ class GraphIO:
         last = self.tilts.latest(since=self.now() - FRESH) if self.has_tilt else None
         if last is None or last[1] <= self.p['start_tilt']:
             return
-        q0 = self.joints(self.p['pose_timeout'])
-        t, q = lead_in(self.table.clip(q0), self.table.home, self.table.velocity, self.p['lead_in_time'])
-        done = self.execute(t, q, 1, 'straightening')
-        self.sleep(self.p['settle_time'])
+        done = legs_home(self, self.table, self.p['lead_in_time'], self.p['settle_time'], self.p['pose_timeout'],
+                         'straightening')
         self.node.get_logger().info(f'leaning {math.degrees(last[1]):.0f} deg: legs home '
                                     f'({"done" if done.ok else done.message}), now '
                                     f'{math.degrees((self.tilts.latest() or last)[1]):.0f} deg')

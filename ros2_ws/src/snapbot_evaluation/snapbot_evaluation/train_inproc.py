@@ -32,7 +32,7 @@ from dlpg.trainer import load_config
 from dlpg_learner.run import TrainingRun, stages_from_params
 from dlpg_learner.settings import LearnerSettings
 from snapbot_description import load_joint_table
-from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, lead_in
+from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, legs_home
 from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate_run
@@ -91,7 +91,8 @@ def main() -> None:
     stages = stages_from_params({**learner, **stage_overrides(args.stages)}, profiles)
     run = TrainingRun(args.run_dir, config, stages, load_contexts(), table, learner['rate'], learner['repeats'],
                       start_from=learner['start_from'])
-    settings = RewardSettings.from_values().episode_settings()
+    reward = RewardSettings.from_values()
+    settings = reward.episode_settings()
     # The sim as train_sim.sh starts it: training.yaml's randomisation, the learner's seed;
     # a variant as it is (the model and the variant's parameters, nothing drawn).
     if args.variant:
@@ -101,7 +102,6 @@ def main() -> None:
     sim_overrides.update(parse_overrides(args.sim, '--sim'))
     io = SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides}))
     runner = EpisodeRunner(io, table, settings)
-    reward = RewardSettings.from_values()
     t0, outcomes, carries = time.time(), [], 0
     while not run.done():
         ep = run.next_episode()
@@ -109,9 +109,7 @@ def main() -> None:
             carried = bool(args.carry) and bool(outcomes) and in_place(io, reward)
             carries += carried
             if carried and args.carry == 'home':
-                t, q = lead_in(table.clip(io.joints(1.0)), table.home, table.velocity, reward.lead_in_time)
-                io.execute(t, q, 1, 'legs home')
-                io.sleep(reward.settle_time)
+                legs_home(io, table, settings.lead_in_time, settings.settle_time, settings.pose_timeout)
             r = runner.run(profiles[ep.profile], ep.context, ep.times, ep.positions, learner['repeats'],
                            skip_reset=carried)
             stats = run.record(ep, r.score.reward.total, r.score.valid, r.score.log())
