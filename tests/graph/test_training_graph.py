@@ -61,6 +61,15 @@ def learner(procs, run_dir, config, stages, episodes, **params):
         'stage_episodes': episodes, **params})
 
 
+def wait_gone(ros, name):
+    """Until a killed node has left the graph (the DDS lease, 60 s). Started
+    before, its successor takes the dead one's participant id and so its
+    shared-memory port, while the peers still sending there test that port's
+    lock: a new process that loses that race is never reached (docs/graph.md,
+    faults)."""
+    ros.spin_until(lambda: name not in ros.node.get_node_names(), 90, f'the killed {name} to leave the graph')
+
+
 def request(context, times, positions, profile='curriculum_1', repeats=3):
     return RunEpisode.Request(context=context, trajectory=trajectory_msg(TABLE.names, times, positions),
                               repeats=repeats, reward_profile=profile)
@@ -161,6 +170,7 @@ def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ro
     reward.proc.wait(10)
     procs.procs.remove(reward)
     ros.spin_until(lambda: any(not e['valid'] for e in read_episodes(run)), 60, 'a failed episode')
+    wait_gone(ros, 'reward')
     reward_node(procs, params={'reset': 'sim', 'pose_topic': GROUND_TRUTH})
     n_failed = sum(not e['valid'] for e in read_episodes(run))
     ros.spin_until(lambda: sum(e['valid'] for e in read_episodes(run)[-3:]) == 3, 120,
@@ -169,6 +179,7 @@ def test_learner_survives_a_killed_reward_node_and_resumes_after_being_killed(ro
     first.signal(signal.SIGKILL)               # the learner dies
     first.proc.wait(10)
     procs.procs.remove(first)
+    wait_gone(ros, 'learner')
     done_before = max(e['episodes_done'] for e in read_episodes(run))
     second = learner(procs, *args, resume=True)
     ros.spin_until(lambda: 'resumed at' in second.output(), 60, 'the learner to resume')
