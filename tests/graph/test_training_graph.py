@@ -23,6 +23,7 @@ from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts
 from snapbot_ros.operator import OPERATOR_QOS
 from snapbot_ros.trajectory_server import trajectory_msg
+from workspace.test_node_parameters import Params
 from snapbot_description.gaits import trot, turn
 
 pytestmark = pytest.mark.integration
@@ -319,6 +320,33 @@ def test_robot_reset_waits_for_the_robot_inside_the_workspace(ros, procs, worksp
     assert calls[0].needed and calls[0].reason == 'outside_workspace'
     ros.spin_for(3 * 4.0)   # three reset_timeouts (the sim runs at real time here)
     assert not pending.done()
+
+
+def test_robot_reset_moves_the_legs_home_of_a_robot_that_leans_in_the_wait(ros, procs):
+    """A robot that comes to lean while the reset waits for it has its legs
+    moved home then: held as it is, it leans wherever it is put back (a sim
+    operator carried one back every second, for ever). Here the lean is under
+    start_tilt when the wait begins, outside the workspace; the operator then
+    lowers the limit and widens the workspace."""
+    procs.launch('snapbot_sim', 'sim_node', params={'camera_rate': 0.0})
+    reward = reward_node(procs, params={'reset': 'workspace', 'start_tilt': 0.6, 'pose_topic': GROUND_TRUTH})
+    client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
+    calls = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)
+    lean = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
+    leaning = client.call_async(RunEpisode.Request(
+        context='go_straight', repeats=1, reward_profile='curriculum_1', skip_reset=True,
+        trajectory=trajectory_msg(TABLE.names, np.array([0.0, 1.0, 2.5]), np.stack([TABLE.home, lean, lean]))))
+    leaning = ros.wait_future(leaning, 120.0, 'the leaning gait')
+    assert leaning.success and math.radians(16) < leaning.result.max_tilt < math.radians(30), leaning.message
+    params = Params(ros, 'reward')
+    assert params.set('workspace', [1.0, 2.0, 1.0, 2.0]).successful
+    pending = client.call_async(request('go_straight', *trot(), repeats=1))
+    ros.spin_until(lambda: calls, 30.0, 'the operator call')
+    assert calls[0].reason == 'outside_workspace' and 'legs home' not in reward.output(20_000)
+    assert params.set('start_tilt', 0.2618).successful and params.set('workspace', [-0.4, 0.4, -0.3, 0.3]).successful
+    resp = ros.wait_future(pending, 120.0, 'the episode')
+    assert resp.success, resp.message
+    assert 'legs home' in reward.output(20_000)
 
 
 def test_learner_sends_episodes_to_several_workers_at_once(ros, procs, tmp_path):

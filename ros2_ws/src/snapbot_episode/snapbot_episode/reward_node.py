@@ -287,14 +287,22 @@ class GraphIO:
         or the operator says it is done. Out of place for operator_after s,
         the operator is called, once, and then waited for however long they
         take: a person on their way is no failed episode. reset_timeout ends
-        only a wait without a call (a robot in place never seen at rest)."""
+        only a wait without a call (a robot in place never seen at rest).
+        A robot seen leaning in the wait has its legs moved home, once: the
+        lean can come after the reset's first look (a tilt late, a posture
+        that settles), and held as it is, a robot carried back leans again."""
         start = self.now()
         deadline, last, call = start + self.p['reset_timeout'], None, None
+        straightened = False
         self.operator.confirmed.clear()
         while call is not None or self.now() < deadline:
             if self.operator.confirmed.is_set():
                 return self.operator.over(call, 'confirmed', self.now() - start)
             why, here = self.out_of_place()
+            if why == 'leaning' and not straightened:
+                straightened = True
+                self.straighten()
+                continue
             if here is not None and last is not None and math.hypot(here[0] - last[0], here[1] - last[1]) < 0.005:
                 return self.operator.over(call, 'seen back in place', self.now() - start)
             last = here
