@@ -24,7 +24,7 @@ from snapbot_episode.rewards import load_contexts
 from snapbot_ros.operator import OPERATOR_QOS
 from snapbot_ros.trajectory_server import trajectory_msg
 from workspace.test_node_parameters import Params
-from snapbot_description.gaits import trot, turn
+from snapbot_description.gaits import lean, trot, turn
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
@@ -332,10 +332,9 @@ def test_robot_reset_moves_the_legs_home_of_a_robot_that_leans_in_the_wait(ros, 
     reward = reward_node(procs, params={'reset': 'workspace', 'start_tilt': 0.6, 'pose_topic': GROUND_TRUTH})
     client = ros.wait_for_service(RunEpisode, '/dlpg/run_episode', timeout=60)
     calls = ros.collect(OperatorCall, '/snapbot/operator', OPERATOR_QOS)
-    lean = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
     leaning = client.call_async(RunEpisode.Request(
         context='go_straight', repeats=1, reward_profile='curriculum_1', skip_reset=True,
-        trajectory=trajectory_msg(TABLE.names, np.array([0.0, 1.0, 2.5]), np.stack([TABLE.home, lean, lean]))))
+        trajectory=trajectory_msg(TABLE.names, *lean())))
     leaning = ros.wait_future(leaning, 120.0, 'the leaning gait')
     assert leaning.success and math.radians(16) < leaning.result.max_tilt < math.radians(30), leaning.message
     params = Params(ros, 'reward')

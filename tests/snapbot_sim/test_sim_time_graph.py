@@ -17,7 +17,7 @@ from std_msgs.msg import Header
 from snapbot_description import load_joint_table
 from snapbot_ros.stamps import seconds as stamp_s
 from snapbot_ros.trajectory_server import trajectory_msg
-from snapbot_description.gaits import flip, trot
+from snapbot_description.gaits import flip, lean, trot
 
 pytestmark = pytest.mark.integration
 TABLE = load_joint_table()
@@ -142,8 +142,7 @@ def test_a_gait_from_where_a_leaning_robot_stands_straightens_it_first(ros, proc
         return ros.call(client, RunEpisode.Request(context='go_straight', trajectory=trajectory_msg(TABLE.names, t, q),
                                                    repeats=repeats, reward_profile='curriculum_1',
                                                    skip_reset=skip_reset), timeout=180)
-    lean = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
-    leaning = play(lambda: (np.array([0.0, 1.0, 2.5]), np.stack([TABLE.home, lean, lean])), 1, False)
+    leaning = play(lean, 1, False)
     assert leaning.success and leaning.result.outcome == 'valid', leaning.message
     assert math.radians(16) < leaning.result.max_tilt < math.radians(30)
     step = play(trot, 1, True)

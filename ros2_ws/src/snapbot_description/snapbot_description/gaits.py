@@ -69,3 +69,13 @@ def flip(seed: int = 1, duration: float = 2.0, rate: float = 20.0, table: JointT
         q[:, j] = amplitude * np.sin(2 * np.pi * cycles * t / duration + phase)
     q[-1] = q[0]
     return t, table.clip(q)
+
+
+def lean(table: JointTable | None = None):
+    """From home to a posture that leaves this model standing 16-30 degrees
+    tilted on its own legs, and held there (2.5 s): a learned turn's last
+    posture did as much, for tests of a robot that leans at rest."""
+    table = table or load_joint_table()
+    posture = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
+    return np.array([0.0, 1.0, 2.5]), np.stack([table.home, posture, posture])
+

@@ -241,22 +241,22 @@ class GraphIO:
                 raise EpisodeFailed(f'reset refused: {res.message}')
             self._reset_at = seconds(res.stamp)
         elif mode == 'workspace':
-            self.straighten()
             self.wait_in_workspace()
 
-    def straighten(self) -> None:
+    def straighten(self) -> bool:
         """A robot leaning past start_tilt on its legs (held where the tilt guard
         caught it, or left so by a gait's last posture) moves them home, slowly
         (a lead-in's speed), before anyone is asked to right it: held as it
         is it would lean there, and be caught again, for ever."""
         last = self.tilts.latest(since=self.now() - FRESH) if self.has_tilt else None
         if last is None or last[1] <= self.p['start_tilt']:
-            return
+            return False
         done = legs_home(self, self.table, self.p['lead_in_time'], self.p['settle_time'], self.p['pose_timeout'],
                          'straightening')
         self.node.get_logger().info(f'leaning {math.degrees(last[1]):.0f} deg: legs home '
                                     f'({"done" if done.ok else done.message}), now '
                                     f'{math.degrees((self.tilts.latest() or last)[1]):.0f} deg')
+        return True
 
     def out_of_place(self) -> tuple[str | None, tuple[float, float] | None]:
         """Why no episode can start where the robot is now (an OPERATOR_TASKS
@@ -288,12 +288,12 @@ class GraphIO:
         the operator is called, once, and then waited for however long they
         take: a person on their way is no failed episode. reset_timeout ends
         only a wait without a call (a robot in place never seen at rest).
-        A robot seen leaning in the wait has its legs moved home, once: the
-        lean can come after the reset's first look (a tilt late, a posture
-        that settles), and held as it is, a robot carried back leans again."""
+        A robot leaning (straighten) has its legs moved home first, or, if
+        the lean comes later (a tilt late, a posture that settles), when it
+        is seen, once: held as it is, a robot carried back leans again."""
+        straightened = self.straighten()
         start = self.now()
         deadline, last, call = start + self.p['reset_timeout'], None, None
-        straightened = False
         self.operator.confirmed.clear()
         while call is not None or self.now() < deadline:
             if self.operator.confirmed.is_set():
