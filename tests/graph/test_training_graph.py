@@ -165,8 +165,8 @@ def test_learner_keeps_its_run_through_a_killed_reward_node_and_resumes_after_be
     # --resume would: a node started among the peers of a SIGKILLed one can
     # lose its shared-memory port to the dead one's (docs/graph.md, faults).
     stop(procs, 'sim_node', signal.SIGINT)
-    log = read_episodes(run)
-    n_failed, done_before = sum(not e['valid'] for e in log), max(e['episodes_done'] for e in log)
+    lines_before = (run / 'episodes.jsonl').read_text().splitlines()
+    done_before = max(e['episodes_done'] for e in read_episodes(run))
     start_episode_side(procs)
     second = learner(procs, *args, resume=True)
     ros.spin_until(lambda: 'resumed at' in second.output(), 60, 'the learner to resume')
@@ -176,8 +176,15 @@ def test_learner_keeps_its_run_through_a_killed_reward_node_and_resumes_after_be
     assert done_before - 1 <= resumed_at <= done_before
     ros.spin_until(lambda: max(e['episodes_done'] for e in read_episodes(run)) >= done_before + 3, 120,
                    'episodes after the resume')
+    # Nothing written before the kill is lost: each line is still in the log or,
+    # past what the checkpoint covered, in episodes.jsonl.dropped.
+    dropped = run / 'episodes.jsonl.dropped'
+    cut = dropped.read_text().splitlines() if dropped.exists() else []
+    assert len(cut) <= 1
+    kept = (run / 'episodes.jsonl').read_text().splitlines()
+    assert kept[:len(lines_before) - len(cut)] + cut == lines_before
+    assert sum(not json.loads(line)['valid'] for line in lines_before) >= 2   # failed episodes recorded
     log = read_episodes(run)
-    assert sum(not e['valid'] for e in log) >= n_failed      # failed episodes are kept
     assert all(e['message'] for e in log if not e['valid'])
     done = [e['episodes_done'] for e in log if e['valid']]
     assert done == list(range(1, len(done) + 1))               # none counted twice, none lost
