@@ -102,8 +102,17 @@ def test_own_gaits_walk_back_once_their_last_episodes_from_the_policy_all_pass()
     own.add('go_straight', 'policy', 'valid', 0.40, math.radians(30))   # veered past 15 deg: short again
     assert not own.passing('go_straight')
     for h in (2.6, 3.0, 2.8):
-        own.add('turn_left', 'policy', 'valid', 0.0, h)
+        own.add('turn_left', 'policy', 'valid', 0.0, h, moved=0.02)
     assert own.passing('turn_left') and not own.passing('turn_right')
+    # A turn that walks as it turns (or of unknown motion) does not walk back:
+    # it turns where the robot stands, often at the view's edge.
+    for moved in (0.10, math.nan):
+        own.add('turn_right', 'policy', 'valid', 0.0, -2.4, moved=moved)
+        own.add('turn_right', 'policy', 'valid', 0.0, -2.4, moved=0.02)
+        own.add('turn_right', 'policy', 'valid', 0.0, -2.4, moved=0.02)
+        assert not own.passing('turn_right')
+    own.add('turn_right', 'policy', 'valid', 0.0, -2.4, moved=0.02)
+    assert own.passing('turn_right')
     assert own.turn_step(['turn_left']) == pytest.approx(1.2 * 3.0 / 3)   # the widest cycle, 20 % to spare
     assert own.turn_step([]) == TURN_STEP
     own.add('turn_left', 'policy', 'fall', 0.0, 2.5)

@@ -86,6 +86,15 @@ def standing(result) -> tuple[float, float, float] | None:
     return floor_pose(r.end_pose) if seen and r.outcome != 'fall' and not r.truncated else None
 
 
+def moved(result) -> float:
+    """m from where an episode started to where it ended (nan unless both were seen)."""
+    r = result.result
+    if not all(p.header.stamp.sec or p.header.stamp.nanosec for p in (r.start_pose, r.end_pose)):
+        return math.nan
+    (x0, y0, _), (x1, y1, _) = floor_pose(r.start_pose), floor_pose(r.end_pose)
+    return math.hypot(x1 - x0, y1 - y0)
+
+
 class LearnerNode(Node):
     def __init__(self):
         super().__init__('learner')
@@ -154,7 +163,7 @@ class LearnerNode(Node):
             self.holds, self.paused = Holds(), False
             for e in read_episodes(run_dir)[-50:] if self.run.resumed else []:
                 self.own.add(e['context'], e['source'], e.get('outcome', ''), e.get('d_fwd', 0.0),
-                             e.get('heading_change', 0.0))
+                             e.get('heading_change', 0.0), e.get('d_moved', math.nan))
             self.create_subscription(DiagnosticArray, 'diagnostics', self.on_diagnostics, 10, callback_group=group)
             self.operator_pub = self.create_publisher(OperatorCall, OPERATOR_TOPIC, OPERATOR_QOS)
             self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator, OPERATOR_QOS,
@@ -251,12 +260,12 @@ class LearnerNode(Node):
                 message = 'no answer' if result is None else result.message
                 self.failures = 0 if valid else self.failures + 1
                 backoff = min(5.0, 0.1 * 2 ** self.failures) if not valid else 0.0
-                info = {k: getattr(result.result, k) for k in LOG_FIELDS} if valid else {
-                    'outcome': 'invalid', 'message': message}
+                info = ({**{k: getattr(result.result, k) for k in LOG_FIELDS}, 'd_moved': moved(result)}
+                        if valid else {'outcome': 'invalid', 'message': message})
                 stats = self.run.record(ep, reward, valid, info, defer_checkpoint=True)
                 if valid:
                     self.own.add(ep.context, ep.proposal.source, info['outcome'], info['d_fwd'],
-                                 info['heading_change'])
+                                 info['heading_change'], info['d_moved'])
                 self.progress.add(valid, reward, info.get('outcome', ''), result.result.duration if valid else 0.0)
                 if self.progress.due():
                     self.get_logger().info(self.progress.line(self.run.status()))

@@ -38,6 +38,10 @@ from snapbot_episode.rewards import meets
 _HEADINGS = [math.radians(d) for d in range(-180, 180, 5)]
 #: rad a hand-written turn cycle turns at most (tests/snapbot_evaluation/test_walk_back_sim.py).
 TURN_STEP = math.radians(62)
+#: m a hand-written turn cycle moves the robot at most (the same test).
+TURN_MOVE = 0.04
+#: Contexts that turn about where they stand.
+TURNS = frozenset({'turn_left', 'turn_right'})
 
 
 def _wrap(a: float) -> float:
@@ -58,7 +62,7 @@ class WalkBack:
     """rad: facing the workspace's middle within this, walk; else turn first."""
     turn_reach: float = 0.25
     """m around the robot that must lie in view before a turn (``turns``)."""
-    turns: frozenset = frozenset({'turn_left', 'turn_right'})
+    turns: frozenset = TURNS
     """Contexts that turn about where they stand."""
     turn_step: float = TURN_STEP
     """rad a turn cycle turns at most. Half of it either side of a heading turned
@@ -112,20 +116,28 @@ class OwnGaits:
     """Which of a run's own gaits may walk the robot back: a context's once
     each of its last ``last`` episodes played from the policy (the band's
     noise around it, no p0) met the context's criteria upright (``criteria``:
-    rewards.load_criteria(); they judge 3 cycles, ``repeats``). Before that,
-    and after any of them falls short again, the hand-written gait walks.
-    ``turn_step``: how far the own turns turn a cycle, at most, from the same
-    episodes (their heading over ``repeats`` cycles, 20 % to spare)."""
+    rewards.load_criteria(); they judge 3 cycles, ``repeats``), a turn's
+    also moving the robot no further over them than a hand-written turn
+    cycle may (TURN_MOVE): the walk-back turns about where the robot stands,
+    often at the view's edge, and a learned turn that walks there walks out
+    of view. Before that, and after any of them falls short again, the
+    hand-written gait walks. ``turn_step``: how far the own turns turn a
+    cycle, at most, from the same episodes (their heading over ``repeats``
+    cycles, 20 % to spare)."""
 
-    def __init__(self, criteria: dict, last: int, repeats: int):
-        self.criteria, self.last, self.repeats = criteria, int(last), int(repeats)
+    def __init__(self, criteria: dict, last: int, repeats: int, turns: frozenset = TURNS):
+        self.criteria, self.last, self.repeats, self.turns = criteria, int(last), int(repeats), turns
         self._recent: dict[str, list[tuple[bool, float]]] = {c: [] for c in criteria}
 
-    def add(self, context: str, source: str, outcome: str, d_fwd: float, heading: float) -> None:
-        """One recorded episode (an episodes.jsonl line's fields; m, rad)."""
+    def add(self, context: str, source: str, outcome: str, d_fwd: float, heading: float,
+            moved: float = math.nan) -> None:
+        """One recorded episode (an episodes.jsonl line's fields; m, rad; ``moved``:
+        start to end, m, ``d_moved``; unknown (nan) keeps a turn off)."""
         if self.last < 1 or source != 'policy' or context not in self._recent or outcome not in ('valid', 'fall'):
             return   # last 0: hand-written only, nothing to keep
         ok = outcome == 'valid' and meets(context, self.criteria, d_fwd, heading)
+        if context in self.turns:
+            ok = ok and moved <= TURN_MOVE
         recent = self._recent[context]
         recent.append((ok, heading))
         del recent[:-self.last]
