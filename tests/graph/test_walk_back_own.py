@@ -34,6 +34,8 @@ def test_a_run_walks_the_robot_back_with_its_own_gaits_once_they_pass(ros, procs
     assert first['episodes_done'] >= 3 and set(first['own']) <= {'turn_left', 'go_straight', 'turn_right'}
     assert first['ready'], first
     assert len(episodes) >= first['episodes_done']
+    # Each episode's start-to-end distance, which keeps a turn that walks off the walk-back.
+    assert all(0.0 <= e['d_moved'] < 2.0 for e in episodes if e['valid'])
     assert "the run's own" in learner.output(100_000)
     # Contexts chosen from where the robot stood (context_from_place) kept their
     # share of the batch: 20 = 7 + 7 + 6 (random draws would rarely split so).
