@@ -19,11 +19,11 @@ from std_msgs.msg import Float64, String
 from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun, read_episodes
 from dlpg_learner.settings import LearnerSettings
+from harness.ros_client import Params
 from snapbot_description import load_joint_table
 from snapbot_episode.rewards import load_contexts
 from snapbot_ros.operator import OPERATOR_QOS
 from snapbot_ros.trajectory_server import trajectory_msg
-from workspace.test_node_parameters import Params
 from snapbot_description.gaits import lean, trot, turn
 
 pytestmark = pytest.mark.integration

@@ -12,9 +12,11 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import rclpy
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile
 
 from harness.processes import ProcessGroup
@@ -193,3 +195,40 @@ def ros_session(log_dir: Path, name: str = 'bench') -> Iterator[tuple[ProcessGro
         ros.destroy()
         procs.stop_all()
         context.try_shutdown()
+
+
+class Params:
+    """A node's parameter services, called as `ros2 param set/get` would."""
+
+    def __init__(self, ros, node: str):
+        self.ros = ros
+        self.set_client = ros.wait_for_service(SetParameters, f'/{node}/set_parameters', timeout=60)
+        self.get_client = ros.wait_for_service(GetParameters, f'/{node}/get_parameters', timeout=60)
+        self.describe_client = ros.wait_for_service(DescribeParameters, f'/{node}/describe_parameters', timeout=60)
+
+    def set(self, name: str, value):
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.ros.call(self.set_client, req, timeout=30).results[0]
+
+    def get(self, name: str):
+        res = self.ros.call(self.get_client, GetParameters.Request(names=[name]), timeout=30)
+        value = parameter_value_to_python(res.values[0])
+        return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+
+    def refused(self, name: str, value, reason: str) -> None:
+        """Refused with the reason, and the node keeps its old value."""
+        before = self.get(name)
+        res = self.set(name, value)
+        assert not res.successful, f'{name} := {value!r} was accepted'
+        assert reason in res.reason, res.reason
+        assert self.get(name) == before
+
+    def describe(self, name: str):
+        """Its ParameterDescriptor, as `ros2 param describe` shows it."""
+        res = self.ros.call(self.describe_client, DescribeParameters.Request(names=[name]), timeout=30)
+        return res.descriptors[0]
+
+    def accepted(self, name: str, value) -> None:
+        res = self.set(name, value)
+        assert res.successful, res.reason
+        assert self.get(name) == value

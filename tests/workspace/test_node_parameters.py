@@ -10,14 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
-from rclpy.parameter import Parameter, parameter_value_to_python
 from snapbot_interfaces.srv import RunEpisode
 
 from dlpg.trainer import load_config
 from dlpg_learner.run import Stage, TrainingRun
 from dlpg_learner.settings import LearnerSettings
 from harness.driver_rig import IDS, START_TICKS, XL
+from harness.ros_client import Params
 from snapbot_description import load_joint_table
 from snapbot_driver.emulator import BusEmulator
 from snapbot_episode.rewards import load_contexts
@@ -41,43 +40,6 @@ def deploy_run(tmp_path) -> dict:
     TrainingRun(run, load_config(str(config)), [Stage('curriculum_2', 10)], load_contexts(), TABLE, *PLAYED).close()
     return {'mode': 'deploy', 'run_dir': str(run), 'dlpg_config': str(config),
             'stage_profiles': ['curriculum_2'], 'stage_episodes': [10]}
-
-
-class Params:
-    """A node's parameter services, called as `ros2 param set/get` would."""
-
-    def __init__(self, ros, node: str):
-        self.ros = ros
-        self.set_client = ros.wait_for_service(SetParameters, f'/{node}/set_parameters', timeout=60)
-        self.get_client = ros.wait_for_service(GetParameters, f'/{node}/get_parameters', timeout=60)
-        self.describe_client = ros.wait_for_service(DescribeParameters, f'/{node}/describe_parameters', timeout=60)
-
-    def set(self, name: str, value):
-        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-        return self.ros.call(self.set_client, req, timeout=30).results[0]
-
-    def get(self, name: str):
-        res = self.ros.call(self.get_client, GetParameters.Request(names=[name]), timeout=30)
-        value = parameter_value_to_python(res.values[0])
-        return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
-
-    def refused(self, name: str, value, reason: str) -> None:
-        """Refused with the reason, and the node keeps its old value."""
-        before = self.get(name)
-        res = self.set(name, value)
-        assert not res.successful, f'{name} := {value!r} was accepted'
-        assert reason in res.reason, res.reason
-        assert self.get(name) == before
-
-    def describe(self, name: str):
-        """Its ParameterDescriptor, as `ros2 param describe` shows it."""
-        res = self.ros.call(self.describe_client, DescribeParameters.Request(names=[name]), timeout=30)
-        return res.descriptors[0]
-
-    def accepted(self, name: str, value) -> None:
-        res = self.set(name, value)
-        assert res.successful, res.reason
-        assert self.get(name) == value
 
 
 def test_sim(ros, procs):
