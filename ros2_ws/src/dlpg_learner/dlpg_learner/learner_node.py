@@ -76,20 +76,24 @@ ALONE_AFTER = 2.5
 WALK_BACK_GEOMETRY = ('view', 'view_margin', 'workspace')
 
 
+def seen(pose) -> bool:
+    """Whether a reply's pose was measured (the reward node leaves an unseen one unstamped)."""
+    return bool(pose.header.stamp.sec or pose.header.stamp.nanosec)
+
+
 def standing(result) -> tuple[float, float, float] | None:
     """Where a RunEpisode reply left the robot, if it still stands in view: the
     end pose (x, y, yaw); None after a fall, a walk out of view, or no reply."""
     if result is None or not result.success:
         return None
     r = result.result
-    seen = r.end_pose.header.stamp.sec or r.end_pose.header.stamp.nanosec
-    return floor_pose(r.end_pose) if seen and r.outcome != 'fall' and not r.truncated else None
+    return floor_pose(r.end_pose) if seen(r.end_pose) and r.outcome != 'fall' and not r.truncated else None
 
 
 def moved(result) -> float:
     """m from where an episode started to where it ended (nan unless both were seen)."""
     r = result.result
-    if not all(p.header.stamp.sec or p.header.stamp.nanosec for p in (r.start_pose, r.end_pose)):
+    if not (seen(r.start_pose) and seen(r.end_pose)):
         return math.nan
     (x0, y0, _), (x1, y1, _) = floor_pose(r.start_pose), floor_pose(r.end_pose)
     return math.hypot(x1 - x0, y1 - y0)

@@ -78,4 +78,3 @@ def lean(table: JointTable | None = None):
     table = table or load_joint_table()
     posture = np.array([-0.58, -0.01, 0.57, -0.26, 0.3, -0.07, -0.35, 0.49])   # rad, joint-table order
     return np.array([0.0, 1.0, 2.5]), np.stack([table.home, posture, posture])
-
