@@ -163,6 +163,39 @@ def test_reset_draws_friction_and_mass_from_their_ranges_and_never_compounds():
         s.close()
 
 
+
+def test_with_friction_patches_the_floor_under_the_torso_sets_the_friction_not_the_reset():
+    """friction_patch: each square has its own draw, the same for the seed
+    whatever was visited first; walking onto another square changes the
+    friction mid-run, a reset at the same place does not."""
+    nominal = SnapbotSim()
+    friction0 = nominal.model.geom_friction[:, 0].copy()
+    sim = SnapbotSim(friction_scale=(0.8, 1.2), mass_scale=(0.9, 1.1), friction_patch=0.3, seed=3)
+    squares = [sim.floor_friction(0.3 * i + 0.15, 0.15) for i in range(-3, 3)]
+    assert all(0.8 <= f <= 1.2 for f in squares) and len(set(squares)) == 6
+    assert sim.floor_friction(0.16, 0.29) == squares[3]   # the same square
+    other = SnapbotSim(friction_scale=(0.8, 1.2), friction_patch=0.3, seed=3)
+    assert [other.floor_friction(0.3 * i + 0.15, 0.15) for i in reversed(range(-3, 3))] == squares[::-1]
+    masses = set()
+    for _ in range(3):
+        sim.reset(0.15, 0.15)
+        assert sim.dynamics[0] == squares[3]
+        masses.add(sim.dynamics[1])
+    assert len(masses) == 3   # the mass is still drawn at each reset
+    sim.reset(-0.75, 0.15)
+    assert sim.dynamics[0] == squares[0]
+    # Dragged onto the next square, the sim's own look at the floor applies its friction.
+    sim.reset(0.29, 0.15)
+    root = sim.model.jnt_qposadr[sim.model.joint('root').id]
+    sim.data.qpos[root] += 0.05
+    sim.step(int(0.1 / sim.model.opt.timestep))
+    assert sim.dynamics[0] == squares[4]
+    np.testing.assert_allclose(sim.model.geom_friction[:, 0], friction0 * squares[4])
+    with pytest.raises(ValueError, match=r'friction_patch must be in \[0, 10\], got -0.3'):
+        SnapbotSim(friction_patch=-0.3)
+    for s in (nominal, sim, other):
+        s.close()
+
 def test_servo_load_is_the_share_of_the_effort_limit_and_grows_with_the_mass():
     """What scripts/bench.sh torque_margin reports: standing at home, every servo
     holds the robot below its limit, and a heavier robot takes more torque."""

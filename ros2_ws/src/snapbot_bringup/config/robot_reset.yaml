@@ -8,6 +8,9 @@
 /**/sim:
   ros__parameters:
     operator: true
+    # The floor's friction by place, squares of 0.3 m (a robot on one floor
+    # walks across its seams, dust and wear), not a draw at each carry-back.
+    friction_patch: 0.3
 /**/reward:
   ros__parameters:
     reset: workspace

@@ -152,6 +152,7 @@ class SnapbotPlant:
         self._friction0 = m.geom_friction[:, 0].copy()
         self._mass0 = (m.body_mass.copy(), m.body_inertia.copy())
         self.dynamics = (1.0, 1.0)
+        self._patches: dict[tuple[int, int], float] = {}   # the floor's squares drawn (friction_patch)
         self._driving = np.ones(len(self.table), dtype=bool)
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
@@ -210,8 +211,11 @@ class SnapbotPlant:
             q = self.table.clip(q + self._rng.uniform(-noise, noise, len(q)))
             yaw = yaw + self._rng.uniform(-noise, noise)
         # A range [a, a] is a fixed scale and draws nothing, so the RNG stream is unchanged.
+        ranges = (self.config.friction_scale, self.config.mass_scale)
         scales = tuple(float(lo if lo == hi else self._rng.uniform(lo, hi))
-                       for lo, hi in (self.config.friction_scale, self.config.mass_scale))
+                       for lo, hi in ranges[self.config.friction_patch > 0:])
+        if self.config.friction_patch > 0:
+            scales = (self.floor_friction(x, y),) + scales
         if scales != self.dynamics:
             self._scale_dynamics(*scales)
         d.qpos[self._qadr] = q
@@ -226,6 +230,27 @@ class SnapbotPlant:
         settle = int(round(self.config.settle_time / m.opt.timestep))
         if settle > 0:
             mujoco.mj_step(m, d, settle)
+
+    def floor_friction(self, x: float, y: float) -> float:
+        """The friction scale of the floor at (x, y) m with friction_patch: its
+        square's own draw from friction_scale, the same for the seed whichever
+        squares the robot crossed before (1.0 without patches)."""
+        size = self.config.friction_patch
+        if size <= 0:
+            return 1.0
+        square = (math.floor(x / size), math.floor(y / size))
+        if square not in self._patches:
+            lo, hi = self.config.friction_scale
+            rng = np.random.default_rng([self.config.seed + self.config.seed_offset, *(v + 2**20 for v in square)])
+            self._patches[square] = float(rng.uniform(lo, hi))
+        return self._patches[square]
+
+    def on_floor(self) -> None:
+        """With friction_patch: the friction of the square under the torso (under lock)."""
+        x, y = self.data.xpos[self._torso, :2]
+        friction = self.floor_friction(float(x), float(y))
+        if friction != self.dynamics[0]:
+            self._scale_dynamics(friction, self.dynamics[1])
 
     def _scale_dynamics(self, friction: float, mass: float) -> None:
         """Every geom's sliding friction and every body's mass and inertia, scaled

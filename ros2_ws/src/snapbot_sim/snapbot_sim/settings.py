@@ -30,6 +30,7 @@ class PlantSettings:
     settle_time: float             # s of physics after reset() so the robot rests on its feet
     reset_noise: float             # rad, uniform noise on the joints and yaw at reset, drawn from seed
     friction_scale: tuple[float, ...]  # [lo, hi]: every geom's sliding friction x U(lo, hi), drawn at each reset
+    friction_patch: float          # m; > 0: the scale is the floor's by place instead, squares this size each x U(lo, hi)
     mass_scale: tuple[float, ...]  # [lo, hi]: every body's mass and inertia x U(lo, hi), drawn at each reset
     marker_view_limit: float       # deg: a disc turned further from the camera is not seen
     # The robot as it differs from the model (config/variants.yaml names sets of
@@ -101,11 +102,12 @@ class SimConfig(NodeSettings, PacingSettings, PlantSettings):
               'reset_noise': (0.0, 1.0), 'camera_rate': (0.0, 240.0), 'joint_state_rate': (0.0, 1000.0),
               'pose_rate': (0.0, 1000.0), 'clock_rate': (0.1, 10_000.0), 'camera_ahead': (1, 1000),
               'servo_torque_scale': (0.05, 5.0), 'servo_gain_scale': (0.05, 20.0),
-              'joint_friction_scale': (0.0, 100.0)}
+              'joint_friction_scale': (0.0, 100.0), 'friction_patch': (0.0, 10.0)}
     # The compiled model, the pacing, the bus and the operator are made at start-up.
     READ_ONLY = frozenset({
         'camera_height', 'camera_fovy', 'camera_x', 'camera_y', 'image_width', 'image_height',
         'render_samples', 'timestep', 'quantize', 'rate_limit', 'real_time_factor', 'seed', 'seed_offset',
+        'friction_patch',
         'servo_torque_scale', 'servo_gain_scale', 'joint_friction_scale', 'com_offset',
         'servo_bus', 'servo_model', 'servo_calibration_file', 'operator', 'operator_area',
         'operator_tilt', 'camera_ack_topic', 'camera_ahead', 'start_pose'})

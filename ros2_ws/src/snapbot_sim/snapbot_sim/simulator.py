@@ -39,6 +39,8 @@ CANCEL_PERIOD = 0.05
 REST_CHECK = 10
 #: s of physics at most that reset() goes on after settle_time for the robot to come to rest.
 REST_SETTLE_MAX = 2.0
+#: s of sim time between looks at the floor under the torso (friction_patch).
+FLOOR_PERIOD = 0.05
 
 
 @dataclass(frozen=True)
@@ -141,6 +143,8 @@ class SnapbotSim(SnapbotPlant):
         self._awake_steps = self._rest_steps = 0
         self._held = False
         super().__init__(config, table)  # resets: everything above is in place first
+        if self.config.friction_patch > 0:   # the floor under the torso, looked up as it walks
+            self.add_observer(FLOOR_PERIOD, SnapbotPlant.on_floor)
 
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, q: np.ndarray | None = None,
               rest: bool = False) -> None:
