@@ -52,19 +52,19 @@ def test_outside_it_turns_towards_the_middle_then_walks():
     assert WALK.step(0.0, -0.45, math.radians(140)) == 'turn_right'
 
 
-def kinematic(x, y, yaw, context, rng, turns=(12, 30), walk=(0.05, 0.08)):
+def kinematic(x, y, yaw, context, rng, turns=(39, 62), walk=(0.11, 0.18)):
     """What the walk-back assumes of one cycle (tests/snapbot_evaluation/
-    test_walk_back_sim.py checks it on every robot variant): a turn 12-30 deg,
-    moving 3 cm at most; a trot 5-8 cm forward, turning 8 deg at most."""
+    test_walk_back_sim.py checks it on every robot variant): a turn 39-62 deg,
+    moving 4 cm at most; a trot 11-18 cm forward, turning 12 deg at most."""
     if context == 'go_straight':
-        d, yaw = rng.uniform(*walk), yaw + math.radians(rng.uniform(-8, 8))
+        d, yaw = rng.uniform(*walk), yaw + math.radians(rng.uniform(-12, 12))
         return x + d * math.cos(yaw), y + d * math.sin(yaw), yaw
     turn = math.radians(rng.uniform(*turns)) * (1 if context == 'turn_left' else -1)
-    return x + rng.uniform(-0.03, 0.03), y + rng.uniform(-0.03, 0.03), yaw + turn
+    return x + rng.uniform(-0.04, 0.04), y + rng.uniform(-0.04, 0.04), yaw + turn
 
 
-@pytest.mark.parametrize('turns, walk', [((12, 30), (0.05, 0.08)),    # the hand-written gaits
-                                         ((40, 70), (0.10, 0.20))])   # a run's own, faster ones
+@pytest.mark.parametrize('turns, walk', [((39, 62), (0.11, 0.18)),    # the hand-written gaits
+                                         ((40, 70), (0.10, 0.20))])   # a run's own ones
 def test_from_anywhere_in_view_it_stands_ready_within_the_learners_step_limit(turns, walk):
     rng = np.random.default_rng(0)
     walker = replace(WALK, turn_step=math.radians(turns[1]))

@@ -12,14 +12,13 @@ from snapbot_description import gaits, load_joint_table
 from snapbot_episode.episode import EpisodeRunner
 from snapbot_episode.rewards import reward_profile
 from snapbot_episode.settings import RewardSettings
-from snapbot_episode.walk_back import TURN_MOVE, WalkBack
+from snapbot_episode.walk_back import TURN_MOVE, TURN_STEP, WalkBack
 from snapbot_evaluation.sim_io import SimIO
 from snapbot_sim.simulator import SnapbotSim
 from snapbot_sim.variants import load_variants
 
 TABLE = load_joint_table()
-CYCLES = {'go_straight': gaits.trot(table=TABLE), 'turn_left': gaits.turn('left', table=TABLE),
-          'turn_right': gaits.turn('right', table=TABLE)}
+CYCLES = gaits.walk_back(table=TABLE)
 
 
 def cycle(runner, context):
@@ -48,10 +47,10 @@ def test_each_walk_back_cycle_moves_the_robot_as_the_walk_back_assumes(robot):
         for context in ('go_straight', 'turn_left', 'turn_right', 'go_straight', 'turn_right', 'turn_left'):
             fwd, side, turned = moved(sim, runner, context)
             if context == 'go_straight':
-                assert fwd >= 0.05 and abs(turned) < math.radians(8), (robot, fwd, math.degrees(turned))
+                assert fwd >= 0.11 and abs(turned) < math.radians(12), (robot, fwd, math.degrees(turned))
             else:
                 sign = 1 if context == 'turn_left' else -1
-                assert sign * turned >= math.radians(12), (robot, context, math.degrees(turned))
+                assert math.radians(39) <= sign * turned <= TURN_STEP, (robot, context, math.degrees(turned))
                 assert math.hypot(fwd, side) < TURN_MOVE, (robot, context, fwd, side)
     finally:
         sim.close()

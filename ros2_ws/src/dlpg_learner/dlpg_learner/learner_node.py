@@ -151,9 +151,7 @@ class LearnerNode(Node):
                                + (f' (resumed at {self.run.episodes_done} episodes)' if self.run.resumed else ''))
         self.walks: dict[str, WalkBack] = {}   # a worker's, from its reward node's parameters
         self.stands: dict[str, tuple | None] = {}   # a worker's robot, as its last reply left it
-        self.walk_gaits = {'go_straight': gaits.trot(rate=p['rate'], table=self.table),
-                           'turn_left': gaits.turn('left', rate=p['rate'], table=self.table),
-                           'turn_right': gaits.turn('right', rate=p['rate'], table=self.table)}
+        self.walk_gaits = gaits.walk_back(rate=p['rate'], table=self.table)
         # Deploy walks back with the hand-written gaits only (no episodes to judge its own by).
         self.own = OwnGaits(load_criteria(), 0 if deploy else p['walk_back_own_after'], p['repeats'])
         if p['mode'] == 'deploy':

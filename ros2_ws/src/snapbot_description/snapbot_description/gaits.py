@@ -55,6 +55,17 @@ def turn(direction: str = 'left', swing: float = 0.2, lift: float = 0.35, period
     return _pattern({leg: sign for leg in LEGS}, swing, lift, period, duration, rate, table)
 
 
+def walk_back(rate: float = 20.0, table: JointTable | None = None) -> dict:
+    """The cycle a context the walk-back plays (snapbot_episode.walk_back): two
+    1 s strides of trot() and turn() a 2 s cycle, twice the ground and the turn of
+    their default 2 s stride for the same robot time. On every robot variant a
+    cycle turns 39-62 deg moving 4 cm at most, or trots 11-18 cm turning 12 deg
+    at most (tests/snapbot_evaluation/test_walk_back_sim.py)."""
+    return {'go_straight': trot(period=1.0, rate=rate, table=table),
+            'turn_left': turn('left', period=1.0, rate=rate, table=table),
+            'turn_right': turn('right', period=1.0, rate=rate, table=table)}
+
+
 def flip(seed: int = 1, duration: float = 2.0, rate: float = 20.0, table: JointTable | None = None):
     """A known-bad trajectory: sinusoids of seeded random amplitude (30-100 % of
     the upper limit), whole cycles and phase per joint. Repeated 3 times it

@@ -20,10 +20,10 @@ The steps, cheapest first: inside the workspace, turn in place to the
 nearest heading that is ready with room to spare (a turn cycle must not
 step across it); otherwise turn towards the workspace's middle
 and walk there. Each step assumes only what the hand-written gaits do on
-every robot variant (snapbot_description.gaits; the tests check it): a turn
-turns the robot by 12 degrees or more (the first after a turn the other way;
-24-30 after that) moving it 3 cm at most, a trot moves it 5 cm or more
-forward turning 8 degrees at most. A run's own turn may turn further a
+every robot variant (snapbot_description.gaits.walk_back; the tests check
+it): a turn turns the robot by 39 degrees or more (the first after a turn the
+other way; 45-62 after that) moving it 4 cm at most, a trot moves it 11 cm
+or more forward turning 12 degrees at most. A run's own turn may turn further a
 cycle (``turn_step``): the headings turned to and the heading tolerance
 then widen with it, so that no step can cross them.
 """
@@ -37,9 +37,9 @@ from snapbot_episode.rewards import meets
 #: Headings tried when looking for the nearest ready one, rad.
 _HEADINGS = [math.radians(d) for d in range(-180, 180, 5)]
 #: rad a hand-written turn cycle turns at most (tests/snapbot_evaluation/test_walk_back_sim.py).
-TURN_STEP = math.radians(30)
+TURN_STEP = math.radians(62)
 #: m a hand-written turn cycle moves the robot at most (the same test).
-TURN_MOVE = 0.03
+TURN_MOVE = 0.04
 #: Contexts that turn about where they stand.
 TURNS = frozenset({'turn_left', 'turn_right'})
 
