@@ -163,7 +163,6 @@ def test_reset_draws_friction_and_mass_from_their_ranges_and_never_compounds():
         s.close()
 
 
-
 def test_with_friction_patches_the_floor_under_the_torso_sets_the_friction_not_the_reset():
     """friction_patch: each square has its own draw, the same for the seed
     whatever was visited first; walking onto another square changes the

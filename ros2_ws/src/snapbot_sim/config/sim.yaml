@@ -59,7 +59,7 @@
     # seed, fixed for the run), the one under the torso applying. For the
     # robot's reset (snapbot_bringup config/robot_reset.yaml), which resets only
     # at a carry-back: one draw a reset would tie the floor to how often the
-    # operator came (docs/sim.md, the floor). 0: one friction a reset.
+    # operator came (docs/sim.md, domain randomisation). 0: one friction a reset.
     friction_patch: 0.0
     mass_scale: [1.0, 1.0]  # [lo, hi] of every body's mass and inertia scale (friction_scale: the floor's)
     marker_view_limit: 70.0 # deg: a marker face turned further from the camera is not seen

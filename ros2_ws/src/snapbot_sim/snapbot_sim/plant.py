@@ -152,7 +152,7 @@ class SnapbotPlant:
         self._friction0 = m.geom_friction[:, 0].copy()
         self._mass0 = (m.body_mass.copy(), m.body_inertia.copy())
         self.dynamics = (1.0, 1.0)
-        self._patches: dict[tuple[int, int], float] = {}   # the floor's squares drawn (friction_patch)
+        self._patches: dict[tuple, float] = {}   # the floor's squares drawn (friction_patch)
         self._driving = np.ones(len(self.table), dtype=bool)
         self._renderer: mujoco.Renderer | None = None
         self._render_data = mujoco.MjData(m)
@@ -239,11 +239,12 @@ class SnapbotPlant:
         if size <= 0:
             return 1.0
         square = (math.floor(x / size), math.floor(y / size))
-        if square not in self._patches:
-            lo, hi = self.config.friction_scale
+        lo, hi = self.config.friction_scale   # may change while the sim runs: part of the key
+        key = (*square, lo, hi)
+        if key not in self._patches:
             rng = np.random.default_rng([self.config.seed + self.config.seed_offset, *(v + 2**20 for v in square)])
-            self._patches[square] = float(rng.uniform(lo, hi))
-        return self._patches[square]
+            self._patches[key] = float(rng.uniform(lo, hi))
+        return self._patches[key]
 
     def on_floor(self) -> None:
         """With friction_patch: the friction of the square under the torso (under lock)."""
