@@ -211,11 +211,11 @@ class SnapbotPlant:
             q = self.table.clip(q + self._rng.uniform(-noise, noise, len(q)))
             yaw = yaw + self._rng.uniform(-noise, noise)
         # A range [a, a] is a fixed scale and draws nothing, so the RNG stream is unchanged.
-        ranges = (self.config.friction_scale, self.config.mass_scale)
-        scales = tuple(float(lo if lo == hi else self._rng.uniform(lo, hi))
-                       for lo, hi in ranges[self.config.friction_patch > 0:])
-        if self.config.friction_patch > 0:
-            scales = (self.floor_friction(x, y),) + scales
+        def draw(lo: float, hi: float) -> float:
+            return float(lo if lo == hi else self._rng.uniform(lo, hi))
+        friction = (self.floor_friction(x, y) if self.config.friction_patch > 0
+                    else draw(*self.config.friction_scale))
+        scales = (friction, draw(*self.config.mass_scale))
         if scales != self.dynamics:
             self._scale_dynamics(*scales)
         d.qpos[self._qadr] = q
@@ -234,10 +234,11 @@ class SnapbotPlant:
     def floor_friction(self, x: float, y: float) -> float:
         """The friction scale of the floor at (x, y) m with friction_patch: its
         square's own draw from friction_scale, the same for the seed whichever
-        squares the robot crossed before (1.0 without patches)."""
+        squares the robot crossed before (without patches: the last reset's,
+        everywhere)."""
         size = self.config.friction_patch
         if size <= 0:
-            return 1.0
+            return self.dynamics[0]
         square = (math.floor(x / size), math.floor(y / size))
         lo, hi = self.config.friction_scale   # may change while the sim runs: part of the key
         key = (*square, lo, hi)
