@@ -56,8 +56,8 @@ def turn(direction: str = 'left', swing: float = 0.2, lift: float = 0.35, period
 
 
 def walk_back(rate: float = 20.0, table: JointTable | None = None) -> dict:
-    """The cycle a context the walk-back plays (snapbot_episode.walk_back): two
-    1 s strides of trot() and turn() a 2 s cycle, twice the ground and the turn of
+    """The cycle the walk-back plays for each context (snapbot_episode.walk_back):
+    two 1 s strides of trot() and turn() a 2 s cycle, twice the ground and the turn of
     their default 2 s stride for the same robot time. On every robot variant a
     cycle turns 39-62 deg moving 4 cm at most, or trots 11-18 cm turning 12 deg
     at most (tests/snapbot_evaluation/test_walk_back_sim.py)."""
