@@ -18,6 +18,9 @@ dlpg:
   noise_std: 0.2
   noise_decay: 0.9
   noise_min: 0.05
+  fall_shrink: 1.0                 # off: a gym rollout reports no falls
+  fall_regrow: 1.25
+  fall_floor: 0.1
   lr: 0.001
   n_iters: 200
   batch_size: 128

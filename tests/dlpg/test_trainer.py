@@ -273,3 +273,46 @@ def test_the_shipped_config_states_every_setting():
     import yaml
     stated = yaml.safe_load((config_dir() / 'dlpg.yaml').read_text())['dlpg']
     assert set(stated) == {f.name for f in dataclasses.fields(DLPGConfig)}
+
+
+def test_a_fall_narrows_its_contexts_band_until_updates_without_one_widen_it_back(tmp_path, monkeypatch):
+    """fall_shrink: a policy episode that fell narrows the band of its context and of the
+    context's mirror image; p0's falls, and every band when it is off, are left alone."""
+    import dataclasses
+    cfg = small_config(n_contexts=3, mirror=True, prior_prob=0.0, rollouts_per_update=6,
+                       fall_shrink=0.5, fall_regrow=2.0, fall_floor=0.2)
+    t = Trainer(cfg, mirror={'joints': [1, 0], 'signs': [1, 1], 'contexts': [2, 1, 0]})
+    stds, band = [], GRPSpace.sample_band
+    monkeypatch.setattr(GRPSpace, 'sample_band', lambda sp, rng, mu, std: (stds.append(std), band(sp, rng, mu, std))[1])
+
+    def play(context, fall=False, source=None):
+        p = t.propose(context)
+        p = p if source is None else dataclasses.replace(p, source=source)
+        return t.record(p, RolloutResult(-1.0, fall=fall))
+
+    play(0, fall=True)
+    assert t.band_scale == [0.5, 1.0, 0.5]          # turn left fell: left and right narrow
+    play(0, fall=True)
+    play(1, fall=True, source='prior')              # a random path's fall says nothing of the policy's band
+    assert t.band_scale == [0.25, 1.0, 0.25]
+    play(2)
+    assert stds[-1] == pytest.approx(0.25 * t.noise_std)
+    play(0, fall=True)
+    assert t.band_scale == [0.2, 1.0, 0.2]          # the floor
+    t.save(tmp_path / 'c.pt')
+    back = Trainer.load(tmp_path / 'c.pt')
+    assert back.band_scale == t.band_scale and back.fell == {0, 2}
+
+    play(1)                                         # the batch's sixth episode: an update
+    assert t.step == 1 and t.band_scale == [0.2, 1.0, 0.2] and not t.fell   # they fell in it
+    for c in (0, 1, 2, 0, 1, 2):
+        play(c)
+    assert t.step == 2 and t.band_scale == [0.4, 1.0, 0.4]
+    t.begin_stage(1)
+    assert t.band_scale == [1.0, 1.0, 1.0]
+
+    off = Trainer(small_config())
+    off.record(off.propose(0), RolloutResult(-1.0, fall=True))
+    assert off.band_scale == [1.0]
+    with pytest.raises(ValueError, match='fall_shrink'):
+        small_config(fall_shrink=0.0)

@@ -375,3 +375,19 @@ def test_a_run_records_what_its_evaluation_plays(tmp_path):
     run.close()
     assert recorded(tmp_path) == {'rate': 10.0, 'repeats': 2, 'profile': 'scratch'}
     assert recorded(tmp_path / 'nothing') == {}
+
+
+def test_a_fall_the_episode_log_reports_reaches_the_trainer(tmp_path):
+    """The reward node's outcome is what fall_shrink acts on: a policy episode logged as a
+    fall narrows its context's band, any other outcome does not."""
+    run = TrainingRun(tmp_path, small_config(fall_shrink=0.5, prior_prob=0.0, rollouts_per_update=50),
+                      [Stage('curriculum_1', 10)], CONTEXTS, TABLE, *PLAYED)
+    for outcome in ('valid', 'truncated'):
+        run.record(run.next_episode(), 1.0, True, {'outcome': outcome})
+    assert run.trainer.band_scale == [1.0, 1.0, 1.0]
+    ep = run.next_episode()
+    run.record(ep, -1000.0, True, {'outcome': 'fall'})
+    narrowed = {c for c, s in enumerate(run.trainer.band_scale) if s < 1}
+    mirror = {'turn_left': 'turn_right', 'turn_right': 'turn_left'}.get(ep.context, ep.context)
+    assert narrowed == {CONTEXTS.index(ep.context), CONTEXTS.index(mirror)}
+    assert run.falls == 1

@@ -36,6 +36,14 @@ dlpg: &dlpg
   noise_std: 0.2
   noise_decay: 0.9
   noise_min: 0.05
+  # A fall while a policy path played narrows the band of its context (and
+  # of its mirror image) x0.5, down to a tenth of the schedule's; each update
+  # without one widens it x1.25 back. Off (1.0) in the default: measured only
+  # with the fast setting (every 15, best fifth; docs/gaits.md), where it
+  # kept falls within 1 % on seeds 0, 1, 3 and 4 and halved seed 2's.
+  fall_shrink: 1.0
+  fall_regrow: 1.25
+  fall_floor: 0.1
   # Update: Adam 1e-3, 200 minibatch steps of 128 on D_{step-1} U D_step.
   lr: 0.001
   n_iters: 200

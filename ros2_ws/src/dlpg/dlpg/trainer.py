@@ -86,6 +86,17 @@ class DLPGConfig:
     """The band's std is multiplied by this after every update ..."""
     noise_min: float = 0.05
     """... down to this floor."""
+    fall_shrink: float = 1.0
+    """A fall while a policy path played multiplies the band of its context (and of the
+    context's mirror image) by this; 1: off. Rank weights give a fall no more weight than
+    any episode outside the best, so nothing else steers exploration away from a gait the
+    band's noise throws over (docs/gaits.md, where the falls come from). An extension of
+    the paper."""
+    fall_regrow: float = 1.25
+    """Each update without such a fall in a context multiplies its band by this, back up
+    to the schedule's (noise_std)."""
+    fall_floor: float = 0.1
+    """The least share of the schedule's band that falls can leave a context."""
 
     # --- the update ---
     lr: float = 1e-3
@@ -148,6 +159,8 @@ class DLPGConfig:
             raise ValueError('period and length_ratio must be positive')
         if self.covariate_ridge < 0:
             raise ValueError('covariate_ridge must be non-negative')
+        if not (0 < self.fall_shrink <= 1 and self.fall_regrow >= 1 and 0 < self.fall_floor <= 1):
+            raise ValueError('fall_shrink and fall_floor must be in (0, 1], fall_regrow at least 1')
 
     @property
     def length(self) -> float:
@@ -200,6 +213,8 @@ class RolloutResult:
     covariates: np.ndarray | None = None
     """(K,) observed quantities the path did not choose (gym: the start state), for
     DLPGConfig.covariate_baseline."""
+    fall: bool = False
+    """The robot fell (DLPGConfig.fall_shrink)."""
 
 
 @dataclass(frozen=True)
@@ -260,6 +275,8 @@ class Trainer:
         self.step = 0             # updates done
         # The exploration schedule restarts with every curriculum stage (begin_stage).
         self.stage = {'index': 0, 'first_step': 0, 'noise_std': cfg.noise_std, 'prior_prob': cfg.prior_prob}
+        self.band_scale = [1.0] * cfg.n_contexts   # each context's share of the band (fall_shrink)
+        self.fell: set[int] = set()                 # contexts with a fall since the last update
         self.n_episodes = 0       # episodes recorded
         self._next_id = 0
         self.d_prev: list[dict] = []   # D_{step-1}
@@ -312,6 +329,7 @@ class Trainer:
         self.stage = {'index': int(index), 'first_step': self.step,
                       'noise_std': c.noise_std if noise_std is None else float(noise_std),
                       'prior_prob': c.prior_prob if prior_prob is None else float(prior_prob)}
+        self.band_scale, self.fell = [1.0] * c.n_contexts, set()
 
     @property
     def stage_step(self) -> int:
@@ -335,7 +353,7 @@ class Trainer:
         else:
             mu = self.policy.sample_mean(one_hot([c], self.cfg.n_contexts).float(), self.gen)
             mu = mu.numpy().astype(float).reshape(self.cfg.n_joints, self.space.n_free)
-            u, source = self.space.sample_band(self.rng, mu, self.noise_std), 'policy'
+            u, source = self.space.sample_band(self.rng, mu, self.noise_std * self.band_scale[c]), 'policy'
         u = np.clip(u, self.u_low, self.u_high)
         self._next_id += 1
         return Proposal(self._next_id, c, u, self.to_path(u), source)
@@ -382,6 +400,10 @@ class Trainer:
         cov = None if result.covariates is None else np.asarray(result.covariates, float).ravel()
         if self.cfg.covariate_baseline and (cov is None or not np.all(np.isfinite(cov))):
             raise ValueError(f'covariate_baseline: episode {proposal.id} has no finite covariates')
+        if result.fall and proposal.source == 'policy' and self.cfg.fall_shrink < 1:
+            for k in {proposal.context} | ({self.mirror['contexts'][proposal.context]} if self.cfg.mirror else set()):
+                self.band_scale[k] = max(self.cfg.fall_floor, self.band_scale[k] * self.cfg.fall_shrink)
+                self.fell.add(k)
         self.n_episodes += 1
         self.d_step.append({'tau': np.asarray(proposal.tau, float).ravel(), 'context': proposal.context,
                             'reward': float(result.reward), 'source': proposal.source,
@@ -454,6 +476,8 @@ class Trainer:
     def update(self) -> dict:
         """One update on D_train = D_{step-1} U D_step, then step += 1 and D_step = {}."""
         c = self.cfg
+        self.band_scale = [s if k in self.fell else min(1.0, s * c.fall_regrow) for k, s in enumerate(self.band_scale)]
+        self.fell = set()
         d_train = self.d_prev + self.d_step
         if c.covariate_baseline and c.algorithm == 'dlpg':
             d_train = sum(self.baseline_rewards(self.d_prev, self.d_step), [])
@@ -494,6 +518,7 @@ class Trainer:
                 'policy': self.policy.state_dict(), 'optimizer': self.optimizer.state_dict(),
                 'd_prev': pack(self.d_prev), 'd_step': pack(self.d_step),
                 'step': self.step, 'stage': dict(self.stage), 'n_episodes': self.n_episodes,
+                'band_scale': list(self.band_scale), 'fell': sorted(self.fell),
                 'next_id': self._next_id,
                 'numpy_rng': self.rng.bit_generator.state, 'torch_rng': self.gen.get_state(),
                 'history': self.history, 'episodes': self.episodes}
@@ -554,6 +579,8 @@ class Trainer:
         t.d_prev, t.d_step = unpack(s['d_prev']), unpack(s['d_step'])
         t.step, t.n_episodes, t._next_id = s['step'], s['n_episodes'], s['next_id']
         t.stage = dict(s.get('stage', t.stage))
+        t.band_scale = [float(v) for v in s.get('band_scale', t.band_scale)]
+        t.fell = {int(k) for k in s.get('fell', [])}
         t.rng.bit_generator.state = s['numpy_rng']
         t.gen.set_state(s['torch_rng'])
         t.history, t.episodes = list(s['history']), list(s['episodes'])

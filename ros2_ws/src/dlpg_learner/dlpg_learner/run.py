@@ -566,8 +566,8 @@ class TrainingRun:
         self.flush()
         self.flying.pop(episode.proposal.id, None)
         t0 = time.perf_counter()
-        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
-                                                                    group=episode.profile))
+        stats = self.trainer.record(episode.proposal, RolloutResult(
+            float(reward), bool(valid), group=episode.profile, fall=(info or {}).get('outcome') == 'fall'))
         t1 = time.perf_counter()
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,
