@@ -565,16 +565,17 @@ class TrainingRun:
             raise RuntimeError(f'{self.dir} is not open for training')
         self.flush()
         self.flying.pop(episode.proposal.id, None)
+        fall = (info or {}).get('outcome') == 'fall'
         t0 = time.perf_counter()
-        stats = self.trainer.record(episode.proposal, RolloutResult(
-            float(reward), bool(valid), group=episode.profile, fall=(info or {}).get('outcome') == 'fall'))
+        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
+                                                                    group=episode.profile, fall=fall))
         t1 = time.perf_counter()
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,
                 'reward': float(reward), 'valid': bool(valid),
                 'episodes_done': self.episodes_done, 'step': self.trainer.step, **(info or {})}
         self._append('episodes.jsonl', json.dumps(line))
-        self.falls += line.get('outcome') == 'fall'
+        self.falls += fall
         if stats is not None:
             self._append('updates.jsonl', json.dumps(
                 {k: v for k, v in stats.items() if isinstance(v, (int, float, str))}))
