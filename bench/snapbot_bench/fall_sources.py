@@ -28,7 +28,6 @@ import math
 import numpy as np
 import torch
 
-from dlpg.policy import one_hot
 from dlpg.trainer import Trainer
 from dlpg_learner.run import cycle, load_policy
 from dlpg_learner.settings import LearnerSettings
@@ -48,16 +47,8 @@ def draw_anchors(trainer: Trainer, context: int, way: str, band: float,
     """Normalised anchors (J, n_free) of one path drawn from the policy the given way."""
     if way not in WAYS:
         raise ValueError(f'unknown way {way!r}; choose from {WAYS}')
-    cfg, c = trainer.cfg, one_hot([int(context)], trainer.cfg.n_contexts).float()
-    with torch.no_grad():
-        if way in ('latent', 'training'):
-            mu = trainer.policy.sample_mean(c, gen)
-        else:
-            mu = trainer.policy.decode(c, torch.zeros(1, cfg.latent_dim))
-    u = mu.numpy().astype(float).reshape(cfg.n_joints, trainer.space.n_free)
-    if way in ('band', 'training'):
-        u = trainer.space.sample_band(rng, u, band)
-    return np.clip(u, trainer.u_low, trainer.u_high)
+    return trainer.policy_anchors(context, sample_z=way in ('latent', 'training'),
+                                  band=band if way in ('band', 'training') else 0.0, rng=rng, gen=gen)
 
 
 def main() -> None:

@@ -351,12 +351,26 @@ class Trainer:
         if self.rng.random() < self.prior_probability:
             u, source = self.space.sample_prior(self.rng, self.cfg.prior_std)[0], 'prior'
         else:
-            mu = self.policy.sample_mean(one_hot([c], self.cfg.n_contexts).float(), self.gen)
-            mu = mu.numpy().astype(float).reshape(self.cfg.n_joints, self.space.n_free)
-            u, source = self.space.sample_band(self.rng, mu, self.noise_std * self.band_scale[c]), 'policy'
+            u, source = self.policy_anchors(c, band=self.noise_std * self.band_scale[c]), 'policy'
         u = np.clip(u, self.u_low, self.u_high)
         self._next_id += 1
         return Proposal(self._next_id, c, u, self.to_path(u), source)
+
+    def policy_anchors(self, context: int, sample_z: bool = True, band: float = 0.0,
+                       rng: np.random.Generator | None = None, gen: torch.Generator | None = None) -> np.ndarray:
+        """Normalised anchors (J, n_free) from the policy, within the limits: decoded from
+        z ~ p(z) (or z = 0), then the band of std ``band`` around them (0: none). What
+        propose draws, with the trainer's own generators unless ``rng`` and ``gen`` are given."""
+        c = one_hot([int(context)], self.cfg.n_contexts).float()
+        with torch.no_grad():
+            if sample_z or not isinstance(self.policy, LatentPolicy):
+                mu = self.policy.sample_mean(c, self.gen if gen is None else gen)
+            else:
+                mu = self.policy.decode(c, torch.zeros(1, self.cfg.latent_dim))
+        u = mu.numpy().astype(float).reshape(self.cfg.n_joints, self.space.n_free)
+        if band > 0:
+            u = self.space.sample_band(self.rng if rng is None else rng, u, band)
+        return np.clip(u, self.u_low, self.u_high)
 
     def owed_contexts(self, in_flight=()) -> list[int]:
         """The contexts the current batch still owes, one entry an episode: its
