@@ -21,6 +21,8 @@ dlpg:
   fall_shrink: 1.0                 # off: a gym rollout reports no falls
   fall_regrow: 1.25
   fall_floor: 0.1
+  met_weight: 1.0                  # uniform p(c): one context, nothing judged
+  met_window: 10
   lr: 0.001
   n_iters: 200
   batch_size: 128

@@ -266,6 +266,54 @@ def test_covariate_baseline_needs_covariates_and_survives_a_checkpoint(tmp_path)
         assert torch.equal(x, y)
 
 
+def test_contexts_that_meet_their_criteria_give_their_episodes_to_those_that_do_not(tmp_path):
+    """met_weight: p(c) is 1 less the share of a context's last met_window policy
+    episodes that met its criteria, at least met_weight; uniform until a window is full,
+    for p0's episodes and unjudged ones, after a stage change, and when off."""
+    import dataclasses
+    cfg = small_config(n_contexts=3, prior_prob=0.0, rollouts_per_update=12, n_iters=2, batch_size=8,
+                       met_weight=0.25, met_window=4)
+    t = Trainer(cfg)
+
+    def play(context, met, source=None):
+        p = t.propose(context)
+        p = p if source is None else dataclasses.replace(p, source=source)
+        t.record(p, RolloutResult(-1.0, met=met))
+
+    for met in (True, True, True):
+        play(0, met)
+    play(0, True, source='prior')                    # p0's path says nothing of the policy's
+    play(1, None)                                    # not judged (truncated)
+    assert t.context_weights == pytest.approx([1 / 3] * 3)   # no window full yet
+    play(0, True)
+    play(1, False)
+    for met in (True, False, True, False):
+        play(2, met)
+    assert t.met == [[True] * 4, [False], [True, False, True, False]]
+    assert t.context_weights == pytest.approx(np.array([0.25, 1.0, 0.5]) / 1.75)
+    # 12 split 1.71 : 6.86 : 3.43 -> 2 : 7 : 3, less the batch's 5 : 2 : 4 so far
+    assert t.step == 0 and sorted(t.owed_contexts()) == [1] * 5
+    draws = [t.propose().context for _ in range(700)]
+    assert np.bincount(draws, minlength=3) / 700 == pytest.approx(np.array([0.25, 1.0, 0.5]) / 1.75, abs=0.05)
+    t.save(tmp_path / 'c.pt')
+    assert Trainer.load(tmp_path / 'c.pt').met == t.met
+    t.begin_stage(1)
+    assert t.met == [[], [], []] and t.context_weights == pytest.approx([1 / 3] * 3)
+    off = Trainer(small_config(n_contexts=3, met_window=1))   # met_weight 1: the paper's uniform p(c)
+    off.record(off.propose(0), RolloutResult(-1.0, met=True))
+    assert off.met[0] == [True] and off.context_weights == pytest.approx([1 / 3] * 3)
+    with pytest.raises(ValueError, match='met_weight'):
+        small_config(met_weight=0.0)
+
+
+def test_a_batch_splits_by_p_of_c_largest_remainders_first():
+    t = Trainer(small_config(n_contexts=3, rollouts_per_update=8, met_weight=0.25, met_window=1, prior_prob=0.0))
+    t.record(t.propose(0), RolloutResult(-1.0, met=True))
+    # 0.25 : 1 : 1 -> quotas 0.89, 3.56, 3.56 -> 0, 3, 3, and the two left to the largest
+    # remainders: 0, then 1 before 2 (the turn at step 0); less the one of 0 played
+    assert sorted(t.owed_contexts()) == [1, 1, 1, 1, 2, 2, 2]
+
+
 def test_the_shipped_config_states_every_setting():
     """Nothing of dlpg.yaml falls back on DLPGConfig's code silently."""
     import dataclasses

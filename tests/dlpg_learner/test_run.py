@@ -17,6 +17,7 @@ from dlpg.trainer import load_config
 from dlpg_learner import run as run_module
 from dlpg_learner.settings import LearnerSettings
 from dlpg_learner.run import (
+    Episode,
     RunRefused,
     Stage,
     TrainingRun,
@@ -391,3 +392,23 @@ def test_a_fall_the_episode_log_reports_reaches_the_trainer(tmp_path):
     mirror = {'turn_left': 'turn_right', 'turn_right': 'turn_left'}.get(ep.context, ep.context)
     assert narrowed == {CONTEXTS.index(ep.context), CONTEXTS.index(mirror)}
     assert run.falls == 1
+
+
+def test_whether_an_episode_met_its_criteria_reaches_the_trainer(tmp_path):
+    """met_weight's judgement: the gait criteria on the logged measurement (m, rad), a
+    fall never meets them, a truncated episode or one without its measurement is not judged."""
+    run = TrainingRun(tmp_path, small_config(met_weight=0.25, met_window=5, prior_prob=0.0, rollouts_per_update=50),
+                      [Stage('scratch', 20)], CONTEXTS, TABLE, *PLAYED)
+    plays = [('go_straight', {'outcome': 'valid', 'd_fwd': 0.31, 'heading_change': 0.1}, True),
+             ('go_straight', {'outcome': 'valid', 'd_fwd': 0.31, 'heading_change': 0.3}, False),  # veered 17 deg
+             ('go_straight', {'outcome': 'valid', 'd_fwd': 0.29, 'heading_change': 0.0}, False),
+             ('go_straight', {'outcome': 'truncated', 'd_fwd': 0.5, 'heading_change': 0.0}, None),
+             ('turn_left', {'outcome': 'valid', 'd_fwd': 0.0, 'heading_change': 1.6}, True),
+             ('turn_left', {'outcome': 'fall', 'd_fwd': 0.0, 'heading_change': 1.6}, False),
+             ('turn_left', {'outcome': 'valid'}, None),
+             ('turn_right', {'outcome': 'valid', 'd_fwd': 0.0, 'heading_change': 1.6}, False)]
+    for context, info, _ in plays:
+        p = run.trainer.propose(CONTEXTS.index(context))
+        run.record(Episode(p, context, 'scratch', None, None), 1.0, True, info)
+    expected = {c: [m for cc, _, m in plays if cc == c and m is not None] for c in CONTEXTS}
+    assert run.trainer.met == [expected[c] for c in CONTEXTS]

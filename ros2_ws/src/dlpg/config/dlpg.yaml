@@ -44,6 +44,11 @@ dlpg: &dlpg
   fall_shrink: 1.0
   fall_regrow: 1.25
   fall_floor: 0.1
+  # p(c), line 4 of Algorithm 1: a context's weight is 1 less the share of its
+  # last 10 policy episodes that met its gait criteria (reward_profiles.yaml),
+  # at least met_weight. Off (1.0, uniform, the paper's) in the default.
+  met_weight: 1.0
+  met_window: 10
   # Update: Adam 1e-3, 200 minibatch steps of 128 on D_{step-1} U D_step.
   lr: 0.001
   n_iters: 200

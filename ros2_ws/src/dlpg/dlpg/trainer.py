@@ -97,6 +97,13 @@ class DLPGConfig:
     to the schedule's (noise_std)."""
     fall_floor: float = 0.1
     """The least share of the schedule's band that falls can leave a context."""
+    met_weight: float = 1.0
+    """p(c), the paper's line 4: each context's weight is 1 less the share of its last
+    ``met_window`` policy episodes that met its criteria (``RolloutResult.met``), but at
+    least this; 1: uniform, the paper's. A context that already does what it is for gives
+    its episodes to one that does not yet (docs/dlpg.md). An extension of the paper."""
+    met_window: int = 10
+    """Policy episodes of a context that met_weight looks back on; fewer count as none met."""
 
     # --- the update ---
     lr: float = 1e-3
@@ -161,6 +168,8 @@ class DLPGConfig:
             raise ValueError('covariate_ridge must be non-negative')
         if not (0 < self.fall_shrink <= 1 and self.fall_regrow >= 1 and 0 < self.fall_floor <= 1):
             raise ValueError('fall_shrink and fall_floor must be in (0, 1], fall_regrow at least 1')
+        if not (0 < self.met_weight <= 1 and self.met_window >= 1):
+            raise ValueError('met_weight must be in (0, 1], met_window at least 1')
 
     @property
     def length(self) -> float:
@@ -215,6 +224,9 @@ class RolloutResult:
     DLPGConfig.covariate_baseline."""
     fall: bool = False
     """The robot fell (DLPGConfig.fall_shrink)."""
+    met: bool | None = None
+    """The episode did what its context asks (the robot's criteria; a fall: False);
+    None: not judged (DLPGConfig.met_weight)."""
 
 
 @dataclass(frozen=True)
@@ -277,6 +289,7 @@ class Trainer:
         self.stage = {'index': 0, 'first_step': 0, 'noise_std': cfg.noise_std, 'prior_prob': cfg.prior_prob}
         self.band_scale = [1.0] * cfg.n_contexts   # each context's share of the band (fall_shrink)
         self.fell: set[int] = set()                 # contexts with a fall since the last update
+        self.met: list[list[bool]] = [[] for _ in range(cfg.n_contexts)]   # each context's last policy episodes
         self.n_episodes = 0       # episodes recorded
         self._next_id = 0
         self.d_prev: list[dict] = []   # D_{step-1}
@@ -330,6 +343,7 @@ class Trainer:
                       'noise_std': c.noise_std if noise_std is None else float(noise_std),
                       'prior_prob': c.prior_prob if prior_prob is None else float(prior_prob)}
         self.band_scale, self.fell = [1.0] * c.n_contexts, set()
+        self.met = [[] for _ in range(c.n_contexts)]   # a new reward: judged afresh
 
     @property
     def stage_step(self) -> int:
@@ -345,9 +359,23 @@ class Trainer:
         c = self.cfg
         return max(c.noise_min, self.stage['noise_std'] * c.noise_decay ** self.stage_step)
 
+    @property
+    def context_weights(self) -> np.ndarray:
+        """p(c) (DLPGConfig.met_weight): uniform, or less for contexts whose recent
+        policy episodes met their criteria."""
+        c = self.cfg
+        met = [sum(m) / len(m) if len(m) == c.met_window else 0.0 for m in self.met]
+        w = np.array([max(c.met_weight, 1.0 - r) for r in met])
+        return w / w.sum()
+
     def propose(self, context: int | None = None) -> Proposal:
-        """Sample a context (unless given) and a path from p0 or from the policy."""
-        c = int(self.rng.integers(self.cfg.n_contexts)) if context is None else int(context)
+        """Sample a context from p(c) (unless given) and a path from p0 or from the policy."""
+        if context is not None:
+            c = int(context)
+        elif self.cfg.met_weight < 1:
+            c = int(self.rng.choice(self.cfg.n_contexts, p=self.context_weights))
+        else:
+            c = int(self.rng.integers(self.cfg.n_contexts))
         if self.rng.random() < self.prior_probability:
             u, source = self.space.sample_prior(self.rng, self.cfg.prior_std)[0], 'prior'
         else:
@@ -374,12 +402,17 @@ class Trainer:
 
     def owed_contexts(self, in_flight=()) -> list[int]:
         """The contexts the current batch still owes, one entry an episode: its
-        rollouts_per_update split evenly among the contexts (the remainder
-        going to the next contexts in turn, update by update), less the
-        episodes in D_step and ``in_flight`` (contexts proposed, not recorded).
-        With the batch filled by episodes in flight, any context."""
+        rollouts_per_update split among the contexts by p(c) (context_weights;
+        what rounding leaves goes to the largest remainders, ties to the next
+        contexts in turn, update by update), less the episodes in D_step and
+        ``in_flight`` (contexts proposed, not recorded). With the batch filled
+        by episodes in flight, any context."""
         B, C = self.cfg.rollouts_per_update, self.cfg.n_contexts
-        share = [B // C + int((c - self.step) % C < B % C) for c in range(C)]
+        quota = B * self.context_weights
+        share = [int(q + 1e-9) for q in quota]
+        order = sorted(range(C), key=lambda c: (-round(quota[c] - share[c], 9), (c - self.step) % C))
+        for c in order[:B - sum(share)]:
+            share[c] += 1
         for c in [d['context'] for d in self.d_step] + [int(c) for c in in_flight]:
             share[c] -= 1
         owed = [c for c in range(C) for _ in range(max(0, share[c]))]
@@ -418,6 +451,10 @@ class Trainer:
             for k in {proposal.context} | ({self.mirror['contexts'][proposal.context]} if self.cfg.mirror else set()):
                 self.band_scale[k] = max(self.cfg.fall_floor, self.band_scale[k] * self.cfg.fall_shrink)
                 self.fell.add(k)
+        if result.met is not None and proposal.source == 'policy':
+            m = self.met[proposal.context]
+            m.append(bool(result.met))
+            del m[:-self.cfg.met_window]
         self.n_episodes += 1
         self.d_step.append({'tau': np.asarray(proposal.tau, float).ravel(), 'context': proposal.context,
                             'reward': float(result.reward), 'source': proposal.source,
@@ -532,7 +569,7 @@ class Trainer:
                 'policy': self.policy.state_dict(), 'optimizer': self.optimizer.state_dict(),
                 'd_prev': pack(self.d_prev), 'd_step': pack(self.d_step),
                 'step': self.step, 'stage': dict(self.stage), 'n_episodes': self.n_episodes,
-                'band_scale': list(self.band_scale), 'fell': sorted(self.fell),
+                'band_scale': list(self.band_scale), 'fell': sorted(self.fell), 'met': [list(m) for m in self.met],
                 'next_id': self._next_id,
                 'numpy_rng': self.rng.bit_generator.state, 'torch_rng': self.gen.get_state(),
                 'history': self.history, 'episodes': self.episodes}
@@ -595,6 +632,7 @@ class Trainer:
         t.stage = dict(s.get('stage', t.stage))
         t.band_scale = [float(v) for v in s.get('band_scale', t.band_scale)]
         t.fell = {int(k) for k in s.get('fell', [])}
+        t.met = [[bool(v) for v in m] for m in s.get('met', t.met)]
         t.rng.bit_generator.state = s['numpy_rng']
         t.gen.set_state(s['torch_rng'])
         t.history, t.episodes = list(s['history']), list(s['episodes'])

@@ -40,7 +40,7 @@ import torch
 
 from dlpg.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
-from snapbot_episode.rewards import load_mirror_contexts
+from snapbot_episode.rewards import load_criteria, load_mirror_contexts, meets
 
 LOGS = ('episodes.jsonl', 'updates.jsonl')
 
@@ -398,6 +398,7 @@ class TrainingRun:
         self.read_only = read_only
         self.flying: dict[int, int] = {}   # proposal id: context index, proposed, not yet recorded
         self.falls = 0       # episodes of the run that ended in a fall
+        self.criteria = load_criteria()   # the gaits' (snapbot_episode), for RolloutResult.met
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
         self.timing: dict[str, float] = {}   # wall s of the last record(), by part
@@ -565,15 +566,16 @@ class TrainingRun:
             raise RuntimeError(f'{self.dir} is not open for training')
         self.flush()
         self.flying.pop(episode.proposal.id, None)
-        fall = (info or {}).get('outcome') == 'fall'
+        info = info or {}
+        fall = info.get('outcome') == 'fall'
         t0 = time.perf_counter()
-        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid),
-                                                                    group=episode.profile, fall=fall))
+        stats = self.trainer.record(episode.proposal, RolloutResult(float(reward), bool(valid), group=episode.profile,
+                                                                    fall=fall, met=self.met(episode.context, info)))
         t1 = time.perf_counter()
         line = {'time': time.time(), 'proposal': episode.proposal.id, 'context': episode.context,
                 'profile': episode.profile, 'source': episode.proposal.source,
                 'reward': float(reward), 'valid': bool(valid),
-                'episodes_done': self.episodes_done, 'step': self.trainer.step, **(info or {})}
+                'episodes_done': self.episodes_done, 'step': self.trainer.step, **info}
         self._append('episodes.jsonl', json.dumps(line))
         self.falls += fall
         if stats is not None:
@@ -589,6 +591,16 @@ class TrainingRun:
         # (deferred: taking it; flush() puts the writing's time here).
         self.timing = {'learn': t1 - t0, 'log': t2 - t1, 'checkpoint': time.perf_counter() - t2}
         return stats
+
+    def met(self, context: str, info: dict) -> bool | None:
+        """Whether an episode did what its context asks (the gait criteria, upright:
+        the trainer's p(c)); None for one not scored whole (truncated, invalid) or
+        without its measurement."""
+        if info.get('outcome') == 'fall':
+            return False
+        if info.get('outcome') != 'valid' or not {'d_fwd', 'heading_change'} <= info.keys():
+            return None
+        return meets(context, self.criteria, float(info['d_fwd']), float(info['heading_change']))
 
     def _append(self, name: str, line: str) -> None:
         append_line(self.dir / name, line)
