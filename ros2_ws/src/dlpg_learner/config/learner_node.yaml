@@ -67,6 +67,15 @@
     # The robot those sims are: a variant of snapbot_sim config/variants.yaml
     # (train_sim.sh --variant NAME sets it to the one trained on); '' = the model.
     evaluate_variant: ''
+    # The model shield (train; docs/gaits.md, the model shield): each path from
+    # the policy plays on the model (the MJCF, in-process) before the robot;
+    # one that tips past shield_tilt there, or falls, is dropped, neither
+    # played nor learned from, and another drawn (events.jsonl: shielded), at
+    # most shield_tries, the last played whatever the model says. p0's paths
+    # are not shielded. Needs snapbot_evaluation (MuJoCo) beside the learner.
+    shield: false
+    shield_tilt: 0.4363        # rad (25 deg): upright gaits stay under about 20 (reward_node.yaml's guard: 35)
+    shield_tries: 5            # paths drawn at most for one episode; the last plays whatever the model says
     # Threads of torch's update (set once at start). One: on 2 cores the
     # update shares the machine with the sims, and two threads beside a busy
     # CPU took 3.5-3.9 times as long as one (scripts/bench.sh bench_update

@@ -173,6 +173,10 @@ class LearnerNode(Node):
             self.create_subscription(OperatorCall, OPERATOR_TOPIC, self.on_operator, OPERATOR_QOS,
                                      callback_group=group)
             self.progress = Progress(self.run.status(), self.p['progress_period'])
+            # The model shield (snapbot_evaluation: MuJoCo beside the learner, LearnerSettings checks).
+            self.shield = (importlib.import_module('snapbot_evaluation.shield').ModelShield(
+                p['shield_tilt'], self.episode_settings, self.profiles, p['repeats'], self.table)
+                if p['shield'] else None)
             self.finished = False
             for c in self.clients_:
                 threading.Thread(target=self.worker, args=(c,), daemon=True).start()
@@ -245,7 +249,8 @@ class LearnerNode(Node):
             with self.lock:
                 if self.run.done() or self.failures >= self.p['max_failures_in_a_row']:
                     break
-                ep = self.run.next_episode(ready) if self.run.can_propose() else None
+                ep = (self.run.next_episode(ready, self.shield, self.p['shield_tries'])
+                      if self.run.can_propose() else None)
             if ep is None:  # the last episodes are in flight elsewhere; one may still fail
                 time.sleep(0.1)
                 continue

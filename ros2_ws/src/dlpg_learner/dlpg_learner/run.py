@@ -28,6 +28,7 @@ import dataclasses
 import fcntl
 import hashlib
 import json
+import math
 import os
 import time
 import zipfile
@@ -41,6 +42,10 @@ import torch
 from dlpg.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
 from snapbot_episode.rewards import load_criteria, load_mirror_contexts, meets
+
+# (context, profile, times, positions) -> a verdict with .safe, .outcome, .max_tilt (rad):
+# snapbot_evaluation.shield.ModelShield, the sim computer's package, not a dependency.
+Shield = Callable[[str, str, np.ndarray, np.ndarray], object]
 
 LOGS = ('episodes.jsonl', 'updates.jsonl')
 
@@ -398,6 +403,7 @@ class TrainingRun:
         self.read_only = read_only
         self.flying: dict[int, int] = {}   # proposal id: context index, proposed, not yet recorded
         self.falls = 0       # episodes of the run that ended in a fall
+        self.shielded = 0    # proposals the model shield kept off the robot (next_episode), this process
         self.criteria = load_criteria()   # the gaits' (snapbot_episode), for RolloutResult.met
         self.lock: RunLock | None = None
         self.dropped_lines = 0   # log lines past the checkpoint, cut on resume
@@ -520,13 +526,34 @@ class TrainingRun:
         a run ends at its budget, not one episode per worker past it."""
         return self.stage_index(self.in_flight) is not None
 
-    def next_episode(self, ready: Callable[[str], bool] | None = None) -> Episode:
-        """The next episode to play. Its context is drawn at random, or, given
+    def next_episode(self, ready: Callable[[str], bool] | None = None, shield: Shield | None = None,
+                     tries: int = 5) -> Episode:
+        """The next episode to play. Its context is drawn from p(c), or, given
         ``ready`` (whether the robot could start a context where it stands),
         from those the batch still owes (Trainer.owed_contexts): of the ready
         ones the one owed most, so that a context the robot is seldom ready
-        for is not left to the batch's end; if none is ready, at random.
-        Each context keeps its share of every batch either way."""
+        for is not left to the batch's end; if none is ready, from p(c).
+        Each context keeps its share of every batch either way.
+
+        ``shield`` (snapbot_evaluation.shield.ModelShield): a path from the
+        policy is played on the model first; one the model judges unsafe is
+        dropped (never played, nor learned from; events.jsonl says so) and
+        another is drawn, ``tries`` at most, the last played whatever the
+        model says. p0's paths are not shielded: they are the search's."""
+        for k in range(tries):
+            ep = self._draw(ready)
+            if shield is None or ep.proposal.source != 'policy' or k == tries - 1:
+                return ep
+            verdict = shield(ep.context, ep.profile, ep.times, ep.positions)
+            if verdict.safe:
+                return ep
+            self.flying.pop(ep.proposal.id, None)
+            self.shielded += 1
+            self.event('shielded', proposal=ep.proposal.id, context=ep.context, outcome=verdict.outcome,
+                       max_tilt=None if math.isnan(verdict.max_tilt) else round(verdict.max_tilt, 4))
+        return ep
+
+    def _draw(self, ready: Callable[[str], bool] | None) -> Episode:
         i = self.stage_index(self.in_flight)
         if i is None:
             raise RuntimeError('the run is complete')

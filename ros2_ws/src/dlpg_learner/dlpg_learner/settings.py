@@ -26,7 +26,8 @@ class LearnerSettings(NodeSettings):
     RANGES = {'seed': (-1, 2**31 - 1), 'repeats': (1, MAX_REPEATS), 'rate': (1.0, 1000.0),
               'episode_timeout': (1.0, 86_400.0), 'max_failures_in_a_row': (1, 100_000), 'torch_threads': (1, 256),
               'progress_period': (0.1, 3600.0), 'walk_back_reach': (0.0, 10.0), 'walk_back_turn_reach': (0.0, 10.0),
-              'walk_back_heading': (0.01, 3.1), 'walk_back_max_steps': (1, 1000), 'walk_back_own_after': (0, 1000)}
+              'walk_back_heading': (0.01, 3.1), 'walk_back_max_steps': (1, 1000), 'walk_back_own_after': (0, 1000),
+              'shield_tilt': (0.01, 3.1416), 'shield_tries': (1, 100)}
 
     mode: str                      # 'train' (Algorithm 1) or 'deploy' (play the policy on command)
     on_busy: str                   # deploy, a command while one waits: 'queue' drops it, 'replace' takes its place
@@ -55,6 +56,9 @@ class LearnerSettings(NodeSettings):
     progress_period: float         # s between progress lines
     evaluate_every_update: bool    # play the policy in perturbed in-process sims after each update
     evaluate_variant: str          # ... of this robot variant (snapbot_sim config/variants.yaml); '' = the model
+    shield: bool                   # play each policy path on the model first; drop one that tips there
+    shield_tilt: float             # rad: tipping past this on the model is unsafe
+    shield_tries: int              # paths drawn at most for one episode; the last plays whatever the model says
     torch_threads: int             # torch's intra-op threads, set at start
 
     def check(self) -> None:
@@ -65,9 +69,9 @@ class LearnerSettings(NodeSettings):
         require(not (self.mode == 'deploy' and self.start_from),
                 'deploy plays run_dir\'s policy; start_from is for a new training run')
         require(len(self.workers) >= 1, "workers must name at least one worker ('' = dlpg/run_episode)")
-        require(not self.evaluate_every_update or importlib.util.find_spec('snapbot_evaluation') is not None,
-                'evaluate_every_update needs the package snapbot_evaluation (the sim computer\'s), '
-                'which is not installed here')
+        for name in ('evaluate_every_update', 'shield'):
+            require(not getattr(self, name) or importlib.util.find_spec('snapbot_evaluation') is not None,
+                    f'{name} needs the package snapbot_evaluation (the sim computer\'s), which is not installed here')
         if self.evaluate_every_update and self.evaluate_variant:
             # The sim computer's, as snapbot_evaluation (which depends on it): not a learner dependency.
             variants = importlib.import_module('snapbot_sim.variants')

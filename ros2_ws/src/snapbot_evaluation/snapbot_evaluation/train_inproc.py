@@ -36,6 +36,7 @@ from snapbot_episode.episode import EpisodeFailed, EpisodeRunner, legs_home
 from snapbot_episode.rewards import load_contexts, load_reward_profiles
 from snapbot_episode.settings import RewardSettings
 from snapbot_evaluation.evaluate import evaluate_run
+from snapbot_evaluation.shield import ModelShield
 from snapbot_evaluation.sim_io import SimIO
 from snapbot_ros.settings import node_defaults, parse_overrides
 from snapbot_sim.simulator import SnapbotSim
@@ -76,6 +77,9 @@ def main() -> None:
                                       'train_sim.sh --variant; --evaluate plays on it too')
     ap.add_argument('--carry', choices=('stance', 'home'),
                     help="start each episode where the last left the robot (the module's docstring)")
+    ap.add_argument('--shield', action='store_true',
+                    help="play each policy path on the model first and drop those it tips past "
+                         "shield_tilt (learner_node.yaml), as the learner's shield:=true")
     ap.add_argument('--fine-tune', metavar='FROM', help="start from this run's or policy.pt's weights with "
                                                          "fine_tune.yaml's schedule, as train_sim.sh --fine-tune")
     args = ap.parse_args()
@@ -102,9 +106,10 @@ def main() -> None:
     sim_overrides.update(parse_overrides(args.sim, '--sim'))
     io = SimIO(SnapbotSim(**{'seed': args.seed, **sim_overrides}))
     runner = EpisodeRunner(io, table, settings)
+    shield = ModelShield(learner['shield_tilt'], settings, profiles, learner['repeats'], table) if args.shield else None
     t0, outcomes, carries = time.time(), [], 0
     while not run.done():
-        ep = run.next_episode()
+        ep = run.next_episode(shield=shield, tries=learner['shield_tries'])
         try:
             carried = bool(args.carry) and bool(outcomes) and in_place(io, reward)
             carries += carried
@@ -125,7 +130,7 @@ def main() -> None:
             print(json.dumps({'step': stats['step'], 'episodes': stats['episodes'],
                               'reward_mean': round(stats['reward_mean'], 1), 'falls': falls,
                               'noise': round(stats['noise_std'], 3), 'kl': round(stats.get('kl', math.nan), 3),
-                              'wall_s': round(time.time() - t0, 1),
+                              'wall_s': round(time.time() - t0, 1), **({'shielded': run.shielded} if shield else {}),
                               **({'carried': carries} if args.carry else {})}), flush=True)
 
 
