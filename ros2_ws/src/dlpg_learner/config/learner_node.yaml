@@ -74,7 +74,7 @@
     # most shield_tries, the last played whatever the model says. p0's paths
     # are not shielded. Needs snapbot_evaluation (MuJoCo) beside the learner.
     shield: false
-    shield_tilt: 0.4363        # rad (25 deg): upright gaits stay under about 20 (reward_node.yaml's guard: 35)
+    shield_tilt: 0.4363        # rad (25 deg): most upright episodes stay under 20 (reward_node.yaml's guard: 35)
     shield_tries: 5            # paths drawn at most for one episode; the last plays whatever the model says
     # Threads of torch's update (set once at start). One: on 2 cores the
     # update shares the machine with the sims, and two threads beside a busy
