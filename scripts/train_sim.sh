@@ -3,7 +3,7 @@
 # (sim_node, localizer_node, reward_node, learner_node), the paper's
 # curriculum by default. Installs what it needs on first use.
 #   scripts/train_sim.sh [--camera] [--wall-clock] [--nominal] [--fast] [--resume] [--sim-param NAME:=VALUE]...
-#                        [--workers N] [--variant NAME] [--fine-tune FROM] [--robot-reset] [RUN_DIR]
+#                        [--workers N] [--variant NAME] [--fine-tune FROM] [--fewer-episodes] [--robot-reset] [RUN_DIR]
 #                        [learner --ros-args ...]
 #   scripts/train_sim.sh runs/quick --ros-args -p stage_episodes:=[20,20]
 #   scripts/train_sim.sh --ros-args -p seed:=1          (a new runs/sim-...-seed1)
@@ -21,6 +21,10 @@
 # of small noise on the final stage's reward (dlpg_learner config/fine_tune.yaml).
 # The path for a new robot: train here, fine-tune there. E.g.
 #   scripts/train_sim.sh --variant servos_weak --fine-tune ros2_ws/src/dlpg_learner/policies/snapbot_gaits
+# --fewer-episodes learns from scratch in fewer episodes: one stage of the
+# Scratch profile (600 episodes), an update every 15 on the best fifth, a fall
+# narrowing its context's band, and the model shield (dlpg_learner
+# config/fewer_episodes.yaml; docs/gaits.md, the model shield). Not with --fine-tune.
 # --robot-reset trains with the robot's reset instead of the sim's: the robot
 # walks itself back between episodes, the sim carries it back only as the
 # person at the robot would (a fall, out of the workspace), and each carry-back
@@ -49,10 +53,11 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 run_dir="" pose=--ground-truth graph_args=() resume=false
 sim_params=(--sim-params "$ROOT/ros2_ws/src/snapbot_sim/config/training.yaml")
-sim_set=() fast=() variant="" fine_tune="" every=()
+sim_set=() fast=() variant="" fine_tune="" every=() fewer=false
 workers=1
-while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers|variant|fine-tune|robot-reset)$ ]]; do
+while [[ ${1:-} =~ ^--(camera|wall-clock|resume|nominal|fast|sim-param|workers|variant|fine-tune|fewer-episodes|robot-reset)$ ]]; do
   if [[ $1 == --camera ]]; then pose=""
+  elif [[ $1 == --fewer-episodes ]]; then fewer=true
   elif [[ $1 == --robot-reset ]]; then every=(--params "$ROOT/ros2_ws/src/snapbot_bringup/config/robot_reset.yaml")
   elif [[ $1 == --resume ]]; then resume=true
   elif [[ $1 == --nominal ]]; then sim_params=()
@@ -81,6 +86,9 @@ if (($#)) && [[ $1 != --ros-args ]]; then
   echo "train_sim.sh: after RUN_DIR only the learner's --ros-args ..., got '$1' (--help)" >&2; exit 2
 fi
 if [[ $resume == true && -z $run_dir ]]; then echo "--resume needs the RUN_DIR to resume" >&2; exit 2; fi
+if [[ $fewer == true && -n $fine_tune ]]; then
+  echo "--fewer-episodes learns from scratch; --fine-tune starts from a policy: one or the other" >&2; exit 2
+fi
 bash "$ROOT/scripts/setup.sh"
 if [[ -n $variant ]]; then   # that robot as it is: the model and the variant, nothing drawn
   robot=$(source "$ROOT/scripts/env.sh" && python -m snapbot_sim.variants "$variant") || exit 2
@@ -112,6 +120,8 @@ extra=("$@")
 learner=(-p run_dir:="$run_dir" -p resume:=$resume)
 [[ -z $fine_tune ]] || learner=(--params-file "$ROOT/ros2_ws/src/dlpg_learner/config/fine_tune.yaml"
                                -p start_from:="$fine_tune" "${learner[@]}")
+[[ $fewer == false ]] || learner=(--params-file "$ROOT/ros2_ws/src/dlpg_learner/config/fewer_episodes.yaml"
+                                 "${learner[@]}")
 ((workers == 1)) || learner+=(-p "workers:=[$(seq -s, -f 'w%g' 1 "$workers")]")
 [[ -z $variant ]] || learner+=(-p evaluate_variant:="$variant")   # evaluate_every_update plays on it too
 # One supervisor owns every node, the learner too (start_graph.sh): a signal to

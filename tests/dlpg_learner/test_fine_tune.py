@@ -119,3 +119,13 @@ def test_an_unknown_variant_to_evaluate_on_is_refused_with_the_known_ones():
     with pytest.raises(ValueError, match='evaluate_variant: unknown robot variant .*known: '):
         LearnerSettings.from_values(evaluate_every_update=True, evaluate_variant='servos_wek')
     assert LearnerSettings.from_values(evaluate_every_update=True, evaluate_variant='servos_weak').evaluate_variant
+
+
+def test_the_fewer_episodes_preset_is_the_papers_but_for_batch_ranks_falls_and_the_shield():
+    """train_sim.sh --fewer-episodes: the setting measured through the graph (docs/gaits.md)."""
+    paper, fewer = dataclasses.asdict(load_config()), dataclasses.asdict(load_config(section='fewer_episodes'))
+    assert {k: fewer[k] for k in paper if paper[k] != fewer[k]} == {
+        'rollouts_per_update': 15, 'top_fraction': 0.2, 'fall_shrink': 0.5}
+    params = yaml.safe_load((Path(share_dir('dlpg_learner')) / 'config' / 'fewer_episodes.yaml').read_text())
+    s = LearnerSettings.from_values(params['/**']['ros__parameters'])
+    assert s.dlpg_section == 'fewer_episodes' and s.stage_profiles == ('scratch',) and s.shield

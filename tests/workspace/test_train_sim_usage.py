@@ -27,6 +27,7 @@ NODES = {'sim': SimConfig, 'reward': RewardSettings, 'localizer': LocalizerSetti
     ('train_sim.sh', ['--run-dir'], "unknown option '--run-dir'"),
     ('train_sim.sh', ['--variant', 'nope'], "variants: unknown robot variant 'nope'; known: battery_low"),
     ('train_sim.sh', ['--variant', '--fast'], '--variant needs a NAME'),
+    ('train_sim.sh', ['--fewer-episodes', '--fine-tune', 'scripts'], '--fewer-episodes learns from scratch'),
     ('start_graph.sh', ['--workers', 'two'], "--workers needs a count from 1 to 8 (workers.yaml's namespaces), got 'two'"),
     ('start_graph.sh', ['--workers', '9'], "--workers needs a count from 1 to 8"),
     ('start_graph.sh', ['robot'], 'robot: --calibration FILE is required'),

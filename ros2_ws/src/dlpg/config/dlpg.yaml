@@ -96,3 +96,15 @@ fine_tune:
   rollouts_per_update: 20
   prior_prob: 0.0
   noise_std: 0.05
+
+# Learning from scratch in fewer episodes (dlpg_learner config/fewer_episodes.yaml,
+# train_sim.sh --fewer-episodes): an update every 15 episodes instead of 50
+# (progress goes with updates, not episodes), on the best fifth instead of the
+# best third, and a fall narrowing its context's band; with the learner's
+# model shield and one stage of Scratch (docs/gaits.md, fewer episodes and
+# the model shield). The paper's method otherwise.
+fewer_episodes:
+  <<: *dlpg
+  rollouts_per_update: 15
+  top_fraction: 0.2
+  fall_shrink: 0.5
