@@ -41,7 +41,7 @@ import torch
 
 from dlpg.trainer import DLPGConfig, Proposal, RolloutResult, Trainer
 from snapbot_description import JointTable
-from snapbot_episode.rewards import episode_met, load_criteria, load_mirror_contexts
+from snapbot_episode.rewards import load_criteria, load_mirror_contexts, meets
 
 # (context, profile, times, positions) -> a verdict with .safe, .outcome, .max_tilt (rad):
 # snapbot_evaluation.shield.ModelShield, the sim computer's package, not a dependency.
@@ -623,11 +623,11 @@ class TrainingRun:
         """Whether an episode did what its context asks (the gait criteria, upright:
         the trainer's p(c)); None for one not scored whole (truncated, invalid) or
         without its measurement."""
-        outcome = info.get('outcome', '')
-        if outcome == 'valid' and not {'d_fwd', 'heading_change'} <= info.keys():
+        if info.get('outcome') == 'fall':
+            return False
+        if info.get('outcome') != 'valid' or not {'d_fwd', 'heading_change'} <= info.keys():
             return None
-        return episode_met(context, self.criteria, outcome, float(info.get('d_fwd', math.nan)),
-                           float(info.get('heading_change', math.nan)))
+        return meets(context, self.criteria, float(info['d_fwd']), float(info['heading_change']))
 
     def _append(self, name: str, line: str) -> None:
         append_line(self.dir / name, line)

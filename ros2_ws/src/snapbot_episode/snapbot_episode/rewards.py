@@ -119,17 +119,6 @@ def meets(context: str, criteria: dict, d_fwd: float, heading: float) -> bool:
             and heading <= c.get('max_heading', math.inf))
 
 
-def episode_met(context: str, criteria: dict, outcome: str, d_fwd: float, heading: float) -> bool | None:
-    """Whether a played episode (its outcome, d_fwd m, heading change rad) did what
-    its context asks, upright: a fall never does; None for one not scored whole
-    (truncated, invalid). The learner's judgement of its own gaits (p(c), walk-back)."""
-    if outcome == 'fall':
-        return False
-    if outcome != 'valid':
-        return None
-    return meets(context, criteria, d_fwd, heading)
-
-
 def load_reward_profiles(path: str | Path | None = None) -> dict[str, RewardProfile]:
     """All profiles of config/reward_profiles.yaml, by name."""
     with open(_profiles_path(path)) as f:

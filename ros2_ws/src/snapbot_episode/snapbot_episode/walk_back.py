@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from snapbot_episode.rewards import episode_met
+from snapbot_episode.rewards import meets
 
 #: Headings tried when looking for the nearest ready one, rad.
 _HEADINGS = [math.radians(d) for d in range(-180, 180, 5)]
@@ -133,10 +133,9 @@ class OwnGaits:
             moved: float = math.nan) -> None:
         """One recorded episode (an episodes.jsonl line's fields; m, rad; ``moved``:
         start to end, m, ``d_moved``; unknown (nan) keeps a turn off)."""
-        ok = None if self.last < 1 or source != 'policy' or context not in self._recent else \
-            episode_met(context, self.criteria, outcome, d_fwd, heading)
-        if ok is None:
-            return   # last 0: hand-written only, nothing to keep; or not scored whole
+        if self.last < 1 or source != 'policy' or context not in self._recent or outcome not in ('valid', 'fall'):
+            return   # last 0: hand-written only, nothing to keep
+        ok = outcome == 'valid' and meets(context, self.criteria, d_fwd, heading)
         if context in self.turns:
             ok = ok and moved <= TURN_MOVE
         recent = self._recent[context]
